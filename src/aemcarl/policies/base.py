@@ -1,0 +1,48 @@
+"""The robot-policy contract shared by ORCA, linear and every learned policy."""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+from aemcarl.sim.simulator import CrowdSim
+from aemcarl.sim.state import CrowdState
+
+
+class Policy(Protocol):
+    """Maps observations to robot actions: velocities (holonomic) or (speed, turn) (unicycle)."""
+
+    name: str
+
+    def act_batch(self, sim: CrowdSim) -> np.ndarray:
+        """(B, 2) actions for every env of `sim` (policies may use its lookahead)."""
+        ...
+
+    def act(self, observation: dict) -> np.ndarray:
+        """(2,) action for one plain observation (robot full state, humans' observable states)."""
+        ...
+
+
+def state_from_observation(observation: dict) -> CrowdState:
+    """A one-env `CrowdState` holding what an observation shows (humans' goals unknown: their position)."""
+    robot = np.asarray(observation["robot"], dtype=np.float64)[None]
+    humans = np.asarray(observation["humans"], dtype=np.float64).reshape(1, -1, 5)
+    mask = np.asarray(observation.get("human_mask", np.zeros(humans.shape[1])), dtype=bool).reshape(1, -1)
+    return CrowdState(
+        robot_pos=robot[:, 0:2], robot_vel=robot[:, 2:4], robot_theta=robot[:, 8], robot_goal=robot[:, 5:7],
+        robot_radius=robot[:, 4], robot_v_pref=robot[:, 7],
+        human_pos=humans[..., 0:2], human_vel=humans[..., 2:4], human_goal=humans[..., 0:2].copy(),
+        human_radius=humans[..., 4], human_v_pref=np.ones(humans.shape[:2]), human_mask=mask,
+        time=np.zeros(1),
+    )
+
+
+def velocity_to_action(velocity: np.ndarray, state: CrowdState, kinematics: str) -> np.ndarray:
+    """Turn desired velocities (B, 2) into actions of the kinematics (unicycle: turn clipped to +-pi/4)."""
+    if kinematics == "holonomic":
+        return velocity
+    speed = np.sqrt((velocity * velocity).sum(-1))
+    turn = np.arctan2(velocity[:, 1], velocity[:, 0]) - state.robot_theta
+    turn = (turn + np.pi) % (2 * np.pi) - np.pi
+    return np.stack([speed, np.clip(turn, -np.pi / 4, np.pi / 4)], axis=1)

@@ -1,0 +1,152 @@
+"""Typed simulator configuration and its presets (DESIGN §2).
+
+`crowdnav` reproduces CrowdNav's default `env.config` exactly, quirks included; `paper` is the
+AEMCARL paper's setting (dt 0.2 s, 20 s limit). Every field can be overridden with
+:func:`dataclasses.replace` or :func:`make_config`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+from aemcarl.errors import ConfigError, unknown_name
+
+SCENARIOS = ("circle_crossing", "square_crossing", "mixed", "replay")
+HUMAN_POLICIES = ("orca", "social_force", "linear")
+KINEMATICS = ("holonomic", "unicycle")
+OUTCOME_ORDERS = ("timeout_first", "collision_first")
+REWARDS = ("vanilla", "adaptive")
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """Reward of one step; `vanilla` is CrowdNav's, `adaptive` the AEMCARL paper's (Eq. 9-10)."""
+
+    kind: str = "vanilla"
+    """`vanilla` or `adaptive`."""
+    success_reward: float = 1.0
+    """Reward on reaching the goal."""
+    collision_penalty: float = -0.25
+    """Reward on a robot-human collision."""
+    discomfort_dist: float = 0.2
+    """Clearance (m) below which a step counts as "in danger" and, in the vanilla reward, is penalised."""
+    discomfort_penalty_factor: float = 0.5
+    """Vanilla reward: (d_min - discomfort_dist) * factor * time_step when in danger."""
+    beta: float = 2.0
+    """Adaptive reward: weight of the collision probability."""
+    sigma_xy: float = 2.0
+    """Adaptive reward: std of the Gaussian in position."""
+    sigma_theta: float = 2.0
+    """Adaptive reward: std of the Gaussian in heading angle (rad)."""
+    dt_agent: float = 0.4
+    """Adaptive reward: look-ahead (s) of the robot's coverage disc, v_robot * dt_agent ahead."""
+    dt_obstacle: float = 0.5
+    """Adaptive reward: support radius of a human's distribution is v_human * dt_obstacle."""
+
+    def __post_init__(self) -> None:
+        if self.kind not in REWARDS:
+            raise unknown_name("reward", self.kind, REWARDS)
+        for name in ("discomfort_dist", "sigma_xy", "sigma_theta", "dt_agent", "dt_obstacle"):
+            if getattr(self, name) <= 0:
+                raise ConfigError(f"reward.{name} must be > 0, got {getattr(self, name)!r}")
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Everything that defines an episode distribution and its dynamics. Units: m, s, rad."""
+
+    time_step: float = 0.25
+    """Simulation step dt (s)."""
+    time_limit: float = 25.0
+    """Episode limit (s); CrowdNav times out once global time >= time_limit - 1."""
+    outcome_order: str = "timeout_first"
+    """`timeout_first` (CrowdNav: a collision on the last step reads as timeout) or `collision_first`."""
+    scenario: str = "circle_crossing"
+    """Test scenario: circle_crossing, square_crossing, mixed or replay."""
+    train_scenario: str = "circle_crossing"
+    """Scenario of the train and val phases (CrowdNav's `train_val_sim`)."""
+    human_num: int = 5
+    """Number of humans (for `mixed`, the upper bound of its sampled count)."""
+    circle_radius: float = 4.0
+    """Radius (m) of the circle-crossing circle; also the robot's start/goal distance from the origin."""
+    square_width: float = 10.0
+    """Side (m) of the square-crossing square."""
+    randomize_attributes: bool = False
+    """Draw each human's v_pref ~ U(0.5, 1.5) and radius ~ U(0.3, 0.5)."""
+    human_radius: float = 0.3
+    """Human radius (m) when attributes are not randomized."""
+    human_v_pref: float = 1.0
+    """Human preferred speed (m/s) when attributes are not randomized."""
+    human_policy: str = "orca"
+    """How humans move: orca, social_force or linear (replay scenarios replay the recording)."""
+    robot_radius: float = 0.3
+    """Robot radius (m)."""
+    robot_v_pref: float = 1.0
+    """Robot preferred (and maximum) speed (m/s)."""
+    robot_visible: bool = False
+    """Whether humans see the robot (it is one more agent in their ORCA)."""
+    kinematics: str = "holonomic"
+    """Robot kinematics: holonomic or unicycle."""
+    speed_samples: int = 5
+    """Speeds of the discrete action space."""
+    rotation_samples: int = 16
+    """Headings (holonomic) or rotations (unicycle) of the discrete action space."""
+    recording: str | None = None
+    """Replay scenario: a shipped recording name (eth_univ, ucy_zara01) or a path to an obsmat.txt."""
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    """Reward configuration."""
+
+    def __post_init__(self) -> None:
+        if self.scenario not in SCENARIOS:
+            raise unknown_name("scenario", self.scenario, SCENARIOS)
+        if self.train_scenario not in SCENARIOS:
+            raise unknown_name("train scenario", self.train_scenario, SCENARIOS)
+        if self.human_policy not in HUMAN_POLICIES:
+            raise unknown_name("human policy", self.human_policy, HUMAN_POLICIES)
+        if self.kinematics not in KINEMATICS:
+            raise unknown_name("kinematics", self.kinematics, KINEMATICS)
+        if self.outcome_order not in OUTCOME_ORDERS:
+            raise unknown_name("outcome order", self.outcome_order, OUTCOME_ORDERS)
+        if not isinstance(self.human_num, int) or isinstance(self.human_num, bool) or self.human_num < 0:
+            raise ConfigError(f"human_num must be an integer >= 0, got {self.human_num!r}")
+        for name in ("time_step", "time_limit", "human_radius", "human_v_pref", "robot_radius",
+                     "robot_v_pref", "circle_radius", "square_width"):
+            value = getattr(self, name)
+            if not value > 0:
+                raise ConfigError(f"{name} must be > 0, got {value!r}")
+        if self.time_limit <= 1:
+            raise ConfigError(f"time_limit must be > 1 s (episodes end at time_limit - 1), got {self.time_limit!r}")
+        if self.speed_samples < 1 or self.rotation_samples < 1:
+            raise ConfigError("speed_samples and rotation_samples must be >= 1")
+        if self.scenario == "replay" and self.recording is None:
+            raise ConfigError("scenario 'replay' needs a recording: a shipped name (eth_univ, ucy_zara01) or a path")
+
+    @property
+    def max_steps(self) -> int:
+        """Upper bound on steps per episode (the timeout step included)."""
+        return int(self.time_limit / self.time_step) + 2
+
+
+PRESETS: dict[str, SimConfig] = {
+    "crowdnav": SimConfig(),
+    "paper": SimConfig(time_step=0.2, time_limit=20.0, outcome_order="collision_first"),
+}
+
+
+def make_config(preset: str = "crowdnav", reward: dict | None = None, **overrides: object) -> SimConfig:
+    """Return a preset with fields overridden; unknown presets or fields raise a one-line ConfigError."""
+    if preset not in PRESETS:
+        raise unknown_name("preset", preset, PRESETS)
+    base = PRESETS[preset]
+    names = {f.name for f in dataclasses.fields(SimConfig)}
+    for key in overrides:
+        if key not in names:
+            raise unknown_name("config key", key, names)
+    if reward:
+        reward_names = {f.name for f in dataclasses.fields(RewardConfig)}
+        for key in reward:
+            if key not in reward_names:
+                raise unknown_name("reward config key", key, reward_names)
+        overrides["reward"] = dataclasses.replace(base.reward, **reward)
+    return dataclasses.replace(base, **overrides)

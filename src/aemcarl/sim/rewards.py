@@ -1,0 +1,58 @@
+"""Step rewards as plugins: a reward maps a (batched) step outcome to a (B, K) array.
+
+`vanilla` is CrowdNav's reward. The AEMCARL paper's adaptive collision-probability reward plugs in
+through `register_reward` with the same signature.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Protocol
+
+import numpy as np
+
+from aemcarl.errors import unknown_name
+from aemcarl.sim.config import RewardConfig, SimConfig
+from aemcarl.sim.dynamics import Event, StepOutcome
+from aemcarl.sim.state import CrowdState
+
+
+class Reward(Protocol):
+    """r(s, a) for every candidate action of every env."""
+
+    def __call__(self, state: CrowdState, outcome: StepOutcome) -> np.ndarray:
+        """(B, K) rewards of `outcome` from `state`."""
+        ...
+
+
+class VanillaReward:
+    """CrowdNav: +1 goal, -0.25 collision, (d_min - 0.2) * 0.5 * dt in danger, 0 on timeout or else."""
+
+    def __init__(self, cfg: SimConfig) -> None:
+        self.reward: RewardConfig = cfg.reward
+        self.time_step = cfg.time_step
+
+    def __call__(self, state: CrowdState, outcome: StepOutcome) -> np.ndarray:
+        """Rewards by event; the discomfort penalty is scaled by dt so that it does not depend on the rate."""
+        r = self.reward
+        danger = (outcome.d_min - r.discomfort_dist) * r.discomfort_penalty_factor * self.time_step
+        return np.select(
+            [outcome.event == Event.SUCCESS, outcome.event == Event.COLLISION, outcome.event == Event.DANGER],
+            [r.success_reward, r.collision_penalty, danger],
+            default=0.0,
+        )
+
+
+REWARDS: dict[str, Callable[[SimConfig], Reward]] = {"vanilla": VanillaReward}
+
+
+def register_reward(name: str, factory: Callable[[SimConfig], Reward]) -> None:
+    """Add a reward plugin under `name`."""
+    REWARDS[name] = factory
+
+
+def make_reward(cfg: SimConfig) -> Reward:
+    """The reward named by `cfg.reward.kind`."""
+    if cfg.reward.kind not in REWARDS:
+        raise unknown_name("reward", cfg.reward.kind, REWARDS)
+    return REWARDS[cfg.reward.kind](cfg)

@@ -1,0 +1,102 @@
+"""The crowd state: plain numpy arrays with a leading batch dimension B (B = 1 for one env)."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from aemcarl.sim.scenarios import Case
+
+ROBOT_FIELDS = ("px", "py", "vx", "vy", "radius", "gx", "gy", "v_pref", "theta")
+"""Robot full state, as in the observation's `robot` row."""
+HUMAN_FIELDS = ("px", "py", "vx", "vy", "radius")
+"""Human observable state, as in the observation's `humans` rows."""
+
+
+@dataclass
+class CrowdState:
+    """Positions (m), velocities (m/s), headings (rad) of B episodes with up to N humans each.
+
+    `human_mask` is True where a human slot is padding (fewer humans, or a replayed pedestrian
+    outside the scene); padded humans never collide and are invisible to everyone.
+    """
+
+    robot_pos: np.ndarray  # (B, 2)
+    robot_vel: np.ndarray  # (B, 2)
+    robot_theta: np.ndarray  # (B,)
+    robot_goal: np.ndarray  # (B, 2)
+    robot_radius: np.ndarray  # (B,)
+    robot_v_pref: np.ndarray  # (B,)
+    human_pos: np.ndarray  # (B, N, 2)
+    human_vel: np.ndarray  # (B, N, 2)
+    human_goal: np.ndarray  # (B, N, 2)
+    human_radius: np.ndarray  # (B, N)
+    human_v_pref: np.ndarray  # (B, N)
+    human_mask: np.ndarray  # (B, N) bool, True = padding
+    time: np.ndarray  # (B,) global time (s), accumulated step by step as CrowdNav does
+
+    @property
+    def batch_size(self) -> int:
+        return self.robot_pos.shape[0]
+
+    @property
+    def human_num(self) -> int:
+        return self.human_pos.shape[1]
+
+    @classmethod
+    def from_cases(cls, cases: list[Case], human_slots: int | None = None) -> CrowdState:
+        """Stack initial cases, padding to `human_slots` humans (default: the largest case)."""
+        slots = max(len(c.humans) for c in cases) if human_slots is None else human_slots
+        batch = len(cases)
+        humans = np.zeros((batch, slots, 6))
+        humans[..., 4] = 0.3  # padding gets a harmless radius
+        mask = np.ones((batch, slots), dtype=bool)
+        for b, case in enumerate(cases):
+            n = len(case.humans)
+            humans[b, :n] = case.humans
+            mask[b, :n] = False
+        robots = np.stack([c.robot for c in cases])
+        return cls(
+            robot_pos=robots[:, 0:2].copy(),
+            robot_vel=np.zeros((batch, 2)),
+            robot_theta=np.full(batch, np.pi / 2),
+            robot_goal=robots[:, 2:4].copy(),
+            robot_radius=robots[:, 4].copy(),
+            robot_v_pref=robots[:, 5].copy(),
+            human_pos=humans[..., 0:2].copy(),
+            human_vel=np.zeros((batch, slots, 2)),
+            human_goal=humans[..., 2:4].copy(),
+            human_radius=humans[..., 4].copy(),
+            human_v_pref=humans[..., 5].copy(),
+            human_mask=mask,
+            time=np.zeros(batch),
+        )
+
+    def select(self, index: np.ndarray | slice | int) -> CrowdState:
+        """The sub-batch at `index` (a copy for fancy indices, a view for slices)."""
+        if isinstance(index, int):
+            index = slice(index, index + 1)
+        return CrowdState(**{f.name: getattr(self, f.name)[index] for f in dataclasses.fields(self)})
+
+    def assign(self, index: np.ndarray | slice | int, other: CrowdState) -> None:
+        """Write `other` into the rows `index` (used to reset some envs of a batch)."""
+        if isinstance(index, int):
+            index = slice(index, index + 1)
+        for f in dataclasses.fields(self):
+            getattr(self, f.name)[index] = getattr(other, f.name)
+
+    def copy(self) -> CrowdState:
+        return CrowdState(**{f.name: getattr(self, f.name).copy() for f in dataclasses.fields(self)})
+
+    def robot_rows(self) -> np.ndarray:
+        """(B, 9) robot full states in `ROBOT_FIELDS` order."""
+        return np.concatenate(
+            [self.robot_pos, self.robot_vel, self.robot_radius[:, None], self.robot_goal,
+             self.robot_v_pref[:, None], self.robot_theta[:, None]], axis=1,
+        )
+
+    def human_rows(self) -> np.ndarray:
+        """(B, N, 5) human observable states in `HUMAN_FIELDS` order."""
+        return np.concatenate([self.human_pos, self.human_vel, self.human_radius[..., None]], axis=2)

@@ -138,8 +138,10 @@ class CrowdSim:
         overlaps = human_overlaps(s)
         humans = self.human_step()
         motion = outcome.motion
-        s.robot_pos, s.robot_vel, s.robot_theta = motion.pos[:, 0], motion.vel[:, 0], motion.theta[:, 0].copy()
-        s.human_pos, s.human_vel, s.human_mask = humans.pos, humans.vel, humans.mask
+        # Copies: the motion may alias the caller's action array, and resets write into the state in place.
+        s.robot_pos, s.robot_vel = motion.pos[:, 0].copy(), np.array(motion.vel[:, 0])
+        s.robot_theta = np.array(motion.theta[:, 0])
+        s.human_pos, s.human_vel, s.human_mask = humans.pos.copy(), humans.vel.copy(), humans.mask.copy()
         s.time = s.time + self.cfg.time_step
         self._human_step = None
         return StepResult(reward, outcome.event[:, 0], outcome.d_min[:, 0], overlaps)

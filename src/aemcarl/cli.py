@@ -1,0 +1,209 @@
+"""`aemcarl simulate | cases | evaluate`: the command line.
+
+User mistakes (`AemcarlError`) print one line on stderr and exit with code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from collections.abc import Sequence
+
+import numpy as np
+
+from aemcarl.errors import AemcarlError, ConfigError
+from aemcarl.sim.config import PRESETS, SCENARIOS, SimConfig, make_config
+from aemcarl.sim.scenarios import CASE_FIELDS, PHASE_SIZES, case_seed
+
+
+def _sim_arguments(parser: argparse.ArgumentParser) -> None:
+    g = parser.add_argument_group("simulation")
+    g.add_argument("--preset", default="crowdnav", help=f"config preset: {', '.join(PRESETS)} (default crowdnav)")
+    g.add_argument("--scenario", default=None, help=f"scenario: {', '.join(SCENARIOS)} (default: the preset's)")
+    g.add_argument("--humans", type=int, default=None, help="number of humans (default: the preset's, 5)")
+    g.add_argument("--visible", action="store_true", help="humans see the robot (default: invisible robot)")
+    g.add_argument("--kinematics", default=None, help="holonomic or unicycle (default holonomic)")
+    g.add_argument("--human-policy", default=None, help="orca, social_force or linear (default orca)")
+    g.add_argument("--randomize-attributes", action="store_true", help="humans' radius/v_pref drawn at random")
+    g.add_argument("--recording", default=None, help="replay scenario: eth_univ, ucy_zara01 or an obsmat.txt path")
+
+
+def config_from_args(args: argparse.Namespace) -> SimConfig:
+    """The simulator config the flags ask for (flags left out keep the preset's values)."""
+    overrides: dict = {}
+    if args.scenario is not None:
+        overrides["scenario"] = args.scenario
+        overrides["train_scenario"] = args.scenario
+    if args.humans is not None:
+        overrides["human_num"] = args.humans
+    if args.visible:
+        overrides["robot_visible"] = True
+    if args.kinematics is not None:
+        overrides["kinematics"] = args.kinematics
+    if args.human_policy is not None:
+        overrides["human_policy"] = args.human_policy
+    if args.randomize_attributes:
+        overrides["randomize_attributes"] = True
+    if args.recording is not None:
+        if (args.scenario or "replay") != "replay":
+            raise ConfigError(f"--recording needs --scenario replay, got --scenario {args.scenario!r}")
+        overrides["recording"] = args.recording
+        overrides.setdefault("scenario", "replay")
+        overrides.setdefault("train_scenario", "replay")
+    return make_config(args.preset, **overrides)
+
+
+def _describe(cfg: SimConfig, lookahead: str | None = None) -> dict:
+    protocol = {
+        "time_step": cfg.time_step, "time_limit": cfg.time_limit, "outcome_order": cfg.outcome_order,
+        "scenario": cfg.scenario, "human_num": cfg.human_num, "human_policy": cfg.human_policy,
+        "robot_visible": cfg.robot_visible, "kinematics": cfg.kinematics, "reward": cfg.reward.kind,
+    }
+    if cfg.recording:
+        protocol["recording"] = cfg.recording
+    if lookahead:
+        protocol["lookahead"] = lookahead
+    return protocol
+
+
+def cmd_cases(args: argparse.Namespace) -> int:
+    """Print the initial states of seeded cases."""
+    from aemcarl.sim.simulator import sample_seeded
+
+    cfg = config_from_args(args)
+    if args.count < 0 or args.start < 0 or args.start + args.count > PHASE_SIZES.get(args.phase, 0):
+        case_seed(args.phase, args.start + max(args.count, 1) - 1)  # raises the range error
+        raise ConfigError(f"--count must be >= 0, got {args.count!r}")
+    entries = []
+    for k in range(args.start, args.start + args.count):
+        seed = case_seed(args.phase, k)
+        case = sample_seeded(cfg, seed, args.phase)
+        entries.append({"case": k, "seed": seed, "robot": case.robot.tolist(), "humans": case.humans.tolist()})
+    if args.json:
+        print(json.dumps({"fields": list(CASE_FIELDS), args.phase: entries}))
+    else:
+        for e in entries:
+            first = ", ".join(f"({h[0]:.5f}, {h[1]:.5f})" for h in e["humans"][:3])
+            print(f"case {e['case']:4d} seed {e['seed']:5d}: {len(e['humans'])} humans, first at {first}")
+    return 0
+
+
+def _make_policy(args: argparse.Namespace, cfg: SimConfig):  # noqa: ANN202
+    from aemcarl.policies import make_policy
+
+    return make_policy(args.policy, cfg, safety_space=args.safety_space)
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    """Run and optionally render one episode."""
+    from aemcarl.envs.render import save_render
+    from aemcarl.evaluate.runner import run_episodes
+
+    cfg = config_from_args(args)
+    policy = _make_policy(args, cfg)
+    records, trajectories = run_episodes(policy, cfg, args.phase, [args.case], batch_size=1, keep_trajectories=True)
+    rec = records[0]
+    print(f"{args.phase} case {rec.case} (seed {rec.seed}): {rec.outcome} after {rec.time:.2f} s, "
+          f"min separation {rec.min_separation:.3f} m, path {rec.path_length:.2f} m")
+    for path in args.render or []:
+        out = save_render(trajectories[rec.case], path)
+        print(f"wrote {out}")
+    return 0
+
+
+def _fmt_ci(summary: dict, key: str, digits: int = 3) -> str:
+    value, ci = summary[key], summary.get(f"{key}_ci", [math.nan, math.nan])
+    return f"{value:.{digits}f} [{ci[0]:.{digits}f}, {ci[1]:.{digits}f}]"
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    """Evaluate a robot policy on seeded cases and print metrics with 95% intervals."""
+    from aemcarl.evaluate.metrics import summarize
+    from aemcarl.evaluate.runner import run_episodes
+
+    cfg = config_from_args(args)
+    if args.cases < 1:
+        raise ConfigError(f"--cases must be >= 1, got {args.cases!r}")
+    case_seed(args.phase, args.cases - 1)
+    policy = _make_policy(args, cfg)
+    started = time.perf_counter()
+    done = []
+
+    def progress(_rec: object) -> None:
+        done.append(1)
+        if not args.json and sys.stderr.isatty():
+            print(f"\r{len(done)}/{args.cases} episodes", end="", file=sys.stderr)
+
+    records, _ = run_episodes(policy, cfg, args.phase, range(args.cases), batch_size=args.batch, progress=progress)
+    summary = summarize(records)
+    elapsed = time.perf_counter() - started
+    if args.json:
+        out = {"policy": args.policy, "phase": args.phase, "protocol": _describe(cfg), **summary,
+               "seconds": elapsed, "episodes": [r.to_dict() for r in records]}
+        print(json.dumps(out, default=float))
+        return 0
+    if sys.stderr.isatty():
+        print(file=sys.stderr)
+    print(f"policy {args.policy} on {args.cases} {args.phase} cases; protocol {_describe(cfg)}")
+    print(f"success   {_fmt_ci(summary, 'success_rate')}")
+    print(f"collision {_fmt_ci(summary, 'collision_rate')}")
+    print(f"timeout   {_fmt_ci(summary, 'timeout_rate')}")
+    print(f"nav time (s, successes)     {_fmt_ci(summary, 'nav_time', 2)}")
+    print(f"discounted return           {_fmt_ci(summary, 'discounted_return')}")
+    print(f"danger frequency (per step) {_fmt_ci(summary, 'danger_frequency')}")
+    print(f"min separation (m)          {_fmt_ci(summary, 'min_separation')}")
+    print(f"path length (m, successes)  {_fmt_ci(summary, 'path_length', 2)}")
+    print(f"({elapsed:.1f} s)")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of every subcommand."""
+    parser = argparse.ArgumentParser(prog="aemcarl", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("cases", help="print the initial states of seeded cases")
+    _sim_arguments(p)
+    p.add_argument("--phase", default="test", help="val, test or train (default test)")
+    p.add_argument("--count", type=int, default=10, help="number of cases (default 10)")
+    p.add_argument("--start", type=int, default=0, help="first case number (default 0)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_cases)
+
+    for name, func, text in (
+        ("simulate", cmd_simulate, "run (and render) one episode"),
+        ("evaluate", cmd_evaluate, "evaluate a robot policy on seeded cases"),
+    ):
+        p = sub.add_parser(name, help=text)
+        _sim_arguments(p)
+        p.add_argument("--policy", default="orca", help="robot policy: orca or linear (default orca)")
+        p.add_argument("--safety-space", type=float, default=0.0, help="ORCA robot's extra radius (m)")
+        p.add_argument("--phase", default="test", help="val, test or train (default test)")
+        if name == "simulate":
+            p.add_argument("--case", type=int, default=0, help="case number (default 0)")
+            p.add_argument("--render", action="append", help="write a .png, .gif or .mp4 (repeatable)")
+        else:
+            p.add_argument("--cases", type=int, default=500, help="number of cases from 0 (default 500)")
+            p.add_argument("--batch", type=int, default=32, help="episodes simulated together (default 32)")
+            p.add_argument("--json", action="store_true", help="print one JSON object")
+        p.set_defaults(func=func)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the `aemcarl` console script."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    np.set_printoptions(precision=5)
+    try:
+        return args.func(args)
+    except AemcarlError as exc:
+        print(f"aemcarl: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,193 @@
+"""`aemcarl/CrowdNav-v0`: the CrowdNav crowd-navigation task as a Gymnasium env."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from aemcarl.errors import ConfigError, unknown_name
+from aemcarl.sim.config import SimConfig, make_config
+from aemcarl.sim.dynamics import OUTCOME_NAMES, Event
+from aemcarl.sim.scenarios import PHASE_OFFSETS, case_seed
+from aemcarl.sim.simulator import CrowdSim, sample_seeded
+from aemcarl.sim.state import CrowdState
+
+ACTION_TYPES = ("discrete", "continuous")
+REPLAY_HUMAN_SLOTS = 128
+OBSERVATION_BOUND = 1e3
+"""Observation values (m, m/s, rad) stay within +-1 km; scenes are tens of metres."""
+
+
+def human_slots(cfg: SimConfig) -> int:
+    """Fixed number of human rows in an observation for `cfg` (mixed: 5; replay: 128)."""
+    if "replay" in (cfg.scenario, cfg.train_scenario):
+        return REPLAY_HUMAN_SLOTS
+    if "mixed" in (cfg.scenario, cfg.train_scenario):
+        return max(cfg.human_num, 5)
+    return cfg.human_num
+
+
+def observation_space(cfg: SimConfig) -> spaces.Dict:
+    """Robot full state (9), humans' observable states (N, 5) and their padding mask (N)."""
+    n = human_slots(cfg)
+    return spaces.Dict({
+        "robot": spaces.Box(-OBSERVATION_BOUND, OBSERVATION_BOUND, shape=(9,), dtype=np.float64),
+        "humans": spaces.Box(-OBSERVATION_BOUND, OBSERVATION_BOUND, shape=(n, 5), dtype=np.float64),
+        "human_mask": spaces.MultiBinary(n),
+    })
+
+
+def observation_of(state: CrowdState, b: int, slots: int) -> dict[str, np.ndarray]:
+    """Observation of env `b`, humans padded (or truncated) to `slots` rows."""
+    humans = np.zeros((slots, 5))
+    mask = np.ones(slots, dtype=np.int8)
+    rows = state.human_rows()[b]
+    n = min(slots, len(rows))
+    humans[:n] = rows[:n]
+    mask[:n] = state.human_mask[b, :n]
+    humans[mask.astype(bool)] = 0.0
+    return {"robot": state.robot_rows()[b], "humans": humans, "human_mask": mask}
+
+
+def human_full_states(state: CrowdState, b: int) -> np.ndarray:
+    """(N, 8) px, py, vx, vy, radius, gx, gy, v_pref of env `b`'s present humans."""
+    keep = ~state.human_mask[b]
+    return np.concatenate(
+        [state.human_rows()[b], state.human_goal[b], state.human_v_pref[b][:, None]], axis=1
+    )[keep]
+
+
+class CrowdNavEnv(gym.Env):
+    """A robot crossing a crowd to its goal (Chen et al., "Crowd-Robot Interaction", ICRA 2019).
+
+    ## Description
+    The robot starts at (0, -4) facing its goal at (0, 4); N humans walk between points of a circle
+    (or square) with ORCA, social force, linear motion, or as replayed real pedestrians. By default
+    the robot is invisible to them. Episode k of a phase is CrowdNav's episode k, bit for bit.
+
+    ## Action Space
+    `Discrete(81)`: stop, then for each of 16 headings 5 speeds (0.129 ... 1 m/s, exponential);
+    index 1 + 5 r + s. Holonomic headings are absolute; unicycle headings are turns in [-pi/4, pi/4].
+    With `action_type="continuous"`: `Box(2)`, a velocity (vx, vy) (holonomic) or (speed, turn).
+
+    ## Observation Space
+    | key | shape | meaning |
+    |---|---|---|
+    | robot | (9,) | px, py (m), vx, vy (m/s), radius (m), gx, gy (m), v_pref (m/s), theta (rad) |
+    | humans | (N, 5) | per human px, py, vx, vy, radius; zero rows where padded |
+    | human_mask | (N,) | 1 where the row is padding (no human there) |
+
+    ## Rewards
+    The simulator's reward plugin (`cfg.reward.kind`); vanilla: +1 goal, -0.25 collision,
+    (d_min - 0.2) * 0.5 * dt within the discomfort distance, else 0.
+
+    ## Starting State
+    `reset(seed=s)` plays the episode drawn from seed s (CrowdNav's seeding: val case k is seed k,
+    test case k seed 1000 + k, training from 2000). `reset(options={"phase": "test", "case": k})`
+    does the same by case number. Unseeded resets continue with the next seed.
+
+    ## Episode End
+    terminated on success (robot within its radius of the goal) or collision (swept disc overlap);
+    truncated on timeout (global time >= time_limit - 1). With `outcome_order="timeout_first"`
+    (crowdnav preset) a collision on the timeout step reads as timeout, as in CrowdNav.
+
+    ## Arguments
+    `preset` ("crowdnav" or "paper"), `config` (a full `SimConfig`, overrides `preset`),
+    `action_type` ("discrete"/"continuous"), `render_mode` (None or "rgb_array"),
+    and any `SimConfig` field as a keyword (e.g. `human_num=10`, `robot_visible=True`).
+
+    ## Version History
+    - v0: initial release.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
+
+    def __init__(
+        self, preset: str = "crowdnav", config: SimConfig | None = None, action_type: str = "discrete",
+        render_mode: str | None = None, **overrides: Any,
+    ) -> None:
+        self.cfg = config if config is not None else make_config(preset, **overrides)
+        if action_type not in ACTION_TYPES:
+            raise unknown_name("action type", action_type, ACTION_TYPES)
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise unknown_name("render mode", render_mode, self.metadata["render_modes"])
+        self.action_type = action_type
+        self.render_mode = render_mode
+        self.sim = CrowdSim(self.cfg, batch_size=1)
+        self.slots = human_slots(self.cfg)
+        self.observation_space = observation_space(self.cfg)
+        if action_type == "discrete":
+            self.action_space = spaces.Discrete(len(self.sim.actions))
+        elif self.cfg.kinematics == "holonomic":
+            v = self.cfg.robot_v_pref
+            self.action_space = spaces.Box(-v, v, shape=(2,), dtype=np.float64)
+        else:
+            self.action_space = spaces.Box(
+                np.array([0.0, -np.pi / 4]), np.array([self.cfg.robot_v_pref, np.pi / 4]), dtype=np.float64
+            )
+        self.phase = "train"
+        self.seed_value: int | None = None
+        self._next_seed = PHASE_OFFSETS["train"]
+        self.trajectory: list[dict[str, np.ndarray]] = []
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):  # noqa: D102
+        super().reset(seed=seed)
+        options = dict(options or {})
+        phase = options.pop("phase", "test" if "case" in options else "train")
+        case = options.pop("case", None)
+        if options:
+            raise unknown_name("reset option", next(iter(options)), ("phase", "case"))
+        if case is not None:
+            episode_seed = case_seed(phase, int(case))
+        elif seed is not None:
+            episode_seed = int(seed)
+        else:
+            episode_seed = self._next_seed
+        self._next_seed = episode_seed + 1
+        self.phase, self.seed_value = phase, episode_seed
+        self.sim.reset([sample_seeded(self.cfg, episode_seed, phase)])
+        self.trajectory = [self._snapshot()]
+        return self._observation(), {"seed": episode_seed, "phase": phase, "time": 0.0}
+
+    def step(self, action: Any):  # noqa: D102
+        if self.sim.state is None:
+            raise ConfigError("call reset() before step()")
+        if self.action_type == "discrete":
+            if not self.action_space.contains(action):
+                raise ConfigError(f"action {action!r} is outside Discrete({self.action_space.n})")
+            command = self.sim.actions[int(action)][None]
+        else:
+            command = np.asarray(action, dtype=np.float64).reshape(1, 2)
+        result = self.sim.step(command)
+        event = Event(int(result.event[0]))
+        self.trajectory.append(self._snapshot())
+        info = {
+            "event": OUTCOME_NAMES.get(event, event.name.lower()),
+            "d_min": float(result.d_min[0]),
+            "time": float(self.sim.state.time[0]),
+            "human_overlaps": int(result.human_overlaps[0]),
+            "humans": human_full_states(self.sim.state, 0),
+        }
+        terminated = event in (Event.SUCCESS, Event.COLLISION)
+        truncated = event == Event.TIMEOUT
+        return self._observation(), float(result.reward[0]), terminated, truncated, info
+
+    def render(self):  # noqa: D102
+        if self.render_mode != "rgb_array":
+            return None
+        from aemcarl.envs.render import render_frame
+
+        return render_frame(self.trajectory, self.cfg, len(self.trajectory) - 1)
+
+    def _observation(self) -> dict[str, np.ndarray]:
+        return observation_of(self.sim.state, 0, self.slots)
+
+    def _snapshot(self) -> dict[str, np.ndarray]:
+        s = self.sim.state
+        return {
+            "robot": s.robot_rows()[0].copy(), "humans": s.human_rows()[0].copy(),
+            "human_mask": s.human_mask[0].copy(), "time": float(s.time[0]),
+        }

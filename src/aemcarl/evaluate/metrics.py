@@ -1,0 +1,142 @@
+"""Episode metrics (DESIGN §6), each defined once here, with 95% confidence intervals.
+
+Definitions (an episode is a list of steps; d_min_t is the smallest robot-human clearance,
+boundary to boundary, during step t):
+
+- `success_rate`, `collision_rate`, `timeout_rate`: share of episodes ending so (Wilson interval).
+- `nav_time`: mean episode time (s) over successful episodes only.
+- `discounted_return`: sum_t gamma^(t dt v_pref) r_t with gamma 0.9 (CrowdNav), mean over all episodes.
+- `danger_frequency`: steps with d_min_t < discomfort_dist (0.2 m) divided by all steps of all
+  episodes (the divisor is every executed step, terminal steps included); interval over episodes.
+- `min_separation`: per episode the smallest d_min_t (m), averaged over episodes (collisions included:
+  their value is negative).
+- `path_length`: robot path length (m), mean over successful episodes.
+- `intrusion_share`: share of steps with d_min_t < 0.45 m (personal space, clearance), pooled like danger.
+- `jerk`: per episode the mean norm of the robot's jerk (m/s^3) from its velocity sequence, mean over episodes.
+
+Means use a Student-t interval over episodes; pooled step ratios use a ratio estimator with a
+normal interval over episodes.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+Z95 = 1.959963984540054
+PERSONAL_SPACE = 0.45
+"""Clearance (m) under which a step intrudes on personal space."""
+
+
+@dataclass
+class EpisodeRecord:
+    """One finished episode."""
+
+    case: int
+    seed: int
+    outcome: str  # success | collision | timeout
+    time: float  # s, global time at the end
+    steps: int
+    discounted_return: float
+    min_separation: float  # m, inf with no humans
+    path_length: float  # m
+    danger_steps: int
+    intrusion_steps: int
+    jerk: float  # m/s^3
+    gru_steps: list[int] | None = None  # AEMCARL: histogram of GRU steps per token (index = steps)
+
+    def to_dict(self) -> dict:
+        data = asdict(self)
+        if data["gru_steps"] is None:
+            del data["gru_steps"]
+        if not math.isfinite(data["min_separation"]):
+            data["min_separation"] = None
+        return data
+
+
+def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
+    """Wilson score interval of a binomial rate."""
+    if n == 0:
+        return (float("nan"), float("nan"))
+    p = successes / n
+    denom = 1 + z * z / n
+    center = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return (max(0.0, center - half), min(1.0, center + half))
+
+
+def t_quantile(df: int, z: float = Z95) -> float:
+    """0.975 quantile of Student's t with `df` degrees of freedom (exact for 1-2, Cornish-Fisher beyond)."""
+    exact = {1: 12.706204736174698, 2: 4.302652729749464}
+    if df in exact:
+        return exact[df]
+    terms = (
+        (z**3 + z) / 4,
+        (5 * z**5 + 16 * z**3 + 3 * z) / 96,
+        (3 * z**7 + 19 * z**5 + 17 * z**3 - 15 * z) / 384,
+        (79 * z**9 + 776 * z**7 + 1482 * z**5 - 1920 * z**3 - 945 * z) / 92160,
+    )
+    return z + sum(term / df ** (k + 1) for k, term in enumerate(terms))
+
+
+def t_interval(values: np.ndarray) -> tuple[float, float, float]:
+    """Mean and 95% Student-t interval."""
+    values = np.asarray(values, dtype=float)
+    values = values[np.isfinite(values)]
+    n = len(values)
+    if n == 0:
+        return (float("nan"),) * 3
+    mean = float(values.mean())
+    if n == 1:
+        return mean, mean, mean
+    half = t_quantile(n - 1) * float(values.std(ddof=1)) / math.sqrt(n)
+    return mean, mean - half, mean + half
+
+
+def ratio_interval(numerators: np.ndarray, denominators: np.ndarray) -> tuple[float, float, float]:
+    """Pooled ratio sum(num) / sum(den) with a delta-method normal interval over episodes."""
+    num, den = np.asarray(numerators, float), np.asarray(denominators, float)
+    n = len(num)
+    if n == 0 or den.sum() == 0:
+        return (float("nan"),) * 3
+    ratio = float(num.sum() / den.sum())
+    if n == 1:
+        return ratio, ratio, ratio
+    residual = num - ratio * den
+    se = math.sqrt((residual ** 2).sum() / (n - 1) / n) / den.mean()
+    return ratio, max(0.0, ratio - Z95 * se), ratio + Z95 * se
+
+
+def summarize(records: list[EpisodeRecord]) -> dict:
+    """The metrics of `records` with 95% intervals, under stable keys."""
+    n = len(records)
+    outcomes = np.array([r.outcome for r in records])
+    summary: dict = {"n_episodes": n}
+    for name in ("success", "collision", "timeout"):
+        k = int((outcomes == name).sum())
+        summary[f"{name}_rate"] = k / n if n else float("nan")
+        summary[f"{name}_rate_ci"] = list(wilson_interval(k, n))
+    success = outcomes == "success"
+
+    def put(key: str, stats: tuple[float, float, float]) -> None:
+        summary[key] = stats[0]
+        summary[f"{key}_ci"] = [stats[1], stats[2]]
+
+    put("nav_time", t_interval(np.array([r.time for r in records])[success]))
+    put("discounted_return", t_interval(np.array([r.discounted_return for r in records])))
+    steps = np.array([r.steps for r in records])
+    put("danger_frequency", ratio_interval(np.array([r.danger_steps for r in records]), steps))
+    put("intrusion_share", ratio_interval(np.array([r.intrusion_steps for r in records]), steps))
+    put("min_separation", t_interval(np.array([r.min_separation for r in records])))
+    put("path_length", t_interval(np.array([r.path_length for r in records])[success]))
+    put("jerk", t_interval(np.array([r.jerk for r in records])))
+    histograms = [r.gru_steps for r in records if r.gru_steps is not None]
+    if histograms:
+        width = max(len(h) for h in histograms)
+        total = np.zeros(width)
+        for h in histograms:
+            total[: len(h)] += h
+        summary["gru_usage"] = {str(k): float(total[k] / total.sum()) for k in range(1, width) if total.sum()}
+    return summary

@@ -22,12 +22,12 @@ OBSERVATION_BOUND = 1e3
 
 
 def human_slots(cfg: SimConfig) -> int:
-    """Fixed number of human rows in an observation for `cfg` (mixed: 5; replay: 128)."""
+    """Fixed number of human rows in an observation for `cfg` (mixed: 5; replay: 128; at least 1)."""
     if "replay" in (cfg.scenario, cfg.train_scenario):
         return REPLAY_HUMAN_SLOTS
     if "mixed" in (cfg.scenario, cfg.train_scenario):
         return max(cfg.human_num, 5)
-    return cfg.human_num
+    return max(cfg.human_num, 1)  # gymnasium spaces need one row; with no humans it is padding
 
 
 def observation_space(cfg: SimConfig) -> spaces.Dict:

@@ -1,14 +1,19 @@
 """Helbing's social force model, batched in numpy.
 
 D. Helbing and P. Molnar, "Social force model for pedestrian dynamics", Phys. Rev. E 51, 1995,
-with the circular repulsion and anisotropic field of view of Helbing, Farkas and Vicsek (Nature
-2000) / Johansson et al. (2007). Per unit mass:
+with the velocity-dependent elliptical repulsion ("specification II") and anisotropic field of view
+of A. Johansson, D. Helbing, P. Shukla, "Specification of the social force pedestrian model by
+evolutionary adjustment to video tracking data", Adv. Complex Syst. 10, 2007. Per unit mass:
 
-    a_i = (v0_i e_i - v_i) / tau + sum_j A exp((r_ij - d_ij) / B) w(phi_ij) n_ij
+    a_i = (v0_i e_i - v_i) / tau + sum_j A exp((r_ij - b_ij) / B) w(phi_ij) grad_d b_ij
+    b_ij = 0.5 sqrt((|d| + |d - y|)^2 - |y|^2),  d = x_i - x_j,  y = (v_j - v_i) dt_s
 
 with e_i the goal direction (shrinking within 1 m of the goal, as ORCA humans do), r_ij the sum
-of radii, d_ij the centre distance, n_ij the unit vector from j to i and
-w = lambda + (1 - lambda) (1 + cos phi_ij) / 2 the weight of neighbours in front.
+of radii and w = lambda + (1 - lambda) (1 + cos phi_ij) / 2 the weight of neighbours in front.
+The ellipse stretched along the relative velocity makes pedestrians evade early. A perfectly
+symmetric head-on pair still deadlocks in any deterministic social force model (real crowds break
+the tie by convention), so, as a stated deviation, each repulsion gets a component of
+`side_bias` times its size toward the walker's right (the pass-on-the-right convention).
 Speeds are capped at v_pref.
 """
 
@@ -29,12 +34,16 @@ class SocialForceParams:
 
     relaxation_time: float = 0.5
     """[tau] s to reach the desired velocity."""
-    strength: float = 2.0
+    strength: float = 5.0
     """[A] m/s^2 repulsion at contact."""
     range: float = 0.3
     """[B] m decay length of the repulsion."""
     anisotropy: float = 0.35
     """[lambda] weight of neighbours behind (1 = isotropic)."""
+    lookahead: float = 0.5
+    """[dt_s] s of relative motion the elliptical potential anticipates."""
+    side_bias: float = 0.3
+    """Share of each repulsion turned toward the walker's right (not in the papers; breaks head-on ties)."""
 
 
 def social_force_acceleration(
@@ -43,17 +52,27 @@ def social_force_acceleration(
 ) -> np.ndarray:
     """(B, M, 2) accelerations of M agents; `absent` (B, M) agents exert and feel nothing."""
     drive = (desired_vel - vel) / params.relaxation_time
-    delta = pos[:, :, None, :] - pos[:, None, :, :]  # i minus j
+    delta = pos[:, :, None, :] - pos[:, None, :, :]  # d = x_i - x_j
     dist = np.sqrt((delta * delta).sum(-1))
     normal = delta / np.maximum(dist, 1e-9)[..., None]
+    y = (vel[:, None, :, :] - vel[:, :, None, :]) * params.lookahead  # (v_j - v_i) dt_s
+    ahead = delta - y
+    ahead_dist = np.sqrt((ahead * ahead).sum(-1))
+    y_norm2 = (y * y).sum(-1)
+    total = dist + ahead_dist
+    semi_minor = 0.5 * np.sqrt(np.maximum(total * total - y_norm2, 1e-12))
+    grad = (total / (4 * semi_minor))[..., None] * (normal + ahead / np.maximum(ahead_dist, 1e-9)[..., None])
     radii = radius[:, :, None] + radius[:, None, :]
-    magnitude = params.strength * np.exp((radii - dist) / params.range)
+    magnitude = params.strength * np.exp((radii - semi_minor) / params.range)
     speed = np.sqrt((vel * vel).sum(-1))
     heading = vel / np.maximum(speed, 1e-9)[..., None]
     cos_phi = -(heading[:, :, None, :] * normal).sum(-1)  # > 0 when j is ahead of i
     weight = params.anisotropy + (1 - params.anisotropy) * (1 + cos_phi) / 2
+    right = np.stack([heading[..., 1], -heading[..., 0]], axis=-1)[:, :, None, :]  # walker i's right
+    size = np.sqrt((grad * grad).sum(-1, keepdims=True))
+    grad = grad + params.side_bias * size * right
     pair = ~(absent[:, :, None] | absent[:, None, :]) & ~np.eye(pos.shape[1], dtype=bool)
-    repulsion = np.where(pair[..., None], (magnitude * weight)[..., None] * normal, 0.0).sum(axis=2)
+    repulsion = np.where(pair[..., None], (magnitude * weight)[..., None] * grad, 0.0).sum(axis=2)
     return np.where(absent[..., None], 0.0, drive + repulsion)
 
 

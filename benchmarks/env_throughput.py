@@ -1,0 +1,76 @@
+"""Env steps per second with the ORCA robot: single env and batched, plus reset time.
+
+    python benchmarks/env_throughput.py [--json] [--seconds 3]
+
+CrowdNav on the same 2-core machine (DESIGN §8): 6,700 steps/s at 5 humans, 1,560 at 10,
+84 at 20, and ~200 ms per reset at 20 humans.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+from aemcarl.policies import OrcaPolicy
+from aemcarl.sim import CrowdSim, make_config, sample_episode
+
+CROWDNAV_STEPS_PER_S = {5: 6700, 10: 1560, 20: 84}
+
+
+def steps_per_second(humans: int, batch: int, seconds: float) -> float:
+    cfg = make_config("crowdnav", human_num=humans)
+    sim = CrowdSim(cfg, batch_size=batch)
+    policy = OrcaPolicy(cfg.time_step)
+    case = 0
+    sim.reset([sample_episode(cfg, "train", case + b)[1] for b in range(batch)])
+    case += batch
+    steps, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        result = sim.step(policy.act_batch(sim))
+        steps += batch
+        done = np.flatnonzero(result.event >= 2)
+        if done.size:
+            sim.reset([sample_episode(cfg, "train", case + i)[1] for i in range(done.size)], done)
+            case += done.size
+    return steps / (time.perf_counter() - start)
+
+
+def reset_ms(humans: int, count: int = 20) -> float:
+    cfg = make_config("crowdnav", human_num=humans)
+    start = time.perf_counter()
+    for k in range(count):
+        sample_episode(cfg, "test", k)
+    return (time.perf_counter() - start) / count * 1000
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--json", action="store_true")
+    parser.add_argument("--seconds", type=float, default=3.0)
+    parser.add_argument("--batch", type=int, default=64)
+    args = parser.parse_args()
+    rows = []
+    for humans in (5, 10, 20):
+        single = steps_per_second(humans, 1, args.seconds)
+        batched = steps_per_second(humans, args.batch, args.seconds)
+        base = CROWDNAV_STEPS_PER_S[humans]
+        rows.append({"humans": humans, "single_steps_per_s": single, "batched_steps_per_s": batched,
+                     "batch": args.batch, "crowdnav_steps_per_s": base,
+                     "single_speedup": single / base, "batched_speedup": batched / base})
+    result = {"rows": rows, "reset_ms_20_humans": reset_ms(20)}
+    if args.json:
+        print(json.dumps(result))
+        return
+    print("| humans | single env steps/s | batched (B=%d) steps/s | CrowdNav | single x | batched x |" % args.batch)
+    print("|---|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['humans']} | {r['single_steps_per_s']:,.0f} | {r['batched_steps_per_s']:,.0f} | "
+              f"{r['crowdnav_steps_per_s']:,} | {r['single_speedup']:.1f} | {r['batched_speedup']:.1f} |")
+    print(f"\nreset at 20 humans: {result['reset_ms_20_humans']:.1f} ms (CrowdNav ~200 ms)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,34 @@
+import numpy as np
+import pytest
+
+from aemcarl.evaluate.metrics import EpisodeRecord, summarize, wilson_interval
+
+
+def rec(outcome, time, steps, ret, sep, length, danger, intrusion=0, jerk=0.0):
+    return EpisodeRecord(0, 0, outcome, time, steps, ret, sep, length, danger, intrusion, jerk)
+
+
+def test_summary_on_hand_built_records():
+    records = [
+        rec("success", 10.0, 40, 0.5, 0.3, 9.0, 0, 2),
+        rec("success", 12.0, 48, 0.4, 0.1, 11.0, 4, 8),
+        rec("collision", 3.0, 12, -0.25, -0.1, 3.0, 2, 6),
+        rec("timeout", 24.25, 97, 0.0, 0.5, 2.0, 0, 0),
+    ]
+    s = summarize(records)
+    assert s["success_rate"] == 0.5 and s["collision_rate"] == 0.25 and s["timeout_rate"] == 0.25
+    assert s["nav_time"] == pytest.approx(11.0)  # successes only
+    assert s["path_length"] == pytest.approx(10.0)  # successes only
+    assert s["discounted_return"] == pytest.approx((0.5 + 0.4 - 0.25) / 4)
+    assert s["danger_frequency"] == pytest.approx(6 / (40 + 48 + 12 + 97))  # divisor: all steps
+    assert s["intrusion_share"] == pytest.approx(16 / 197)
+    assert s["min_separation"] == pytest.approx(0.2)
+    lo, hi = s["nav_time_ci"]
+    assert lo < 11.0 < hi
+
+
+def test_wilson_interval_covers_true_rate():
+    rng = np.random.default_rng(0)
+    for p in (0.05, 0.5, 0.9):
+        hits = sum(lo <= p <= hi for lo, hi in (wilson_interval(int(rng.binomial(200, p)), 200) for _ in range(400)))
+        assert hits / 400 >= 0.92

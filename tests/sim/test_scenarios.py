@@ -1,0 +1,86 @@
+"""Seeded cases against a literal transcription of CrowdNav's sequential draw loops."""
+
+import numpy as np
+import pytest
+
+from aemcarl.errors import ConfigError
+from aemcarl.sim import SimConfig, case_seed, sample_case
+
+
+def crowdnav_reference(seed, cfg, scenario, human_num):
+    """CrowdNav's generate_random_human_position, one draw at a time (global RNG replaced by one RandomState)."""
+    rng = np.random.RandomState(seed)
+    agents = [(0.0, -cfg.circle_radius, 0.0, cfg.circle_radius, cfg.robot_radius)]
+    disc = cfg.reward.discomfort_dist
+
+    def attrs():
+        if cfg.randomize_attributes:
+            v = rng.uniform(0.5, 1.5)
+            return rng.uniform(0.3, 0.5), v
+        return cfg.human_radius, cfg.human_v_pref
+
+    def norm(x, y):
+        return np.linalg.norm((x, y))
+
+    def circle():
+        r, v = attrs()
+        while True:
+            angle = rng.random() * np.pi * 2
+            px = cfg.circle_radius * np.cos(angle) + (rng.random() - 0.5) * v
+            py = cfg.circle_radius * np.sin(angle) + (rng.random() - 0.5) * v
+            if not any(norm(px - a[0], py - a[1]) < r + a[4] + disc or norm(px - a[2], py - a[3]) < r + a[4] + disc
+                       for a in agents):
+                return (px, py, -px, -py, r, v)
+
+    def square():
+        r, v = attrs()
+        sign = -1 if rng.random() > 0.5 else 1
+        while True:
+            px = rng.random() * cfg.square_width * 0.5 * sign
+            py = (rng.random() - 0.5) * cfg.square_width
+            if not any(norm(px - a[0], py - a[1]) < r + a[4] + disc for a in agents):
+                break
+        while True:
+            gx = rng.random() * cfg.square_width * 0.5 * -sign
+            gy = (rng.random() - 0.5) * cfg.square_width
+            if not any(norm(gx - a[2], gy - a[3]) < r + a[4] + disc for a in agents):
+                break
+        return (px, py, gx, gy, r, v)
+
+    for _ in range(human_num):
+        agents.append(circle() if scenario == "circle_crossing" else square())
+    return np.array([a[:4] + (a[4],) + ((a[5],) if len(a) > 5 else ()) for a in agents[1:]])
+
+
+def test_design_reference_positions():
+    cfg = SimConfig()
+    assert np.allclose(sample_case(case_seed("test", 0), cfg).humans[0, :2], [-2.66256, -2.83799], atol=5e-6)
+    assert np.allclose(sample_case(case_seed("val", 0), cfg).humans[0, :2], [-3.59815, -1.10491], atol=5e-6)
+
+
+@pytest.mark.parametrize("scenario", ["circle_crossing", "square_crossing"])
+@pytest.mark.parametrize("human_num,randomize", [(5, False), (20, False), (10, True)])
+def test_matches_sequential_crowdnav_draws(scenario, human_num, randomize):
+    cfg = SimConfig(randomize_attributes=randomize)
+    for seed in (0, 1000, 1234, 2000):
+        ours = sample_case(seed, cfg, scenario=scenario, human_num=human_num).humans
+        ref = crowdnav_reference(seed, cfg, scenario, human_num)
+        np.testing.assert_array_equal(ours, ref)
+
+
+def test_mixed_counts_and_static_goals():
+    cfg = SimConfig()
+    counts = set()
+    for seed in range(60):
+        humans = sample_case(seed, cfg, scenario="mixed").humans
+        counts.add(len(humans))
+        assert 1 <= len(humans) <= 5
+    assert len(counts) > 2
+
+
+def test_case_seed_ranges():
+    assert case_seed("val", 99) == 99 and case_seed("test", 0) == 1000 and case_seed("train", 0) == 2000
+    with pytest.raises(ConfigError, match="out of range for phase 'test'"):
+        case_seed("test", 500)
+    with pytest.raises(ConfigError, match="unknown phase 'tset'.*did you mean 'test'"):
+        case_seed("tset", 0)

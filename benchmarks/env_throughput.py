@@ -64,7 +64,7 @@ def main() -> None:
     if args.json:
         print(json.dumps(result))
         return
-    print("| humans | single env steps/s | batched (B=%d) steps/s | CrowdNav | single x | batched x |" % args.batch)
+    print(f"| humans | single env steps/s | batched (B={args.batch}) steps/s | CrowdNav | single x | batched x |")
     print("|---|---|---|---|---|---|")
     for r in rows:
         print(f"| {r['humans']} | {r['single_steps_per_s']:,.0f} | {r['batched_steps_per_s']:,.0f} | "

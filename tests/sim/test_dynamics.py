@@ -4,7 +4,7 @@ import pytest
 from aemcarl.errors import ConfigError
 from aemcarl.sim import CrowdState, Event, SimConfig, make_config
 from aemcarl.sim.actions import action_table
-from aemcarl.sim.dynamics import evaluate_step, human_overlaps, swept_clearance
+from aemcarl.sim.dynamics import evaluate_step, human_overlaps
 from aemcarl.sim.scenarios import Case
 
 
@@ -26,12 +26,14 @@ def test_action_table_speeds_and_order():
 
 def test_swept_collision_catches_a_pass_through():
     # human 2 m ahead moving at 10 m/s through the robot: both endpoints clear, the segment is not
+    cfg = SimConfig()
     s = one_human_state((0.0, 1.5), (0.0, -12.0))
-    clearance = swept_clearance(s, np.zeros((1, 1, 2)), 0.25)
-    assert clearance[0, 0, 0] == pytest.approx(-0.6)
+    out = evaluate_step(s, np.zeros((1, 1, 2)), cfg)
+    assert out.d_min[0, 0] == pytest.approx(-0.6) and out.collision[0, 0]
     # a human 1 m to the side, still: clearance 1 - 0.6
     s = one_human_state((1.0, 0.0), (0.0, 0.0))
-    assert swept_clearance(s, np.zeros((1, 1, 2)), 0.25)[0, 0, 0] == pytest.approx(0.4)
+    out = evaluate_step(s, np.zeros((1, 1, 2)), cfg)
+    assert out.d_min[0, 0] == pytest.approx(0.4) and not out.collision[0, 0]
 
 
 def test_outcome_order_timeout_first_hides_last_step_collision():

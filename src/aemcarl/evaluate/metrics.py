@@ -48,6 +48,7 @@ class EpisodeRecord:
     gru_steps: list[int] | None = None  # AEMCARL: histogram of GRU steps per token (index = steps)
 
     def to_dict(self) -> dict:
+        """JSON-ready dict (inf separation as null, no GRU histogram unless recorded)."""
         data = asdict(self)
         if data["gru_steps"] is None:
             del data["gru_steps"]

@@ -13,7 +13,8 @@ POLICY_NAMES = ("orca", "linear")
 def make_policy(name: str, cfg: SimConfig, safety_space: float = 0.0) -> Policy:
     """Build the robot policy `name` for the simulator config `cfg`."""
     if name == "orca":
-        return OrcaPolicy(cfg.time_step, safety_space=safety_space, kinematics=cfg.kinematics)
+        return OrcaPolicy(cfg.time_step, safety_space=safety_space, kinematics=cfg.kinematics,
+                          backend=cfg.orca_backend)
     if name == "linear":
         return LinearPolicy(cfg.kinematics)
     raise unknown_name("policy", name, POLICY_NAMES)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from aemcarl.policies.base import state_from_observation, velocity_to_action
-from aemcarl.sim.humans.orca import OrcaSolver
+from aemcarl.sim.humans.orca import OrcaBackend
 from aemcarl.sim.simulator import CrowdSim
 from aemcarl.sim.state import CrowdState
 
@@ -20,32 +20,29 @@ class OrcaPolicy:
 
     name = "orca"
 
-    def __init__(self, time_step: float, safety_space: float = 0.0, kinematics: str = "holonomic") -> None:
+    def __init__(
+        self, time_step: float, safety_space: float = 0.0, kinematics: str = "holonomic", backend: str = "numba"
+    ) -> None:
         self.time_step = time_step
         self.safety_space = safety_space
         self.kinematics = kinematics
-        self._solvers: list[OrcaSolver] = []
-
-    def _solver(self, b: int) -> OrcaSolver:
-        while len(self._solvers) <= b:
-            self._solvers.append(OrcaSolver(self.time_step))
-        return self._solvers[b]
+        self.orca = OrcaBackend(time_step, backend)
 
     def velocities(self, state: CrowdState) -> np.ndarray:
-        """(B, 2) ORCA velocities of the robot."""
-        out = np.zeros((state.batch_size, 2))
+        """(B, 2) ORCA velocities of the robot (agent 0 of each env's ORCA world)."""
+        batch, n = state.batch_size, state.human_num
         offset = state.robot_goal - state.robot_pos
         speed = np.sqrt((offset * offset).sum(-1))
         pref = np.where((speed > 1)[:, None], offset / np.maximum(speed, 1e-300)[:, None], offset)
-        for b in range(state.batch_size):
-            idx = np.flatnonzero(~state.human_mask[b])
-            pos = np.vstack([state.robot_pos[b], state.human_pos[b, idx]])
-            vel = np.vstack([state.robot_vel[b], state.human_vel[b, idx]])
-            radius = np.concatenate([[state.robot_radius[b]], state.human_radius[b, idx]]) + 0.01 + self.safety_space
-            max_speed = np.concatenate([[state.robot_v_pref[b]], np.ones(len(idx))])
-            goal_vel = np.vstack([pref[b], np.zeros((len(idx), 2))])
-            out[b] = self._solver(b).solve(pos, vel, radius, max_speed, goal_vel)[0]
-        return out
+        pos = np.concatenate([state.robot_pos[:, None], state.human_pos], axis=1)
+        vel = np.concatenate([state.robot_vel[:, None], state.human_vel], axis=1)
+        radius = np.concatenate([state.robot_radius[:, None], state.human_radius], axis=1) + 0.01 + self.safety_space
+        max_speed = np.concatenate([state.robot_v_pref[:, None], np.ones((batch, n))], axis=1)
+        goal_vel = np.concatenate([pref[:, None], np.zeros((batch, n, 2))], axis=1)
+        present = np.concatenate([np.ones((batch, 1), dtype=bool), ~state.human_mask], axis=1)
+        solve = np.zeros_like(present)
+        solve[:, 0] = True
+        return self.orca(pos, vel, radius, max_speed, goal_vel, present, solve)[:, 0]
 
     def act_batch(self, sim: CrowdSim) -> np.ndarray:
         """ORCA actions for all envs of `sim`."""

@@ -14,6 +14,7 @@ from aemcarl.errors import ConfigError, unknown_name
 
 SCENARIOS = ("circle_crossing", "square_crossing", "mixed", "replay")
 HUMAN_POLICIES = ("orca", "social_force", "linear")
+ORCA_BACKENDS = ("numba", "rvo2")
 KINEMATICS = ("holonomic", "unicycle")
 OUTCOME_ORDERS = ("timeout_first", "collision_first")
 REWARDS = ("vanilla", "adaptive")
@@ -80,6 +81,8 @@ class SimConfig:
     """Human preferred speed (m/s) when attributes are not randomized."""
     human_policy: str = "orca"
     """How humans move: orca, social_force or linear (replay scenarios replay the recording)."""
+    orca_backend: str = "numba"
+    """ORCA implementation: `numba` (compiled, all envs in one call) or `rvo2` (the RVO2 library via pyrvo)."""
     robot_radius: float = 0.3
     """Robot radius (m)."""
     robot_v_pref: float = 1.0
@@ -104,6 +107,8 @@ class SimConfig:
             raise unknown_name("train scenario", self.train_scenario, SCENARIOS)
         if self.human_policy not in HUMAN_POLICIES:
             raise unknown_name("human policy", self.human_policy, HUMAN_POLICIES)
+        if self.orca_backend not in ORCA_BACKENDS:
+            raise unknown_name("ORCA backend", self.orca_backend, ORCA_BACKENDS)
         if self.kinematics not in KINEMATICS:
             raise unknown_name("kinematics", self.kinematics, KINEMATICS)
         if self.outcome_order not in OUTCOME_ORDERS:

@@ -36,11 +36,14 @@ class VanillaReward:
         """Rewards by event; the discomfort penalty is scaled by dt so that it does not depend on the rate."""
         r = self.reward
         danger = (outcome.d_min - r.discomfort_dist) * r.discomfort_penalty_factor * self.time_step
-        return np.select(
-            [outcome.event == Event.SUCCESS, outcome.event == Event.COLLISION, outcome.event == Event.DANGER],
-            [r.success_reward, r.collision_penalty, danger],
-            default=0.0,
-        )
+        by_event = self._by_event[outcome.event]
+        return np.where(outcome.event == Event.DANGER, danger, by_event)
+
+    @property
+    def _by_event(self) -> np.ndarray:
+        table = np.zeros(len(Event))
+        table[Event.SUCCESS], table[Event.COLLISION] = self.reward.success_reward, self.reward.collision_penalty
+        return table
 
 
 REWARDS: dict[str, Callable[[SimConfig], Reward]] = {"vanilla": VanillaReward}

@@ -65,29 +65,55 @@ class _Placer:
         return clear
 
 
-def _draw_until(rng: np.random.RandomState, draws: int, candidates: Callable, accept: Callable) -> np.ndarray:
+class _Stream:
+    """The uniform draws of one case's RandomState, fetched ahead in chunks and consumed in order.
+
+    A case owns its generator, so numbers fetched but never consumed change nothing: rejection
+    loops can test a whole block of candidates at once and consume exactly up to the accepted one.
+    """
+
+    def __init__(self, rng: np.random.RandomState) -> None:
+        self.rng = rng
+        self.buffer = rng.random_sample(256)
+        self.cursor = 0
+
+    def peek(self, count: int) -> np.ndarray:
+        while self.cursor + count > len(self.buffer):
+            self.buffer = np.concatenate([self.buffer[self.cursor :], self.rng.random_sample(max(count, 1024))])
+            self.cursor = 0
+        return self.buffer[self.cursor : self.cursor + count]
+
+    def take(self, count: int = 1) -> np.ndarray:
+        values = self.peek(count)
+        self.cursor += count
+        return values
+
+    def random(self) -> float:
+        return float(self.take(1)[0])
+
+
+def _draw_until(stream: _Stream, draws: int, candidates: Callable, accept: Callable) -> np.ndarray:
     """Repeat `draws` uniform draws until a candidate is accepted, consuming exactly that many numbers."""
-    block = 8
+    block = 4
     while True:
-        state = rng.get_state()
-        points = candidates(rng.random_sample((block, draws)))
+        points = candidates(stream.peek(block * draws).reshape(block, draws))
         ok = np.flatnonzero(accept(points))
         if ok.size:
-            rng.set_state(state)
-            rng.random_sample((ok[0] + 1) * draws)
+            stream.take((ok[0] + 1) * draws)
             return points[ok[0]]
-        block = min(block * 2, 4096)
+        stream.take(block * draws)
+        block = min(block * 4, 4096)
 
 
-def _attributes(rng: np.random.RandomState, cfg: SimConfig) -> tuple[float, float]:
+def _attributes(rng: _Stream, cfg: SimConfig) -> tuple[float, float]:
     if cfg.randomize_attributes:  # CrowdNav's Human.sample_random_attributes: v_pref, then radius
-        v_pref = rng.uniform(0.5, 1.5)
-        radius = rng.uniform(0.3, 0.5)
+        v_pref = 0.5 + (1.5 - 0.5) * rng.random()  # = RandomState.uniform(0.5, 1.5)
+        radius = 0.3 + (0.5 - 0.3) * rng.random()
         return radius, v_pref
     return cfg.human_radius, cfg.human_v_pref
 
 
-def _circle_human(rng: np.random.RandomState, cfg: SimConfig, placed: _Placer) -> np.ndarray:
+def _circle_human(rng: _Stream, cfg: SimConfig, placed: _Placer) -> np.ndarray:
     radius, v_pref = _attributes(rng, cfg)
     d = cfg.reward.discomfort_dist
 
@@ -101,10 +127,10 @@ def _circle_human(rng: np.random.RandomState, cfg: SimConfig, placed: _Placer) -
     return np.array([start[0], start[1], -start[0], -start[1], radius, v_pref])
 
 
-def _square_human(rng: np.random.RandomState, cfg: SimConfig, placed: _Placer) -> np.ndarray:
+def _square_human(rng: _Stream, cfg: SimConfig, placed: _Placer) -> np.ndarray:
     radius, v_pref = _attributes(rng, cfg)
     d, w = cfg.reward.discomfort_dist, cfg.square_width
-    sign = -1 if rng.random_sample() > 0.5 else 1
+    sign = -1 if rng.random() > 0.5 else 1
 
     def side(s: int) -> Callable:
         return lambda u: np.stack([u[:, 0] * w * 0.5 * s, (u[:, 1] - 0.5) * w], axis=1)
@@ -118,10 +144,10 @@ _STATIC_COUNTS = {0: 0.05, 1: 0.2, 2: 0.2, 3: 0.3, 4: 0.1, 5: 0.15}
 _DYNAMIC_COUNTS = {1: 0.3, 2: 0.3, 3: 0.2, 4: 0.1, 5: 0.1}
 
 
-def _mixed(rng: np.random.RandomState, cfg: SimConfig, placed: _Placer) -> None:
+def _mixed(rng: _Stream, cfg: SimConfig, placed: _Placer) -> None:
     """CrowdNav's `mixed`: 20% static obstacles in a 4 x 8 box, else 1-5 crossing humans."""
-    static = rng.random_sample() < 0.2
-    prob = rng.random_sample()
+    static = rng.random() < 0.2
+    prob = rng.random()
     count = 0
     for key, value in sorted((_STATIC_COUNTS if static else _DYNAMIC_COUNTS).items()):
         if prob - value <= 0:
@@ -136,7 +162,7 @@ def _mixed(rng: np.random.RandomState, cfg: SimConfig, placed: _Placer) -> None:
     if count == 0:  # CrowdNav puts one idle human far behind the robot
         placed.rows.append(np.array([0.0, -10.0, 0.0, -10.0, radius, v_pref]))
     for _ in range(count):
-        sign = -1 if rng.random_sample() > 0.5 else 1
+        sign = -1 if rng.random() > 0.5 else 1
         start = _draw_until(
             rng, 2, lambda u, s=sign: np.stack([u[:, 0] * 4 * 0.5 * s, (u[:, 1] - 0.5) * 8], axis=1),
             lambda p: placed.clear_of(p, radius, d, (0,)),
@@ -153,7 +179,7 @@ def sample_case(seed: int, cfg: SimConfig, scenario: str | None = None, human_nu
     """Initial state of the episode with `seed`, drawn in CrowdNav's exact order."""
     scenario = cfg.scenario if scenario is None else scenario
     human_num = cfg.human_num if human_num is None else human_num
-    rng = np.random.RandomState(seed)
+    rng = _Stream(np.random.RandomState(seed))
     placed = _Placer(robot_start(cfg))
     if scenario == "circle_crossing":
         for _ in range(human_num):

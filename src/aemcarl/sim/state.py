@@ -39,10 +39,12 @@ class CrowdState:
 
     @property
     def batch_size(self) -> int:
+        """Number of episodes B."""
         return self.robot_pos.shape[0]
 
     @property
     def human_num(self) -> int:
+        """Number of human slots N (padding included)."""
         return self.human_pos.shape[1]
 
     @classmethod
@@ -88,6 +90,7 @@ class CrowdState:
             getattr(self, f.name)[index] = getattr(other, f.name)
 
     def copy(self) -> CrowdState:
+        """Deep copy of every array."""
         return CrowdState(**{f.name: getattr(self, f.name).copy() for f in dataclasses.fields(self)})
 
     def robot_rows(self) -> np.ndarray:

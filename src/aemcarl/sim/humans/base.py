@@ -29,7 +29,7 @@ class HumanModel(Protocol):
 
 
 def integrate(state: CrowdState, velocities: np.ndarray, dt: float) -> HumanStep:
-    """p' = p + v dt for velocity-based models; padded humans stay where they are."""
+    """P' = p + v dt for velocity-based models; padded humans stay where they are."""
     velocities = np.where(state.human_mask[..., None], 0.0, velocities)
     return HumanStep(state.human_pos + velocities * dt, velocities, state.human_mask)
 

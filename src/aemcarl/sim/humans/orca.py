@@ -82,32 +82,65 @@ class OrcaSolver:
         return out
 
 
+ORCA_BACKENDS = ("numba", "rvo2")
+
+
+class OrcaBackend:
+    """ORCA velocities for B worlds of up to A agents each, by the compiled kernel or by RVO2 itself.
+
+    `numba` (default) runs `orca_numba.orca_velocities` over every agent of every env in one call;
+    `rvo2` drives the RVO2 library through `pyrvo`, one simulator per env. Both give the same bits.
+    """
+
+    def __init__(self, time_step: float, backend: str = "numba") -> None:
+        if backend not in ORCA_BACKENDS:
+            from aemcarl.errors import unknown_name
+
+            raise unknown_name("ORCA backend", backend, ORCA_BACKENDS)
+        self.time_step = time_step
+        self.backend = backend
+        self._solvers: list[OrcaSolver] = []
+
+    def __call__(
+        self, pos: np.ndarray, vel: np.ndarray, radius: np.ndarray, max_speed: np.ndarray, pref: np.ndarray,
+        present: np.ndarray, solve: np.ndarray,
+    ) -> np.ndarray:
+        """(B, A, 2) new velocities of the agents marked `solve`; absent agents do not exist."""
+        if self.backend == "numba":
+            from aemcarl.sim.humans.orca_numba import orca_velocities
+
+            return orca_velocities(pos, vel, radius, max_speed, pref, present, solve, self.time_step, 10.0, 10, 5.0)
+        out = np.zeros(pos.shape)
+        while len(self._solvers) < pos.shape[0]:
+            self._solvers.append(OrcaSolver(self.time_step))
+        for b in range(pos.shape[0]):
+            idx = np.flatnonzero(present[b])
+            new = self._solvers[b].solve(pos[b, idx], vel[b, idx], radius[b, idx], max_speed[b, idx], pref[b, idx])
+            out[b, idx] = new
+        return np.where(solve[..., None], out, 0.0)
+
+
 @register("orca")
 class OrcaHumans:
     """Humans steering to their goals with ORCA; others' preferred velocities are unknown (zero)."""
 
     def __init__(self, cfg: SimConfig) -> None:
         self.cfg = cfg
-        self._solvers: list[OrcaSolver] = []
-
-    def _solver(self, b: int) -> OrcaSolver:
-        while len(self._solvers) <= b:
-            self._solvers.append(OrcaSolver(self.cfg.time_step))
-        return self._solvers[b]
+        self.orca = OrcaBackend(cfg.time_step, cfg.orca_backend)
 
     def step(self, state: CrowdState) -> HumanStep:
         """One ORCA step for every env; the visible robot is one more agent moving at its velocity."""
-        pref = goal_direction(state)
-        velocities = np.zeros_like(state.human_vel)
-        for b in range(state.batch_size):
-            idx = np.flatnonzero(~state.human_mask[b])
-            pos, vel = state.human_pos[b, idx], state.human_vel[b, idx]
-            radius, speed, goal_vel = state.human_radius[b, idx] + 0.01, state.human_v_pref[b, idx], pref[b, idx]
-            if self.cfg.robot_visible:
-                pos = np.vstack([pos, state.robot_pos[b]])
-                vel = np.vstack([vel, state.robot_vel[b]])
-                radius = np.append(radius, state.robot_radius[b] + 0.01)
-                speed = np.append(speed, 1.0)
-                goal_vel = np.vstack([goal_vel, np.zeros(2)])
-            velocities[b, idx] = self._solver(b).solve(pos, vel, radius, speed, goal_vel)[: len(idx)]
+        pos, vel = state.human_pos, state.human_vel
+        radius, speed, pref = state.human_radius + 0.01, state.human_v_pref, goal_direction(state)
+        present = ~state.human_mask
+        solve = present
+        if self.cfg.robot_visible:
+            pos = np.concatenate([pos, state.robot_pos[:, None]], axis=1)
+            vel = np.concatenate([vel, state.robot_vel[:, None]], axis=1)
+            radius = np.concatenate([radius, state.robot_radius[:, None] + 0.01], axis=1)
+            speed = np.concatenate([speed, np.ones((state.batch_size, 1))], axis=1)
+            pref = np.concatenate([pref, np.zeros((state.batch_size, 1, 2))], axis=1)
+            present = np.concatenate([present, np.ones((state.batch_size, 1), dtype=bool)], axis=1)
+            solve = np.concatenate([solve, np.zeros((state.batch_size, 1), dtype=bool)], axis=1)
+        velocities = self.orca(pos, vel, radius, speed, pref, present, solve)[:, : state.human_num]
         return integrate(state, velocities, self.cfg.time_step)

@@ -1,0 +1,95 @@
+"""Compiled loops behind `dynamics.evaluate_step` and `human_overlaps`.
+
+Numpy spends microseconds per operation on arrays this small; one compiled pass over (B, K, N)
+does the same IEEE float64 arithmetic in CrowdNav's operation order without that overhead.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True)
+def step_outcome(  # noqa: ANN201, PLR0913
+    robot_pos, robot_theta, robot_goal, robot_radius, human_pos, human_vel, human_radius, human_mask,
+    time, actions, unicycle, dt, timeout_at, discomfort, timeout_first,
+):  # noqa: ANN001
+    """Robot motion, swept clearance minimum, collision, goal and event of (B, K) candidate actions."""
+    batch, k_count = actions.shape[0], actions.shape[1]
+    n = human_pos.shape[1]
+    new_pos = np.empty((batch, k_count, 2))
+    new_vel = np.empty((batch, k_count, 2))
+    new_theta = np.empty((batch, k_count))
+    d_min = np.empty((batch, k_count))
+    collision = np.zeros((batch, k_count), dtype=np.bool_)
+    reached = np.zeros((batch, k_count), dtype=np.bool_)
+    event = np.zeros((batch, k_count), dtype=np.int64)
+    two_pi = 2 * np.pi
+    for b in range(batch):
+        rx, ry = robot_pos[b, 0], robot_pos[b, 1]
+        timeout = time[b] >= timeout_at
+        for k in range(k_count):
+            if unicycle:
+                speed, turn = actions[b, k, 0], actions[b, k, 1]
+                heading = robot_theta[b] + turn
+                px = rx + np.cos(heading) * speed * dt
+                py = ry + np.sin(heading) * speed * dt
+                theta = heading % two_pi
+                svx, svy = speed * np.cos(heading), speed * np.sin(heading)
+                vx, vy = speed * np.cos(theta), speed * np.sin(theta)
+            else:
+                vx, vy = actions[b, k, 0], actions[b, k, 1]
+                svx, svy = vx, vy
+                px, py = rx + vx * dt, ry + vy * dt
+                theta = robot_theta[b]
+            new_pos[b, k, 0], new_pos[b, k, 1] = px, py
+            new_vel[b, k, 0], new_vel[b, k, 1] = vx, vy
+            new_theta[b, k] = theta
+            best = np.inf
+            hit = False
+            for i in range(n):
+                if human_mask[b, i]:
+                    continue
+                hx, hy = human_pos[b, i, 0] - rx, human_pos[b, i, 1] - ry
+                wx, wy = human_vel[b, i, 0] - svx, human_vel[b, i, 1] - svy
+                ex, ey = hx + wx * dt, hy + wy * dt
+                sx, sy = ex - hx, ey - hy
+                denom = sx * sx + sy * sy
+                u = 0.0
+                if denom != 0:
+                    u = ((0 - hx) * sx + (0 - hy) * sy) / denom
+                    u = min(max(u, 0.0), 1.0)
+                cx, cy = hx + u * sx, hy + u * sy
+                clearance = np.sqrt(cx * cx + cy * cy) - human_radius[b, i] - robot_radius[b]
+                if clearance < 0:
+                    hit = True
+                best = min(best, clearance)
+            gx, gy = px - robot_goal[b, 0], py - robot_goal[b, 1]
+            at_goal = np.sqrt(gx * gx + gy * gy) < robot_radius[b]
+            d_min[b, k], collision[b, k], reached[b, k] = best, hit, at_goal
+            danger = best < discomfort
+            if timeout_first:
+                e = 4 if timeout else 3 if hit else 2 if at_goal else 1 if danger else 0
+            else:
+                e = 3 if hit else 2 if at_goal else 4 if timeout else 1 if danger else 0
+            event[b, k] = e
+    return new_pos, new_vel, new_theta, d_min, collision, reached, event
+
+
+@numba.njit(cache=True)
+def overlap_counts(human_pos, human_radius, human_mask):  # noqa: ANN001, ANN201
+    """(B,) overlapping pairs of present humans."""
+    batch, n = human_mask.shape
+    out = np.zeros(batch, dtype=np.int64)
+    for b in range(batch):
+        for i in range(n):
+            if human_mask[b, i]:
+                continue
+            for j in range(i + 1, n):
+                if human_mask[b, j]:
+                    continue
+                dx, dy = human_pos[b, i, 0] - human_pos[b, j, 0], human_pos[b, i, 1] - human_pos[b, j, 1]
+                if np.sqrt(dx * dx + dy * dy) - human_radius[b, i] - human_radius[b, j] < 0:
+                    out[b] += 1
+    return out

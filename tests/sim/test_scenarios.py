@@ -47,8 +47,33 @@ def crowdnav_reference(seed, cfg, scenario, human_num):
                 break
         return (px, py, gx, gy, r, v)
 
-    for _ in range(human_num):
-        agents.append(circle() if scenario == "circle_crossing" else square())
+    if scenario == "mixed":
+        static = rng.random() < 0.2
+        prob = rng.random()
+        table = {0: 0.05, 1: 0.2, 2: 0.2, 3: 0.3, 4: 0.1, 5: 0.15} if static else {1: 0.3, 2: 0.3, 3: 0.2, 4: 0.1, 5: 0.1}
+        for key, value in sorted(table.items()):
+            if prob - value <= 0:
+                human_num = key
+                break
+            prob -= value
+        if static:
+            if human_num == 0:
+                return np.array([[0, -10, 0, -10, cfg.human_radius, cfg.human_v_pref]], dtype=float)
+            for _ in range(human_num):
+                r = cfg.human_radius
+                sign = -1 if rng.random() > 0.5 else 1
+                while True:
+                    px = rng.random() * 4 * 0.5 * sign
+                    py = (rng.random() - 0.5) * 8
+                    if not any(norm(px - a[0], py - a[1]) < r + a[4] + disc for a in agents):
+                        break
+                agents.append((px, py, px, py, r, cfg.human_v_pref))
+        else:
+            for i in range(human_num):
+                agents.append(circle() if i < 2 else square())
+    else:
+        for _ in range(human_num):
+            agents.append(circle() if scenario == "circle_crossing" else square())
     return np.array([a[:4] + (a[4],) + ((a[5],) if len(a) > 5 else ()) for a in agents[1:]])
 
 
@@ -68,14 +93,15 @@ def test_matches_sequential_crowdnav_draws(scenario, human_num, randomize):
         np.testing.assert_array_equal(ours, ref)
 
 
-def test_mixed_counts_and_static_goals():
-    cfg = SimConfig()
+@pytest.mark.parametrize("randomize", [False, True])
+def test_mixed_matches_sequential_crowdnav_draws(randomize):
+    cfg = SimConfig(randomize_attributes=randomize)
     counts = set()
-    for seed in range(60):
-        humans = sample_case(seed, cfg, scenario="mixed").humans
-        counts.add(len(humans))
-        assert 1 <= len(humans) <= 5
-    assert len(counts) > 2
+    for seed in range(80):
+        ours = sample_case(seed, cfg, scenario="mixed").humans
+        np.testing.assert_array_equal(ours, crowdnav_reference(seed, cfg, "mixed", 5))
+        counts.add(len(ours))
+    assert len(counts) >= 4  # static and dynamic draws both exercised
 
 
 def test_case_seed_ranges():

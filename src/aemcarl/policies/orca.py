@@ -6,6 +6,7 @@ import numpy as np
 
 from aemcarl.policies.base import state_from_observation, velocity_to_action
 from aemcarl.sim.humans.orca import OrcaBackend
+from aemcarl.sim.humans.orca_numba import robot_world
 from aemcarl.sim.simulator import CrowdSim
 from aemcarl.sim.state import CrowdState
 
@@ -30,19 +31,11 @@ class OrcaPolicy:
 
     def velocities(self, state: CrowdState) -> np.ndarray:
         """(B, 2) ORCA velocities of the robot (agent 0 of each env's ORCA world)."""
-        batch, n = state.batch_size, state.human_num
-        offset = state.robot_goal - state.robot_pos
-        speed = np.sqrt((offset * offset).sum(-1))
-        pref = np.where((speed > 1)[:, None], offset / np.maximum(speed, 1e-300)[:, None], offset)
-        pos = np.concatenate([state.robot_pos[:, None], state.human_pos], axis=1)
-        vel = np.concatenate([state.robot_vel[:, None], state.human_vel], axis=1)
-        radius = np.concatenate([state.robot_radius[:, None], state.human_radius], axis=1) + 0.01 + self.safety_space
-        max_speed = np.concatenate([state.robot_v_pref[:, None], np.ones((batch, n))], axis=1)
-        goal_vel = np.concatenate([pref[:, None], np.zeros((batch, n, 2))], axis=1)
-        present = np.concatenate([np.ones((batch, 1), dtype=bool), ~state.human_mask], axis=1)
-        solve = np.zeros_like(present)
-        solve[:, 0] = True
-        return self.orca(pos, vel, radius, max_speed, goal_vel, present, solve)[:, 0]
+        world = robot_world(
+            state.robot_pos, state.robot_vel, state.robot_goal, state.robot_radius, state.robot_v_pref,
+            state.human_pos, state.human_vel, state.human_radius, state.human_mask, self.safety_space,
+        )
+        return self.orca(*world)[:, 0]
 
     def act_batch(self, sim: CrowdSim) -> np.ndarray:
         """ORCA actions for all envs of `sim`."""

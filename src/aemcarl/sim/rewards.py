@@ -31,6 +31,9 @@ class VanillaReward:
     def __init__(self, cfg: SimConfig) -> None:
         self.reward: RewardConfig = cfg.reward
         self.time_step = cfg.time_step
+        self._by_event = np.zeros(len(Event))
+        self._by_event[Event.SUCCESS] = cfg.reward.success_reward
+        self._by_event[Event.COLLISION] = cfg.reward.collision_penalty
 
     def __call__(self, state: CrowdState, outcome: StepOutcome) -> np.ndarray:
         """Rewards by event; the discomfort penalty is scaled by dt so that it does not depend on the rate."""
@@ -38,12 +41,6 @@ class VanillaReward:
         danger = (outcome.d_min - r.discomfort_dist) * r.discomfort_penalty_factor * self.time_step
         by_event = self._by_event[outcome.event]
         return np.where(outcome.event == Event.DANGER, danger, by_event)
-
-    @property
-    def _by_event(self) -> np.ndarray:
-        table = np.zeros(len(Event))
-        table[Event.SUCCESS], table[Event.COLLISION] = self.reward.success_reward, self.reward.collision_penalty
-        return table
 
 
 REWARDS: dict[str, Callable[[SimConfig], Reward]] = {"vanilla": VanillaReward}

@@ -130,17 +130,11 @@ class OrcaHumans:
 
     def step(self, state: CrowdState) -> HumanStep:
         """One ORCA step for every env; the visible robot is one more agent moving at its velocity."""
-        pos, vel = state.human_pos, state.human_vel
-        radius, speed, pref = state.human_radius + 0.01, state.human_v_pref, goal_direction(state)
-        present = ~state.human_mask
-        solve = present
-        if self.cfg.robot_visible:
-            pos = np.concatenate([pos, state.robot_pos[:, None]], axis=1)
-            vel = np.concatenate([vel, state.robot_vel[:, None]], axis=1)
-            radius = np.concatenate([radius, state.robot_radius[:, None] + 0.01], axis=1)
-            speed = np.concatenate([speed, np.ones((state.batch_size, 1))], axis=1)
-            pref = np.concatenate([pref, np.zeros((state.batch_size, 1, 2))], axis=1)
-            present = np.concatenate([present, np.ones((state.batch_size, 1), dtype=bool)], axis=1)
-            solve = np.concatenate([solve, np.zeros((state.batch_size, 1), dtype=bool)], axis=1)
-        velocities = self.orca(pos, vel, radius, speed, pref, present, solve)[:, : state.human_num]
+        from aemcarl.sim.humans.orca_numba import human_world
+
+        world = human_world(
+            state.human_pos, state.human_vel, state.human_goal, state.human_radius, state.human_v_pref,
+            state.human_mask, state.robot_pos, state.robot_vel, state.robot_radius, self.cfg.robot_visible,
+        )
+        velocities = self.orca(*world)[:, : state.human_num]
         return integrate(state, velocities, self.cfg.time_step)

@@ -264,3 +264,69 @@ def orca_velocities(  # noqa: ANN201, PLR0913
                     out[b, a, 1] = flat[row, 1]
                 row += 1
     return out
+
+
+@numba.njit(cache=True, inline="always")
+def _toward(ox, oy):  # noqa: ANN001, ANN202
+    """CrowdNav's ORCA preferred velocity: the goal offset, normalised only beyond 1 m."""
+    speed = np.sqrt(ox * ox + oy * oy)
+    if speed > 1:
+        return ox / speed, oy / speed
+    return ox, oy
+
+
+@numba.njit(cache=True)
+def human_world(  # noqa: ANN201, PLR0913
+    human_pos, human_vel, human_goal, human_radius, human_v_pref, human_mask, robot_pos, robot_vel,
+    robot_radius, robot_visible,
+):  # noqa: ANN001
+    """ORCA worlds of the humans (B, N [+ 1 visible robot]): pos, vel, radius, max speed, pref, present, solve."""
+    batch, n = human_mask.shape
+    agents = n + 1 if robot_visible else n
+    pos = np.zeros((batch, agents, 2))
+    vel = np.zeros((batch, agents, 2))
+    pref = np.zeros((batch, agents, 2))
+    radius = np.zeros((batch, agents))
+    speed = np.zeros((batch, agents))
+    present = np.zeros((batch, agents), dtype=np.bool_)
+    for b in range(batch):
+        for i in range(n):
+            pos[b, i], vel[b, i] = human_pos[b, i], human_vel[b, i]
+            radius[b, i], speed[b, i] = human_radius[b, i] + 0.01, human_v_pref[b, i]
+            pref[b, i, 0], pref[b, i, 1] = _toward(human_goal[b, i, 0] - human_pos[b, i, 0],
+                                                   human_goal[b, i, 1] - human_pos[b, i, 1])
+            present[b, i] = not human_mask[b, i]
+        if robot_visible:  # seen at its current velocity, its own goal unknown to the humans
+            pos[b, n], vel[b, n] = robot_pos[b], robot_vel[b]
+            radius[b, n], speed[b, n] = robot_radius[b] + 0.01, 1.0
+            present[b, n] = True
+    solve = present.copy()
+    if robot_visible:
+        solve[:, n] = False
+    return pos, vel, radius, speed, pref, present, solve
+
+
+@numba.njit(cache=True)
+def robot_world(  # noqa: ANN201, PLR0913
+    robot_pos, robot_vel, robot_goal, robot_radius, robot_v_pref, human_pos, human_vel, human_radius, human_mask,
+    safety_space,
+):  # noqa: ANN001
+    """ORCA worlds of the robot (agent 0) among the observed humans, whose goals it does not know."""
+    batch, n = human_mask.shape
+    pos = np.zeros((batch, n + 1, 2))
+    vel = np.zeros((batch, n + 1, 2))
+    pref = np.zeros((batch, n + 1, 2))
+    radius = np.zeros((batch, n + 1))
+    speed = np.ones((batch, n + 1))
+    present = np.zeros((batch, n + 1), dtype=np.bool_)
+    solve = np.zeros((batch, n + 1), dtype=np.bool_)
+    for b in range(batch):
+        pos[b, 0], vel[b, 0] = robot_pos[b], robot_vel[b]
+        radius[b, 0], speed[b, 0] = robot_radius[b] + 0.01 + safety_space, robot_v_pref[b]
+        pref[b, 0, 0], pref[b, 0, 1] = _toward(robot_goal[b, 0] - robot_pos[b, 0], robot_goal[b, 1] - robot_pos[b, 1])
+        present[b, 0], solve[b, 0] = True, True
+        for i in range(n):
+            pos[b, i + 1], vel[b, i + 1] = human_pos[b, i], human_vel[b, i]
+            radius[b, i + 1] = human_radius[b, i] + 0.01 + safety_space
+            present[b, i + 1] = not human_mask[b, i]
+    return pos, vel, radius, speed, pref, present, solve

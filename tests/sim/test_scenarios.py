@@ -50,7 +50,8 @@ def crowdnav_reference(seed, cfg, scenario, human_num):
     if scenario == "mixed":
         static = rng.random() < 0.2
         prob = rng.random()
-        table = {0: 0.05, 1: 0.2, 2: 0.2, 3: 0.3, 4: 0.1, 5: 0.15} if static else {1: 0.3, 2: 0.3, 3: 0.2, 4: 0.1, 5: 0.1}
+        static_table = {0: 0.05, 1: 0.2, 2: 0.2, 3: 0.3, 4: 0.1, 5: 0.15}
+        table = static_table if static else {1: 0.3, 2: 0.3, 3: 0.2, 4: 0.1, 5: 0.1}
         for key, value in sorted(table.items()):
             if prob - value <= 0:
                 human_num = key

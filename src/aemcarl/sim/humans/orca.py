@@ -12,7 +12,7 @@ import numpy as np
 
 from aemcarl.errors import DependencyNotInstalled
 from aemcarl.sim.config import SimConfig
-from aemcarl.sim.humans.base import HumanStep, goal_direction, integrate, register
+from aemcarl.sim.humans.base import HumanStep, integrate, register
 from aemcarl.sim.state import CrowdState
 
 PYRVO_HINT = 'pip install --no-deps "pyrvo==0.4.3"'

@@ -11,6 +11,7 @@ import math
 import sys
 import time
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 
@@ -92,9 +93,13 @@ def cmd_cases(args: argparse.Namespace) -> int:
 
 
 def _make_policy(args: argparse.Namespace, cfg: SimConfig):  # noqa: ANN202
-    from aemcarl.policies import make_policy
+    import torch
 
-    return make_policy(args.policy, cfg, safety_space=args.safety_space)
+    from aemcarl.policies.loading import load_policy
+
+    torch.set_num_threads(1)
+    policy, manifest = load_policy(args.policy, cfg, getattr(args, "checkpoint", None), args.safety_space)
+    return policy, manifest
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
@@ -103,7 +108,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from aemcarl.evaluate.runner import run_episodes
 
     cfg = config_from_args(args)
-    policy = _make_policy(args, cfg)
+    policy, _ = _make_policy(args, cfg)
     records, trajectories = run_episodes(policy, cfg, args.phase, [args.case], batch_size=1, keep_trajectories=True)
     rec = records[0]
     print(f"{args.phase} case {rec.case} (seed {rec.seed}): {rec.outcome} after {rec.time:.2f} s, "
@@ -128,7 +133,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     if args.cases < 1:
         raise ConfigError(f"--cases must be >= 1, got {args.cases!r}")
     case_seed(args.phase, args.cases - 1)
-    policy = _make_policy(args, cfg)
+    policy, manifest = _make_policy(args, cfg)
     started = time.perf_counter()
     done = []
 
@@ -141,13 +146,16 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     summary = summarize(records)
     elapsed = time.perf_counter() - started
     if args.json:
-        out = {"policy": args.policy, "phase": args.phase, "protocol": _describe(cfg), **summary,
+        lookahead = getattr(policy, "lookahead_model", None)
+        out = {"policy": args.policy, "phase": args.phase, "protocol": _describe(cfg, lookahead),
+               "checkpoint": manifest.get("commit") and {k: manifest.get(k) for k in ("command", "commit")}, **summary,
                "seconds": elapsed, "episodes": [r.to_dict() for r in records]}
         print(json.dumps(out, default=float))
         return 0
     if sys.stderr.isatty():
         print(file=sys.stderr)
-    print(f"policy {args.policy} on {args.cases} {args.phase} cases; protocol {_describe(cfg)}")
+    print(f"policy {args.policy} on {args.cases} {args.phase} cases; "
+          f"protocol {_describe(cfg, getattr(policy, 'lookahead_model', None))}")
     print(f"success   {_fmt_ci(summary, 'success_rate')}")
     print(f"collision {_fmt_ci(summary, 'collision_rate')}")
     print(f"timeout   {_fmt_ci(summary, 'timeout_rate')}")
@@ -157,6 +165,66 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     print(f"min separation (m)          {_fmt_ci(summary, 'min_separation')}")
     print(f"path length (m, successes)  {_fmt_ci(summary, 'path_length', 2)}")
     print(f"({elapsed:.1f} s)")
+    return 0
+
+
+def cmd_train(args: argparse.Namespace) -> int:
+    """Train a learned policy: imitation from ORCA, then RL; resumable; tests the best checkpoint at the end."""
+    import dataclasses
+    import shlex
+
+    from aemcarl.train.config import TRAIN_PRESETS
+    from aemcarl.train.trainer import Trainer
+
+    base = TRAIN_PRESETS.get(args.preset)
+    if base is None:
+        from aemcarl.errors import unknown_name
+
+        raise unknown_name("preset", args.preset, TRAIN_PRESETS)
+    overrides = {}
+    if args.humans is not None:
+        overrides["human_num"] = args.humans
+    if args.visible:
+        overrides["robot_visible"] = True
+    il = dataclasses.replace(base.il, **{k: v for k, v in (("episodes", args.il_episodes), ("epochs", args.il_epochs))
+                                         if v is not None})
+    rl_fields = {"episodes": args.episodes, "train_batches": args.train_batches, "num_envs": args.num_envs,
+                 "val_interval": args.val_interval, "val_cases": args.val_cases}
+    rl = dataclasses.replace(base.rl, **{k: v for k, v in rl_fields.items() if v is not None})
+    optim = dataclasses.replace(base.optim, **{k: v for k, v in (("name", args.optimizer), ("learning_rate", args.lr))
+                                               if v is not None})
+    config = dataclasses.replace(base, policy=args.policy, sim_overrides=overrides, il=il, rl=rl, optim=optim,
+                                 seed=args.seed, device=args.device)
+    if args.device == "cuda":
+        import torch
+
+        if not torch.cuda.is_available():
+            raise ConfigError("--device cuda: no CUDA device is available here")
+    out = Path(args.out or f"runs/{args.policy}")
+    command = "aemcarl " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else "aemcarl train"
+    trainer = Trainer(config, out, resume=args.resume, command=command, show_progress=not args.no_progress)
+    summary = trainer.fit()
+    timers = summary["timers"]
+    print(f"trained {args.policy} in {summary['seconds'] / 60:.1f} min "
+          f"(exploration {timers['simulation'] / 60:.1f} min of which lookahead+network "
+          f"{timers['lookahead'] / 60:.1f}, gradient steps {timers['gradient'] / 60:.1f}, "
+          f"imitation fit {timers['imitation_fit'] / 60:.1f}, validation {timers['validation'] / 60:.1f}); "
+          f"best on validation at episode {summary['best_episode']}: {out / 'best.pt'}")
+    if args.test_cases:
+        from aemcarl.evaluate.metrics import summarize
+        from aemcarl.evaluate.runner import run_episodes
+        from aemcarl.policies.loading import load_policy
+        from aemcarl.train.checkpoint import save_json
+
+        policy, manifest = load_policy(args.policy, trainer.sim_cfg, out / "best.pt")
+        records, _ = run_episodes(policy, trainer.sim_cfg, "test", range(args.test_cases), batch_size=50)
+        metrics = {k: v for k, v in summarize(records).items() if not k.endswith("_ci")}
+        metrics["cases"] = args.test_cases
+        manifest["test_metrics"] = metrics
+        save_json(manifest, out / "best.json")
+        print(f"test ({args.test_cases} cases): success {metrics['success_rate']:.3f}, "
+              f"collision {metrics['collision_rate']:.3f}, timeout {metrics['timeout_rate']:.3f}, "
+              f"nav time {metrics['nav_time']:.2f} s")
     return 0
 
 
@@ -179,7 +247,9 @@ def build_parser() -> argparse.ArgumentParser:
     ):
         p = sub.add_parser(name, help=text)
         _sim_arguments(p)
-        p.add_argument("--policy", default="orca", help="robot policy: orca or linear (default orca)")
+        p.add_argument("--policy", default="orca",
+                       help="robot policy: orca, linear, cadrl, lstm_rl, sarl, lm_sarl (default orca)")
+        p.add_argument("--checkpoint", default=None, help="weights of a learned policy (default: the shipped ones)")
         p.add_argument("--safety-space", type=float, default=0.0, help="ORCA robot's extra radius (m)")
         p.add_argument("--phase", default="test", help="val, test or train (default test)")
         if name == "simulate":
@@ -190,6 +260,28 @@ def build_parser() -> argparse.ArgumentParser:
             p.add_argument("--batch", type=int, default=32, help="episodes simulated together (default 32)")
             p.add_argument("--json", action="store_true", help="print one JSON object")
         p.set_defaults(func=func)
+
+    p = sub.add_parser("train", help="train a learned policy (imitation + RL), resumable")
+    p.add_argument("--policy", required=True, help="cadrl, lstm_rl, sarl or lm_sarl")
+    p.add_argument("--preset", default="crowdnav", help="crowdnav or paper (default crowdnav)")
+    p.add_argument("--out", default=None, help="run directory (default runs/POLICY)")
+    p.add_argument("--resume", action="store_true", help="continue the run in --out")
+    p.add_argument("--humans", type=int, default=None, help="humans during training (default 5)")
+    p.add_argument("--visible", action="store_true", help="train with a visible robot")
+    p.add_argument("--il-episodes", type=int, default=None, help="ORCA demonstrations (default 3000)")
+    p.add_argument("--il-epochs", type=int, default=None, help="imitation epochs (default 50)")
+    p.add_argument("--episodes", type=int, default=None, help="RL episodes (default 10000)")
+    p.add_argument("--train-batches", type=int, default=None, help="gradient steps per episode (default 25)")
+    p.add_argument("--num-envs", type=int, default=None, help="episodes explored at once (default 16)")
+    p.add_argument("--val-interval", type=int, default=None, help="episodes between validations (default 1000)")
+    p.add_argument("--val-cases", type=int, default=None, help="validation cases (default 100)")
+    p.add_argument("--optimizer", default=None, help="adam or sgd (default adam)")
+    p.add_argument("--lr", type=float, default=None, help="RL learning rate (default 0.001)")
+    p.add_argument("--seed", type=int, default=0, help="torch / exploration seed (default 0)")
+    p.add_argument("--device", default="cpu", help="cpu or cuda (default cpu)")
+    p.add_argument("--test-cases", type=int, default=500, help="test cases run on the best checkpoint (0: none)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_train)
     return parser
 
 

@@ -16,7 +16,7 @@ from aemcarl.sim.config import SimConfig
 from aemcarl.sim.dynamics import Event, StepOutcome, evaluate_step, human_overlaps
 from aemcarl.sim.humans import HumanStep, make_human_model
 from aemcarl.sim.recordings import sample_replay_case
-from aemcarl.sim.rewards import make_reward
+from aemcarl.sim.rewards import Reward, make_reward
 from aemcarl.sim.scenarios import Case, case_seed, sample_case
 from aemcarl.sim.state import CrowdState
 
@@ -52,6 +52,26 @@ def sample_seeded(cfg: SimConfig, seed: int, phase: str = "test", human_num: int
     if scenario == "replay":
         return sample_replay_case(seed, cfg)
     return sample_case(seed, cfg, scenario=scenario, human_num=human_num)
+
+
+def constant_velocity(state: CrowdState, dt: float) -> HumanStep:
+    """Humans' next states if they keep their current velocity for dt."""
+    return HumanStep(state.human_pos + state.human_vel * dt, state.human_vel, state.human_mask)
+
+
+def lookahead(
+    state: CrowdState, actions: np.ndarray, cfg: SimConfig, reward_fn: Reward, humans: HumanStep | None = None
+) -> Lookahead:
+    """One-step lookahead of candidate actions (K, 2) or (B, K, 2) from `state`.
+
+    The collision sweep and the reward use the humans' current velocities, as in CrowdNav's
+    `onestep_lookahead`; `humans` are their next states (default: constant velocity).
+    """
+    if actions.ndim == 2:
+        actions = np.broadcast_to(actions, (state.batch_size, *actions.shape))
+    outcome = evaluate_step(state, actions, cfg)
+    reward = reward_fn(state, outcome)
+    return Lookahead(outcome, reward, humans if humans is not None else constant_velocity(state, cfg.time_step))
 
 
 class CrowdSim:
@@ -114,21 +134,12 @@ class CrowdSim:
         """Outcome and reward of candidate actions (K, 2) or (B, K, 2) in every env, without stepping.
 
         `ground_truth` propagates the humans with the simulator's own model (CrowdNav's query_env);
-        `constant_velocity` assumes they keep their current velocity. The collision sweep and the
-        reward use the humans' current velocities either way, as in CrowdNav's lookahead.
+        `constant_velocity` assumes they keep their current velocity.
         """
         if human_model not in LOOKAHEAD_MODELS:
             raise unknown_name("lookahead human model", human_model, LOOKAHEAD_MODELS)
-        if actions.ndim == 2:
-            actions = np.broadcast_to(actions, (self.batch_size, *actions.shape))
-        outcome = evaluate_step(self.state, actions, self.cfg)
-        reward = self.reward_fn(self.state, outcome)
-        if human_model == "ground_truth":
-            humans = self.human_step()
-        else:
-            s = self.state
-            humans = HumanStep(s.human_pos + s.human_vel * self.cfg.time_step, s.human_vel, s.human_mask)
-        return Lookahead(outcome, reward, humans)
+        humans = self.human_step() if human_model == "ground_truth" else None
+        return lookahead(self.state, actions, self.cfg, self.reward_fn, humans)
 
     def step(self, actions: np.ndarray) -> StepResult:
         """Execute one action (B, 2) per env: velocities (holonomic) or (speed, turn) (unicycle)."""

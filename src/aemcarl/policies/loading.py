@@ -1,0 +1,40 @@
+"""Build any policy by name, learned ones with their shipped (or given) checkpoint."""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+from aemcarl.errors import ConfigError, unknown_name
+from aemcarl.policies.base import Policy
+from aemcarl.policies.orca import LinearPolicy, OrcaPolicy
+from aemcarl.policies.registry import LEARNED, POLICY_NAMES, build_value_policy
+from aemcarl.sim.config import SimConfig
+
+
+def shipped_checkpoint(name: str) -> Path:
+    """Where the package keeps the pretrained weights of `name`."""
+    return Path(str(resources.files("aemcarl") / "checkpoints" / name / f"{name}.pt"))
+
+
+def load_policy(
+    name: str, cfg: SimConfig, checkpoint: str | Path | None = None, safety_space: float = 0.0, device: str = "cpu",
+) -> tuple[Policy, dict]:
+    """The policy `name` for `cfg` and the manifest of its weights ({} for scripted policies)."""
+    from aemcarl.train.checkpoint import load_weights
+
+    if name == "orca":
+        return OrcaPolicy(cfg.time_step, safety_space, cfg.kinematics, cfg.orca_backend), {}
+    if name == "linear":
+        return LinearPolicy(cfg.kinematics), {}
+    if name not in LEARNED:
+        raise unknown_name("policy", name, POLICY_NAMES)
+    path = Path(checkpoint) if checkpoint is not None else shipped_checkpoint(name)
+    if checkpoint is None and not path.is_file():
+        raise ConfigError(
+            f"no shipped checkpoint for {name!r}: train one (aemcarl train --policy {name}) and pass --checkpoint"
+        )
+    policy = build_value_policy(name, cfg, device=device)
+    manifest = load_weights(policy.model, path, name)
+    policy.model.eval()  # no dropout or batch statistics at test time
+    return policy, manifest

@@ -1,0 +1,158 @@
+"""The one value-based planner: argmax_a r(s, a) + gamma^(dt v_pref) V(s'_a), all candidates at once.
+
+Every learned CrowdNav-style policy (CADRL, LSTM-RL, SARL, LM-SARL, and later AEMCARL and the RGL
+family) is a value network plus a `ValuePolicy`: the simulator's lookahead gives each of the 81
+candidate actions' reward and the robot's and humans' next states, `features` turns them into
+robot-centric rows, and one network forward scores every candidate of every env.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch import nn
+
+from aemcarl.errors import unknown_name
+from aemcarl.policies.base import state_from_observation
+from aemcarl.policies.transform import local_maps, robot_centric
+from aemcarl.sim.actions import action_table
+from aemcarl.sim.config import SimConfig
+from aemcarl.sim.rewards import make_reward
+from aemcarl.sim.simulator import LOOKAHEAD_MODELS, CrowdSim, Lookahead, lookahead
+from aemcarl.sim.state import CrowdState
+
+DISTANCE_COLUMN = 11
+"""Column of d_robot_human in the robot-centric row."""
+
+
+@dataclass(frozen=True)
+class FeatureSpec:
+    """What rows a value network reads."""
+
+    local_map: bool = False
+    """Append each human's 4 x 4 x 3 local map (LM-SARL)."""
+    sort_by_distance: bool = False
+    """Order humans farthest first, padding last (LSTM-RL)."""
+
+    def __post_init__(self) -> None:
+        if self.local_map and self.sort_by_distance:
+            raise ValueError("local maps and distance sorting together are not supported")
+
+
+def features(
+    robot: torch.Tensor, humans: torch.Tensor, mask: torch.Tensor, spec: FeatureSpec, unicycle: bool = False,
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Rows (..., N, D) and mask (..., N) for robot full states (..., 9) and humans (..., N, 5)."""
+    rows = robot_centric(robot, humans, unicycle)
+    if spec.local_map:
+        maps = local_maps(humans, mask)
+        rows = torch.cat([rows, maps.expand(*rows.shape[:-1], maps.shape[-1])], dim=-1)
+    if spec.sort_by_distance:
+        key = rows[..., DISTANCE_COLUMN].masked_fill(mask, float("-inf"))
+        order = torch.argsort(key, dim=-1, descending=True)
+        rows = torch.gather(rows, -2, order[..., None].expand_as(rows))
+        mask = torch.gather(mask, -1, order)
+    return rows, mask
+
+
+class ValuePolicy:
+    """A value network planning by one-step lookahead over the discrete actions.
+
+    Args:
+        name: policy name (e.g. "sarl").
+        model: value network `(rows, mask) -> values`.
+        cfg: simulator config (action space, dt, kinematics, reward).
+        spec: the rows the network reads.
+        lookahead_model: `ground_truth` (query the simulator's human model, CrowdNav's default) or
+            `constant_velocity` (the "-Linear" variants; also what `act(observation)` uses, since
+            a plain observation carries no human model).
+        gamma: discount per second at v_pref (CrowdNav 0.9).
+
+    """
+
+    def __init__(
+        self, name: str, model: nn.Module, cfg: SimConfig, spec: FeatureSpec = FeatureSpec(),  # noqa: B008
+        lookahead_model: str = "ground_truth", gamma: float = 0.9, device: str = "cpu",
+    ) -> None:
+        if lookahead_model not in LOOKAHEAD_MODELS:
+            raise unknown_name("lookahead human model", lookahead_model, LOOKAHEAD_MODELS)
+        self.name = name
+        self.model = model
+        self.cfg = cfg
+        self.spec = spec
+        self.lookahead_model = lookahead_model
+        self.gamma = gamma
+        self.device = torch.device(device)
+        self.unicycle = cfg.kinematics == "unicycle"
+        self.reward_fn = make_reward(cfg)
+        self.actions = action_table(cfg.kinematics, cfg.robot_v_pref, cfg.speed_samples, cfg.rotation_samples)
+        self.epsilon = 0.0
+        self.rng = np.random.default_rng(0)
+
+    # ------------------------------------------------------------------ rows
+    def _tensor(self, array: np.ndarray) -> torch.Tensor:
+        return torch.as_tensor(np.ascontiguousarray(array), dtype=torch.float32, device=self.device)
+
+    def state_rows(self, state: CrowdState) -> tuple[torch.Tensor, torch.Tensor]:
+        """Rows (B, N, D) and mask (B, N) of the current states (what the replay memory stores)."""
+        mask = torch.as_tensor(state.human_mask, device=self.device)
+        return features(self._tensor(state.robot_rows()), self._tensor(state.human_rows()), mask, self.spec,
+                        self.unicycle)
+
+    def next_rows(self, state: CrowdState, look: Lookahead) -> tuple[torch.Tensor, torch.Tensor]:
+        """Rows (B, K, N, D) and mask (B, K, N) of every candidate's next state."""
+        motion = look.outcome.motion
+        batch, k = motion.pos.shape[:2]
+        robot = np.empty((batch, k, 9))
+        robot[..., 0:2], robot[..., 2:4] = motion.pos, motion.vel
+        robot[..., 4] = state.robot_radius[:, None]
+        robot[..., 5:7] = state.robot_goal[:, None, :]
+        robot[..., 7] = state.robot_v_pref[:, None]
+        robot[..., 8] = motion.theta
+        humans = self._tensor(
+            np.concatenate([look.humans.pos, look.humans.vel, state.human_radius[..., None]], axis=-1)
+        )
+        mask = torch.as_tensor(look.humans.mask, device=self.device)
+        plain = FeatureSpec(sort_by_distance=self.spec.sort_by_distance)
+        rows, mask_k = features(
+            self._tensor(robot), humans[:, None].expand(batch, k, *humans.shape[1:]),
+            mask[:, None].expand(batch, k, mask.shape[-1]), plain, self.unicycle,
+        )
+        if self.spec.local_map:  # the maps depend on the humans only: once per env, shared by all candidates
+            maps = local_maps(humans, mask)
+            rows = torch.cat([rows, maps[:, None].expand(batch, k, *maps.shape[1:])], dim=-1)
+        return rows, mask_k
+
+    # ---------------------------------------------------------------- planning
+    @torch.no_grad()
+    def q_values(self, state: CrowdState, look: Lookahead) -> np.ndarray:
+        """(B, K) r(s, a) + gamma^(dt v_pref) V(s'_a)."""
+        rows, mask = self.next_rows(state, look)
+        batch, k = rows.shape[:2]
+        values = self.model(rows.reshape(batch * k, *rows.shape[2:]), mask.reshape(batch * k, -1))
+        discount = self.gamma ** (self.cfg.time_step * state.robot_v_pref)
+        return look.reward + discount[:, None] * values.reshape(batch, k).cpu().numpy()
+
+    def choose(self, state: CrowdState, look: Lookahead) -> np.ndarray:
+        """(B,) greedy action indices, or uniform ones with probability `epsilon` (scalar or (B,))."""
+        best = self.q_values(state, look).argmax(axis=1)
+        if np.any(self.epsilon > 0):  # a scalar, or one rate per env
+            explore = self.rng.random(len(best)) < self.epsilon
+            best = np.where(explore, self.rng.integers(0, len(self.actions), len(best)), best)
+        return best
+
+    def act_indices(self, sim: CrowdSim) -> np.ndarray:
+        """(B,) action indices for every env of `sim`, using its lookahead."""
+        return self.choose(sim.state, sim.lookahead(self.actions, self.lookahead_model))
+
+    def act_batch(self, sim: CrowdSim) -> np.ndarray:
+        """(B, 2) actions for every env of `sim`."""
+        return self.actions[self.act_indices(sim)]
+
+    def act(self, observation: dict) -> np.ndarray:
+        """(2,) action for a plain observation (constant-velocity lookahead: no simulator behind it)."""
+        state = state_from_observation(observation)
+        look = lookahead(state, self.actions, self.cfg, self.reward_fn)
+        return self.actions[self.choose(state, look)[0]]

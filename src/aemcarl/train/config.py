@@ -1,0 +1,131 @@
+"""Typed training configuration and its presets (DESIGN §3)."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+from aemcarl.errors import ConfigError, unknown_name
+
+OPTIMIZERS = ("sgd", "adam")
+
+
+@dataclass(frozen=True)
+class ImitationConfig:
+    """Imitation learning from ORCA demonstrations (CrowdNav: 3000 episodes, 50 epochs, SGD lr 0.01)."""
+
+    episodes: int = 3000
+    """Demonstration episodes (only successes and collisions are kept, as in CrowdNav)."""
+    epochs: int = 50
+    """Passes over the demonstrations."""
+    learning_rate: float = 0.01
+    """SGD (momentum 0.9) learning rate of the imitation phase."""
+    safety_space: float = 0.15
+    """Extra radius (m) of the demonstrating ORCA robot (CrowdNav: 0.15 when the robot is invisible)."""
+
+
+@dataclass(frozen=True)
+class RLConfig:
+    """Value-based RL with CrowdNav's schedule."""
+
+    episodes: int = 10000
+    """Training episodes."""
+    epsilon_start: float = 0.5
+    """Exploration rate at episode 0."""
+    epsilon_end: float = 0.1
+    """Exploration rate after `epsilon_decay` episodes."""
+    epsilon_decay: int = 4000
+    """Episodes of the linear epsilon decay."""
+    train_batches: int = 25
+    """Gradient steps per finished episode (CrowdNav: 100; 25 keeps a run within the hour here)."""
+    batch_size: int = 100
+    """Minibatch size."""
+    capacity: int = 100000
+    """Replay memory size (transitions)."""
+    target_update: int = 50
+    """Episodes between target-network copies."""
+    val_interval: int = 1000
+    """Episodes between validations on the val cases."""
+    val_cases: int = 100
+    """Validation cases (seeds 0..99)."""
+    num_envs: int = 16
+    """Episodes explored at once on the batched simulator (CrowdNav: 1)."""
+    checkpoint_interval: int = 250
+    """Episodes between resumable checkpoints."""
+
+
+@dataclass(frozen=True)
+class OptimConfig:
+    """Optimizer of the RL phase."""
+
+    name: str = "adam"
+    """`adam` (the AEMCARL paper, RGL) or `sgd` (momentum 0.9, CrowdNav)."""
+    learning_rate: float = 0.001
+    """RL learning rate."""
+    momentum: float = 0.9
+    """SGD momentum."""
+
+    def __post_init__(self) -> None:
+        if self.name not in OPTIMIZERS:
+            raise unknown_name("optimizer", self.name, OPTIMIZERS)
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """A whole training run: which policy, in which simulator, with which schedule."""
+
+    policy: str = "sarl"
+    """Learned policy name (cadrl, lstm_rl, sarl, lm_sarl)."""
+    sim_preset: str = "crowdnav"
+    """Simulator preset; see `aemcarl.sim.config.PRESETS`."""
+    sim_overrides: dict = field(default_factory=dict)
+    """Simulator fields changed from the preset (e.g. {"human_num": 5})."""
+    gamma: float = 0.9
+    """Discount per second at v_pref."""
+    seed: int = 0
+    """Torch / exploration seed (episode seeds follow CrowdNav's train offsets)."""
+    device: str = "cpu"
+    """`cpu` or `cuda`."""
+    il: ImitationConfig = field(default_factory=ImitationConfig)
+    rl: RLConfig = field(default_factory=RLConfig)
+    optim: OptimConfig = field(default_factory=OptimConfig)
+
+    def __post_init__(self) -> None:
+        from aemcarl.policies.registry import learned_spec
+
+        learned_spec(self.policy)
+        if not 0 < self.gamma <= 1:
+            raise ConfigError(f"gamma must be in (0, 1], got {self.gamma!r}")
+        for name, value in (("il.episodes", self.il.episodes), ("rl.episodes", self.rl.episodes)):
+            if value < 0:
+                raise ConfigError(f"{name} must be >= 0, got {value!r}")
+        if self.rl.num_envs < 1 or self.rl.batch_size < 1:
+            raise ConfigError("rl.num_envs and rl.batch_size must be >= 1")
+
+    def to_dict(self) -> dict:
+        """Plain nested dict (JSON-ready)."""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict) -> TrainConfig:
+        """Inverse of `to_dict`; unknown keys are a ConfigError naming them."""
+        data = dict(data)
+        nested = {"il": ImitationConfig, "rl": RLConfig, "optim": OptimConfig}
+        top = {f.name for f in dataclasses.fields(cls)}
+        for key in data:
+            if key not in top:
+                raise unknown_name("train config key", key, top)
+        for key, kind in nested.items():
+            if key in data:
+                names = {f.name for f in dataclasses.fields(kind)}
+                for sub in data[key]:
+                    if sub not in names:
+                        raise unknown_name(f"train config key {key}.", sub, names)
+                data[key] = kind(**data[key])
+        return cls(**data)
+
+
+TRAIN_PRESETS = {
+    "crowdnav": TrainConfig(),
+    "paper": TrainConfig(sim_preset="paper"),
+}

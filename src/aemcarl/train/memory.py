@@ -1,0 +1,61 @@
+"""Replay memory of (robot-centric state rows, value target), a ring buffer of tensors."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import torch
+
+
+class Batch(NamedTuple):
+    """A minibatch of states and value targets."""
+
+    rows: torch.Tensor  # (B, N, D)
+    mask: torch.Tensor  # (B, N) True = padding
+    values: torch.Tensor  # (B,)
+
+
+class ReplayMemory:
+    """Fixed capacity; the oldest transitions are overwritten first (CrowdNav's ReplayMemory)."""
+
+    def __init__(self, capacity: int, humans: int, dim: int) -> None:
+        self.capacity = capacity
+        self.rows = torch.zeros(capacity, humans, dim)
+        self.mask = torch.ones(capacity, humans, dtype=torch.bool)
+        self.values = torch.zeros(capacity)
+        self.size = 0
+        self.cursor = 0
+
+    def __len__(self) -> int:
+        return self.size
+
+    def push(self, rows: torch.Tensor, mask: torch.Tensor, values: torch.Tensor) -> None:
+        """Append T transitions: rows (T, N', D) with N' <= N, mask (T, N'), values (T,)."""
+        count, humans = rows.shape[0], rows.shape[1]
+        if humans > self.rows.shape[1]:
+            raise ValueError(f"memory holds {self.rows.shape[1]} humans per state, got {humans}")
+        index = (self.cursor + torch.arange(count)) % self.capacity
+        self.rows[index] = 0
+        self.rows[index, :humans] = rows
+        self.mask[index] = True
+        self.mask[index, :humans] = mask
+        self.values[index] = values
+        self.cursor = int((self.cursor + count) % self.capacity)
+        self.size = min(self.size + count, self.capacity)
+
+    def sample(self, batch_size: int, generator: torch.Generator | None = None) -> Batch:
+        """A uniform minibatch (with replacement across calls, without within one)."""
+        index = torch.randint(0, self.size, (batch_size,), generator=generator)
+        return Batch(self.rows[index], self.mask[index], self.values[index])
+
+    def state_dict(self) -> dict:
+        """Everything needed to resume."""
+        n = self.size
+        return {"rows": self.rows[:n].clone(), "mask": self.mask[:n].clone(), "values": self.values[:n].clone(),
+                "cursor": self.cursor, "size": n}
+
+    def load_state_dict(self, state: dict) -> None:
+        """Restore `state_dict`."""
+        n = state["size"]
+        self.rows[:n], self.mask[:n], self.values[:n] = state["rows"], state["mask"], state["values"]
+        self.size, self.cursor = n, state["cursor"]

@@ -1,0 +1,395 @@
+"""Imitation learning from ORCA, then value-based RL: CrowdNav's recipe as one readable loop.
+
+Where this keeps or changes CrowdNav's semantics:
+- Kept: IL targets are the discounted returns of ORCA demonstrations (safety space 0.15); RL
+  targets r + gamma^(dt v_pref) V_target(s') are computed once, with the target network, when an
+  episode is stored (a terminal step's target is its reward); timeouts are not stored; the IL
+  transitions stay in the memory when RL starts; the episode seeds continue CrowdNav's train
+  counter (IL cases 0..2999, RL from 3000).
+- Changed: `num_envs` episodes are explored at once on the batched simulator, and each finished
+  episode is followed by its `train_batches` gradient steps, so the acting policy is at most
+  `num_envs` episodes stale (CrowdNav: 1); the checkpoint kept is the best on validation
+  (success rate, then discounted return), where CrowdNav keeps the last.
+"""
+
+from __future__ import annotations
+
+import copy
+import csv
+import json
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from aemcarl import __version__
+from aemcarl.errors import ConfigError
+from aemcarl.policies.orca import OrcaPolicy
+from aemcarl.policies.registry import build_value_policy, learned_spec
+from aemcarl.policies.value_planner import ValuePolicy
+from aemcarl.sim.config import SimConfig, make_config
+from aemcarl.sim.scenarios import PHASE_OFFSETS
+from aemcarl.train.checkpoint import git_commit, machine, save_json, save_torch, save_weights
+from aemcarl.train.config import TrainConfig
+from aemcarl.train.explore import Episode, explore
+from aemcarl.train.memory import ReplayMemory
+
+LOG_FIELDS = ("time", "phase", "epoch", "episode", "epsilon", "loss", "success_rate", "collision_rate",
+              "timeout_rate", "discounted_return")
+"""Columns of a run's log.csv (train/ and val/ scalars in TensorBoard)."""
+
+
+@dataclass
+class Timers:
+    """Seconds spent per part of training."""
+
+    simulation: float = 0.0
+    lookahead: float = 0.0
+    gradient: float = 0.0
+    validation: float = 0.0
+    imitation_fit: float = 0.0
+
+    def as_dict(self) -> dict:
+        """Seconds by part."""
+        return dict(self.__dict__)
+
+
+@dataclass
+class Progress:
+    """Where a run stands; saved in every checkpoint."""
+
+    phase: str = "il"  # il -> rl -> done
+    rl_done: list[int] = field(default_factory=list)
+    best: tuple[float, float] = (-1.0, -float("inf"))
+    best_episode: int = -1
+    seconds: float = 0.0
+    timers: dict = field(default_factory=dict)
+    validations: list[dict] = field(default_factory=list)
+
+
+def epsilon_at(config: TrainConfig, episode: int) -> float:
+    """Linear decay from epsilon_start to epsilon_end over epsilon_decay episodes."""
+    rl = config.rl
+    if episode >= rl.epsilon_decay:
+        return rl.epsilon_end
+    return rl.epsilon_start + (rl.epsilon_end - rl.epsilon_start) / rl.epsilon_decay * episode
+
+
+def discounted_returns(rewards: list[float], discount: float) -> torch.Tensor:
+    """sum_{t >= i} discount^(t - i) r_t for each step i (IL targets)."""
+    out, running = [], 0.0
+    for r in reversed(rewards):
+        running = r + discount * running
+        out.append(running)
+    return torch.tensor(out[::-1], dtype=torch.float32)
+
+
+class RunDir:
+    """A run folder: config.json, log.csv, TensorBoard events, checkpoint.pt, best.pt (+ manifest)."""
+
+    def __init__(self, path: Path, config: TrainConfig, resume: bool) -> None:
+        self.path = Path(path)
+        self.config_path = self.path / "config.json"
+        self.checkpoint = self.path / "checkpoint.pt"
+        self.best = self.path / "best.pt"
+        self.log = self.path / "log.csv"
+        if self.config_path.exists():
+            saved = json.loads(self.config_path.read_text())["train"]
+            if not resume:
+                raise ConfigError(
+                    f"run dir {str(self.path)!r} already holds a {saved.get('policy')!r} run: "
+                    "pass --resume to continue it, or choose another --out"
+                )
+            mine = config.to_dict()
+            for key in mine:
+                if mine[key] != saved.get(key):
+                    raise ConfigError(
+                        f"--resume: run dir {str(self.path)!r} was started with {key}={saved.get(key)!r}, "
+                        f"this command asks for {key}={mine[key]!r}"
+                    )
+        elif resume:
+            raise ConfigError(f"--resume: no run to resume in {str(self.path)!r} (no config.json)")
+        self.path.mkdir(parents=True, exist_ok=True)
+
+    def write_config(self, config: TrainConfig, sim_cfg: SimConfig, command: str) -> None:
+        """Write the resolved configs, command, commit and machine."""
+        import dataclasses
+
+        save_json({"train": config.to_dict(), "sim": dataclasses.asdict(sim_cfg), "command": command,
+                   "commit": git_commit(), "version": __version__, "machine": machine()}, self.config_path)
+
+
+class Trainer:
+    """Owns the model, target network, memory and optimizer of one run."""
+
+    def __init__(self, config: TrainConfig, run_dir: Path, resume: bool = False, command: str = "",
+                 show_progress: bool = True) -> None:
+        torch.set_num_threads(1)
+        self.config = config
+        self.command = command
+        self.show_progress = show_progress
+        self.run = RunDir(run_dir, config, resume)
+        self.sim_cfg = make_config(config.sim_preset, **config.sim_overrides)
+        self.spec = learned_spec(config.policy)
+        self.train_humans = None if self.spec.multiagent_training else 1
+        torch.manual_seed(config.seed)
+        self.policy: ValuePolicy = build_value_policy(config.policy, self.sim_cfg, config.device, config.gamma)
+        self.policy.rng = np.random.default_rng(config.seed)
+        self.model: nn.Module = self.policy.model
+        self.target = copy.deepcopy(self.model)
+        dim = self.policy.state_rows(self._probe_state())[0].shape[-1]
+        humans = self.sim_cfg.human_num if self.train_humans is None else self.train_humans
+        self.memory = ReplayMemory(config.rl.capacity, max(humans, 1), dim)
+        self.optimizer = self._optimizer(config.optim.name, config.optim.learning_rate)
+        self.generator = torch.Generator().manual_seed(config.seed)
+        self.progress = Progress()
+        self.timers = Timers()
+        self.discount = config.gamma ** (self.sim_cfg.time_step * self.sim_cfg.robot_v_pref)
+        if resume and self.run.checkpoint.exists():
+            self._load_checkpoint()
+        else:
+            self.run.write_config(config, self.sim_cfg, command)
+
+    def _probe_state(self):  # noqa: ANN202
+        from aemcarl.sim.simulator import CrowdSim, sample_seeded
+
+        sim = CrowdSim(self.sim_cfg)
+        sim.reset([sample_seeded(self.sim_cfg, 0, "val", self.train_humans)])
+        return sim.state
+
+    def _optimizer(self, name: str, lr: float) -> torch.optim.Optimizer:
+        if name == "adam":
+            return torch.optim.Adam(self.model.parameters(), lr=lr)
+        return torch.optim.SGD(self.model.parameters(), lr=lr, momentum=self.config.optim.momentum)
+
+    # ------------------------------------------------------------ checkpoints
+    def _save_checkpoint(self) -> None:
+        self.progress.timers = self.timers.as_dict()
+        save_torch({
+            "model": self.model.state_dict(), "target": self.target.state_dict(),
+            "optimizer": self.optimizer.state_dict(), "memory": self.memory.state_dict(),
+            "progress": self.progress.__dict__, "torch_rng": torch.get_rng_state(),
+            "generator": self.generator.get_state(), "policy_rng": self.policy.rng.bit_generator.state,
+        }, self.run.checkpoint)
+
+    def _load_checkpoint(self) -> None:
+        blob = torch.load(self.run.checkpoint, map_location="cpu", weights_only=False)
+        self.model.load_state_dict(blob["model"])
+        self.target.load_state_dict(blob["target"])
+        if blob["progress"]["phase"] != "il":
+            self.optimizer = self._optimizer(self.config.optim.name, self.config.optim.learning_rate)
+        self.optimizer.load_state_dict(blob["optimizer"])
+        self.memory.load_state_dict(blob["memory"])
+        self.progress = Progress(**blob["progress"])
+        self.timers = Timers(**self.progress.timers) if self.progress.timers else Timers()
+        torch.set_rng_state(blob["torch_rng"])
+        self.generator.set_state(blob["generator"])
+        self.policy.rng.bit_generator.state = blob["policy_rng"]
+
+    # --------------------------------------------------------------- learning
+    def _gradient_step(self, batch_size: int) -> float:
+        rows, mask, values = self.memory.sample(batch_size, self.generator)
+        loss = nn.functional.mse_loss(self.model(rows, mask), values)
+        self.optimizer.zero_grad()
+        loss.backward()
+        self.optimizer.step()
+        return loss.item()
+
+    def _store(self, episode: Episode, imitation: bool) -> None:
+        if episode.outcome == "timeout":  # CrowdNav stores successes and collisions only
+            return
+        rows, masks = torch.stack(episode.rows), torch.stack(episode.masks)
+        if imitation:
+            values = discounted_returns(episode.rewards, self.discount)
+        else:
+            rewards = torch.tensor(episode.rewards, dtype=torch.float32)
+            with torch.no_grad():
+                next_values = self.target(rows[1:], masks[1:]) if len(rows) > 1 else torch.zeros(0)
+            values = rewards.clone()
+            values[:-1] += self.discount * next_values
+        self.memory.push(rows, masks, values)
+
+    def _timed_actor(self, epsilons):  # noqa: ANN001, ANN202
+        def act(sim, index):  # noqa: ANN001, ANN202
+            start = time.perf_counter()
+            self.policy.epsilon = epsilons(index)
+            actions = self.policy.act_batch(sim)
+            self.timers.lookahead += time.perf_counter() - start
+            return actions
+        return act
+
+    def validate(self, cases: int | None = None) -> dict:
+        """Greedy episodes on the val cases: success rate and mean discounted return."""
+        start = time.perf_counter()
+        self.model.eval()
+        self.policy.epsilon = 0.0
+        cases = self.config.rl.val_cases if cases is None else cases
+        outcomes, returns = [], []
+        items = [(k, PHASE_OFFSETS["val"] + k) for k in range(cases)]
+        def greedy(sim, _index):  # noqa: ANN001, ANN202
+            return self.policy.act_batch(sim)
+        for ep in explore(self.sim_cfg, greedy, self.policy, items, min(cases, 50), "val", self.train_humans,
+                          record=False):
+            outcomes.append(ep.outcome)
+            returns.append(sum(r * self.discount**t for t, r in enumerate(ep.rewards)))
+        self.model.train()
+        self.timers.validation += time.perf_counter() - start
+        rates = {f"{o}_rate": outcomes.count(o) / cases for o in ("success", "collision", "timeout")}
+        return {**rates, "discounted_return": float(np.mean(returns))}
+
+    # ------------------------------------------------------------------- phases
+    def imitation(self) -> None:
+        """Demonstrations by ORCA, then `il.epochs` passes of MSE on their discounted returns."""
+        il = self.config.il
+        demonstrator = OrcaPolicy(self.sim_cfg.time_step, safety_space=il.safety_space,
+                                  kinematics=self.sim_cfg.kinematics, backend=self.sim_cfg.orca_backend)
+        items = [(k, PHASE_OFFSETS["train"] + k) for k in range(il.episodes)]
+        start = time.perf_counter()
+        for ep in explore(self.sim_cfg, lambda sim, _i: demonstrator.act_batch(sim), self.policy, items,
+                          self.config.rl.num_envs * 4, "train", self.train_humans):
+            self._store(ep, imitation=True)
+        self.timers.simulation += time.perf_counter() - start
+        start = time.perf_counter()
+        optimizer = torch.optim.SGD(self.model.parameters(), lr=il.learning_rate, momentum=0.9)
+        self.optimizer, rl_optimizer = optimizer, self.optimizer
+        n, batch = len(self.memory), self.config.rl.batch_size
+        for epoch in range(il.epochs):
+            order = torch.randperm(n, generator=self.generator)
+            losses = []
+            for i in range(0, n, batch):
+                idx = order[i : i + batch]
+                rows, mask, values = self.memory.rows[idx], self.memory.mask[idx], self.memory.values[idx]
+                loss = nn.functional.mse_loss(self.model(rows, mask), values)
+                optimizer.zero_grad()
+                loss.backward()
+                optimizer.step()
+                losses.append(loss.item())
+            self._log({"phase": "il", "epoch": epoch, "loss": float(np.mean(losses)) if losses else float("nan")})
+        self.optimizer = rl_optimizer
+        self.timers.imitation_fit += time.perf_counter() - start
+        self.target.load_state_dict(self.model.state_dict())
+        self.progress.phase = "rl"
+        self._save_checkpoint()
+
+    def reinforcement(self) -> None:
+        """Epsilon-greedy exploration, `train_batches` gradient steps per finished episode."""
+        rl = self.config.rl
+        done = set(self.progress.rl_done)
+        offset = PHASE_OFFSETS["train"] + self.config.il.episodes
+        items = [(k, offset + k) for k in range(rl.episodes) if k not in done]
+        if not self.progress.validations:
+            self._validation_point(0)
+        actor = self._timed_actor(lambda index: np.array([epsilon_at(self.config, int(k)) for k in index]))
+        window: list[str] = []
+        losses: list[float] = []
+        bar = self._bar(rl.episodes, len(done))
+        clock = time.perf_counter()
+        for ep in explore(self.sim_cfg, actor, self.policy, items, rl.num_envs, "train", self.train_humans):
+            self.timers.simulation += time.perf_counter() - clock
+            self._store(ep, imitation=False)
+            start = time.perf_counter()
+            if len(self.memory) >= rl.batch_size:
+                losses.extend(self._gradient_step(rl.batch_size) for _ in range(rl.train_batches))
+            self.timers.gradient += time.perf_counter() - start
+            done.add(ep.index)
+            self.progress.rl_done = sorted(done)
+            window = (window + [ep.outcome])[-100:]
+            count = len(done)
+            if count % rl.target_update == 0:
+                self.target.load_state_dict(self.model.state_dict())
+            if count % 50 == 0:
+                self._log({"phase": "rl", "episode": count, "epsilon": epsilon_at(self.config, ep.index),
+                           "success_rate": window.count("success") / len(window),
+                           "collision_rate": window.count("collision") / len(window),
+                           "loss": float(np.mean(losses)) if losses else float("nan")})
+                losses = []
+            if count % rl.val_interval == 0 and count < rl.episodes:
+                self._validation_point(count)
+            if count % rl.checkpoint_interval == 0:
+                self._save_checkpoint()
+            if bar is not None:
+                bar.update(1)
+                bar.set_postfix(success=f"{window.count('success') / len(window):.2f}",
+                                eps=f"{epsilon_at(self.config, ep.index):.2f}")
+            clock = time.perf_counter()
+        if bar is not None:
+            bar.close()
+        self._validation_point(len(done))
+        self.progress.phase = "done"
+        self._save_checkpoint()
+
+    def _validation_point(self, episode: int) -> None:
+        metrics = self.validate()
+        metrics["episode"] = episode
+        self.progress.validations.append(metrics)
+        self._log({"phase": "val", **metrics})
+        score = (metrics["success_rate"], metrics["discounted_return"])
+        if score > tuple(self.progress.best):
+            self.progress.best, self.progress.best_episode = score, episode
+            save_weights(self.model, self.run.best, self.manifest())
+
+    # ---------------------------------------------------------------- output
+    def manifest(self, test_metrics: dict | None = None) -> dict:
+        """What a shipped checkpoint says about itself."""
+        import dataclasses
+
+        return {
+            "policy": self.config.policy, "command": self.command, "commit": git_commit(), "version": __version__,
+            "train_seconds": self.progress.seconds, "machine": machine(), "train": self.config.to_dict(),
+            "sim": dataclasses.asdict(self.sim_cfg), "lookahead": self.spec.lookahead,
+            "best_episode": self.progress.best_episode, "validations": self.progress.validations,
+            "timers": self.timers.as_dict(), "test_metrics": test_metrics or {},
+        }
+
+    def _bar(self, total: int, initial: int):  # noqa: ANN202
+        if not self.show_progress:
+            return None
+        from tqdm import tqdm
+
+        return tqdm(total=total, initial=initial, desc=f"{self.config.policy} RL", unit="ep", file=sys.stderr,
+                    mininterval=2.0)
+
+    def _log(self, row: dict) -> None:
+        row = {"time": round(self.progress.seconds + time.perf_counter() - self._started, 2), **row}
+        new = not self.run.log.exists()
+        with open(self.run.log, "a", newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=LOG_FIELDS, extrasaction="ignore")
+            if new:
+                writer.writeheader()
+            writer.writerow(row)
+        if self._writer is not None:
+            step = int(row.get("episode", row.get("epoch", 0)))
+            for key, value in row.items():
+                if isinstance(value, float) and key != "time":
+                    self._writer.add_scalar(f"{row['phase']}/{key}", value, step)
+
+    def fit(self) -> dict:
+        """Run (or finish) the whole schedule; returns the progress summary."""
+        self._started = time.perf_counter()
+        base_seconds = self.progress.seconds
+        try:
+            from torch.utils.tensorboard import SummaryWriter
+
+            self._writer = SummaryWriter(str(self.run.path / "tb"))
+        except ImportError:  # pragma: no cover - tensorboard is a dependency
+            self._writer = None
+        if self.progress.phase == "il":
+            self.imitation()
+            self.progress.seconds = base_seconds + time.perf_counter() - self._started
+        if self.progress.phase == "rl":
+            self.reinforcement()
+        self.progress.seconds = base_seconds + time.perf_counter() - self._started
+        self._save_checkpoint()
+        if self.progress.best_episode >= 0:  # refresh the manifest's totals
+            best = torch.load(self.run.best, map_location="cpu", weights_only=True)
+            model = copy.deepcopy(self.model)
+            model.load_state_dict(best["state_dict"])
+            save_weights(model, self.run.best, self.manifest())
+        if self._writer is not None:
+            self._writer.close()
+        return {"seconds": self.progress.seconds, "timers": self.timers.as_dict(),
+                "best_episode": self.progress.best_episode, "validations": self.progress.validations}

@@ -32,3 +32,21 @@ def test_wilson_interval_covers_true_rate():
     for p in (0.05, 0.5, 0.9):
         hits = sum(lo <= p <= hi for lo, hi in (wilson_interval(int(rng.binomial(200, p)), 200) for _ in range(400)))
         assert hits / 400 >= 0.92
+
+
+def test_metrics_of_a_scripted_episode_equal_hand_computed_values():
+    """The linear robot alone: (0, -4) to (0, 4) at 1 m/s, dt 0.25 s, done within 0.3 m of the goal."""
+    from aemcarl.evaluate import run_episodes
+    from aemcarl.policies import LinearPolicy
+    from aemcarl.sim import make_config
+
+    cfg = make_config("crowdnav", human_num=0)
+    (record,), _ = run_episodes(LinearPolicy(), cfg, "test", [0], batch_size=1)
+    steps = 31  # first k with 4 - (-4 + 0.25 k) < 0.3
+    assert record.outcome == "success" and record.steps == steps
+    assert record.time == pytest.approx(steps * 0.25)
+    assert record.path_length == pytest.approx(steps * 0.25)
+    assert record.discounted_return == pytest.approx(0.9 ** ((steps - 1) * 0.25 * 1.0))
+    assert record.danger_steps == 0 and record.jerk == pytest.approx(0.0)
+    s = summarize([record])
+    assert s["success_rate"] == 1.0 and s["danger_frequency"] == 0.0 and s["nav_time"] == pytest.approx(7.75)

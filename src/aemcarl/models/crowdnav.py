@@ -89,9 +89,17 @@ class SARL(nn.Module):
     def forward(self, state: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:  # noqa: D102
         robot = state[:, 0, :ROBOT_DIM]
         embedding = self.embed(state)  # (B, N, E)
-        crowd = masked_mean(embedding, mask, dim=1)[:, None, :].expand_as(embedding)
-        scores = self.attention(torch.cat([embedding, crowd], dim=-1)).squeeze(-1)
+        crowd = masked_mean(embedding, mask, dim=1)  # (B, E)
+        # attention([e_i, crowd]): the crowd half of the first layer is computed once per state, not per human
+        first = self.attention[0]
+        split = embedding.shape[-1]
+        hidden = embedding @ first.weight[:, :split].T + (crowd @ first.weight[:, split:].T + first.bias)[:, None]
+        scores = self.attention[1:](hidden).squeeze(-1)
         weights = masked_softmax(scores, mask)
         self.last_attention = weights.detach()
-        pooled = (weights[..., None] * self.pair(embedding)).sum(dim=1)
+        # the pair MLP ends linear, so pooling before its last layer is the same sum, for fewer products
+        pair_hidden = self.pair[:-1](embedding)
+        pooled_hidden = (weights[..., None] * pair_hidden).sum(dim=1)
+        last = self.pair[-1]
+        pooled = pooled_hidden @ last.weight.T + weights.sum(dim=1, keepdim=True) * last.bias
         return self.value(torch.cat([robot, pooled], dim=-1)).squeeze(-1)

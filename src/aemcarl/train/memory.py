@@ -31,6 +31,7 @@ class ReplayMemory:
 
     def push(self, rows: torch.Tensor, mask: torch.Tensor, values: torch.Tensor) -> None:
         """Append T transitions: rows (T, N', D) with N' <= N, mask (T, N'), values (T,)."""
+        rows, mask, values = rows.cpu(), mask.cpu(), values.cpu()
         count, humans = rows.shape[0], rows.shape[1]
         if humans > self.rows.shape[1]:
             raise ValueError(f"memory holds {self.rows.shape[1]} humans per state, got {humans}")

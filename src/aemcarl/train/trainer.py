@@ -148,6 +148,7 @@ class Trainer:
         self.generator = torch.Generator().manual_seed(config.seed)
         self.progress = Progress()
         self.timers = Timers()
+        self._base_seconds = 0.0
         self.discount = config.gamma ** (self.sim_cfg.time_step * self.sim_cfg.robot_v_pref)
         if resume and self.run.checkpoint.exists():
             self._load_checkpoint()
@@ -167,7 +168,13 @@ class Trainer:
         return torch.optim.SGD(self.model.parameters(), lr=lr, momentum=self.config.optim.momentum)
 
     # ------------------------------------------------------------ checkpoints
+    def _elapsed(self) -> float:
+        """Training seconds so far, earlier sessions of a resumed run included."""
+        started = getattr(self, "_started", None)
+        return self._base_seconds + (time.perf_counter() - started if started is not None else 0.0)
+
     def _save_checkpoint(self) -> None:
+        self.progress.seconds = self._elapsed()
         self.progress.timers = self.timers.as_dict()
         save_torch({
             "model": self.model.state_dict(), "target": self.target.state_dict(),
@@ -192,7 +199,8 @@ class Trainer:
 
     # --------------------------------------------------------------- learning
     def _gradient_step(self, batch_size: int) -> float:
-        rows, mask, values = self.memory.sample(batch_size, self.generator)
+        device = self.policy.device
+        rows, mask, values = (t.to(device) for t in self.memory.sample(batch_size, self.generator))
         loss = nn.functional.mse_loss(self.model(rows, mask), values)
         self.optimizer.zero_grad()
         loss.backward()
@@ -206,7 +214,7 @@ class Trainer:
         if imitation:
             values = discounted_returns(episode.rewards, self.discount)
         else:
-            rewards = torch.tensor(episode.rewards, dtype=torch.float32)
+            rewards = torch.tensor(episode.rewards, dtype=torch.float32, device=rows.device)
             with torch.no_grad():
                 next_values = self.target(rows[1:], masks[1:]) if len(rows) > 1 else torch.zeros(0)
             values = rewards.clone()
@@ -262,7 +270,8 @@ class Trainer:
             losses = []
             for i in range(0, n, batch):
                 idx = order[i : i + batch]
-                rows, mask, values = self.memory.rows[idx], self.memory.mask[idx], self.memory.values[idx]
+                rows, mask, values = (t[idx].to(self.policy.device) for t in
+                                      (self.memory.rows, self.memory.mask, self.memory.values))
                 loss = nn.functional.mse_loss(self.model(rows, mask), values)
                 optimizer.zero_grad()
                 loss.backward()
@@ -339,7 +348,7 @@ class Trainer:
 
         return {
             "policy": self.config.policy, "command": self.command, "commit": git_commit(), "version": __version__,
-            "train_seconds": self.progress.seconds, "machine": machine(), "train": self.config.to_dict(),
+            "train_seconds": self._elapsed(), "machine": machine(), "train": self.config.to_dict(),
             "sim": dataclasses.asdict(self.sim_cfg), "lookahead": self.spec.lookahead,
             "best_episode": self.progress.best_episode, "validations": self.progress.validations,
             "timers": self.timers.as_dict(), "test_metrics": test_metrics or {},
@@ -354,7 +363,7 @@ class Trainer:
                     mininterval=2.0)
 
     def _log(self, row: dict) -> None:
-        row = {"time": round(self.progress.seconds + time.perf_counter() - self._started, 2), **row}
+        row = {"time": round(self._elapsed(), 2), **row}
         new = not self.run.log.exists()
         with open(self.run.log, "a", newline="") as handle:
             writer = csv.DictWriter(handle, fieldnames=LOG_FIELDS, extrasaction="ignore")
@@ -369,8 +378,8 @@ class Trainer:
 
     def fit(self) -> dict:
         """Run (or finish) the whole schedule; returns the progress summary."""
+        self._base_seconds = self.progress.seconds
         self._started = time.perf_counter()
-        base_seconds = self.progress.seconds
         try:
             from torch.utils.tensorboard import SummaryWriter
 
@@ -379,10 +388,8 @@ class Trainer:
             self._writer = None
         if self.progress.phase == "il":
             self.imitation()
-            self.progress.seconds = base_seconds + time.perf_counter() - self._started
         if self.progress.phase == "rl":
             self.reinforcement()
-        self.progress.seconds = base_seconds + time.perf_counter() - self._started
         self._save_checkpoint()
         if self.progress.best_episode >= 0:  # refresh the manifest's totals
             best = torch.load(self.run.best, map_location="cpu", weights_only=True)

@@ -1,0 +1,98 @@
+import json
+
+import pytest
+import torch
+
+from aemcarl.errors import CheckpointMismatch, ConfigError
+from aemcarl.policies.registry import build_value_policy
+from aemcarl.sim import make_config
+from aemcarl.train.checkpoint import load_weights, save_weights
+from aemcarl.train.config import ImitationConfig, RLConfig, TrainConfig
+from aemcarl.train.memory import ReplayMemory
+from aemcarl.train.trainer import Trainer, discounted_returns
+
+TINY = TrainConfig(
+    policy="sarl", sim_overrides={"human_num": 2}, il=ImitationConfig(episodes=40, epochs=3),
+    rl=RLConfig(episodes=24, train_batches=5, num_envs=4, val_interval=12, val_cases=6, checkpoint_interval=6,
+                target_update=6),
+)
+
+
+def test_tiny_run_end_to_end_improves_imitation_loss(tmp_path):
+    trainer = Trainer(TINY, tmp_path / "run", show_progress=False)
+    summary = trainer.fit()
+    rows = [line.split(",") for line in (tmp_path / "run" / "log.csv").read_text().splitlines()]
+    header = rows[0]
+    il_losses = [float(r[header.index("loss")]) for r in rows[1:] if r[header.index("phase")] == "il"]
+    assert len(il_losses) == 3 and il_losses[-1] < il_losses[0]
+    assert len(trainer.progress.rl_done) == 24 and summary["best_episode"] >= 0
+    manifest = json.loads((tmp_path / "run" / "best.json").read_text())
+    for key in ("policy", "command", "commit", "train_seconds", "machine", "test_metrics"):
+        assert key in manifest
+    assert (tmp_path / "run" / "config.json").exists() and list((tmp_path / "run" / "tb").iterdir())
+
+
+def test_resume_continues_without_losing_episodes(tmp_path, monkeypatch):
+    run = tmp_path / "run"
+    trainer = Trainer(TINY, run, show_progress=False)
+    original = Trainer._save_checkpoint
+    calls = {"n": 0}
+
+    def save_then_die(self):
+        original(self)
+        calls["n"] += 1
+        if self.progress.phase == "rl" and len(self.progress.rl_done) >= 12:
+            raise KeyboardInterrupt  # killed right after a checkpoint at 12 episodes
+
+    monkeypatch.setattr(Trainer, "_save_checkpoint", save_then_die)
+    with pytest.raises(KeyboardInterrupt):
+        trainer.fit()
+    monkeypatch.setattr(Trainer, "_save_checkpoint", original)
+    with pytest.raises(ConfigError, match="already holds a 'sarl' run: pass --resume"):
+        Trainer(TINY, run, show_progress=False)
+    resumed = Trainer(TINY, run, resume=True, show_progress=False)
+    assert len(resumed.progress.rl_done) == 12 and resumed.progress.phase == "rl"
+    resumed.fit()
+    assert resumed.progress.rl_done == list(range(24))
+
+
+def test_resume_refuses_another_config(tmp_path):
+    Trainer(TINY, tmp_path / "run", show_progress=False)  # writes config.json
+    other = TrainConfig(policy="sarl", sim_overrides={"human_num": 3}, il=TINY.il, rl=TINY.rl)
+    with pytest.raises(ConfigError, match="started with sim_overrides"):
+        Trainer(other, tmp_path / "run", resume=True, show_progress=False)
+
+
+def test_unknown_policy_and_config_key():
+    with pytest.raises(ConfigError, match="unknown learned policy 'sral'"):
+        TrainConfig(policy="sral")
+    with pytest.raises(ConfigError, match="unknown train config key 'epochs'"):
+        TrainConfig.from_dict({"epochs": 3})
+
+
+def test_checkpoint_of_another_model_is_refused(tmp_path):
+    cfg = make_config("crowdnav")
+    sarl = build_value_policy("sarl", cfg)
+    save_weights(sarl.model, tmp_path / "sarl.pt", {"policy": "sarl"})
+    lm = build_value_policy("lm_sarl", cfg)
+    with pytest.raises(CheckpointMismatch, match="holds a 'sarl' model, not 'lm_sarl'"):
+        load_weights(lm.model, tmp_path / "sarl.pt", "lm_sarl")
+    # same name, other shapes
+    blob = torch.load(tmp_path / "sarl.pt", weights_only=True)
+    blob["policy"] = "lm_sarl"
+    torch.save(blob, tmp_path / "fake.pt")
+    with pytest.raises(CheckpointMismatch, match="has shape"):
+        load_weights(lm.model, tmp_path / "fake.pt", "lm_sarl")
+    loaded = build_value_policy("sarl", cfg)
+    load_weights(loaded.model, tmp_path / "sarl.pt", "sarl")
+    rows = torch.randn(3, 5, 13)
+    torch.testing.assert_close(loaded.model(rows), sarl.model(rows))
+
+
+def test_discounted_returns_and_memory_ring():
+    torch.testing.assert_close(discounted_returns([0.0, 0.0, 1.0], 0.5), torch.tensor([0.25, 0.5, 1.0]))
+    memory = ReplayMemory(4, 2, 3)
+    memory.push(torch.ones(3, 2, 3), torch.zeros(3, 2, dtype=torch.bool), torch.tensor([1.0, 2.0, 3.0]))
+    memory.push(torch.ones(2, 1, 3), torch.zeros(2, 1, dtype=torch.bool), torch.tensor([4.0, 5.0]))
+    assert len(memory) == 4 and memory.values.tolist() == [5.0, 2.0, 3.0, 4.0]
+    assert memory.mask[0].tolist() == [False, True]  # one-human state padded to two

@@ -154,6 +154,8 @@ class Trainer:
             self._load_checkpoint()
         else:
             self.run.write_config(config, self.sim_cfg, command)
+        started = json.loads(self.run.config_path.read_text())
+        self.commit, self.command = started["commit"], started["command"]  # what the run started from
 
     def _probe_state(self):  # noqa: ANN202
         from aemcarl.sim.simulator import CrowdSim, sample_seeded
@@ -347,7 +349,7 @@ class Trainer:
         import dataclasses
 
         return {
-            "policy": self.config.policy, "command": self.command, "commit": git_commit(), "version": __version__,
+            "policy": self.config.policy, "command": self.command, "commit": self.commit, "version": __version__,
             "train_seconds": self._elapsed(), "machine": machine(), "train": self.config.to_dict(),
             "sim": dataclasses.asdict(self.sim_cfg), "lookahead": self.spec.lookahead,
             "best_episode": self.progress.best_episode, "validations": self.progress.validations,

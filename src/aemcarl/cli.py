@@ -181,7 +181,23 @@ def cmd_train(args: argparse.Namespace) -> int:
         from aemcarl.errors import unknown_name
 
         raise unknown_name("preset", args.preset, TRAIN_PRESETS)
-    overrides = {}
+    policy = args.policy
+    if args.gru_steps not in (None, "adaptive"):
+        if policy != "aemcarl" or args.gru_steps not in ("1", "2", "3"):
+            raise ConfigError(f"--gru-steps {args.gru_steps!r}: expected 1, 2, 3 or adaptive, with --policy aemcarl")
+        policy = f"aemcarl_gru{args.gru_steps}"
+    overrides: dict = {}
+    reward = {k: v for k, v in (("beta", args.beta), ("sigma_xy", args.sigma_xy), ("sigma_theta", args.sigma_theta),
+                                ("dt_agent", args.dt_agent), ("dt_obstacle", args.dt_obstacle)) if v is not None}
+    if args.reward is not None:
+        if args.reward == "vanilla" and policy == "aemcarl":
+            policy = "aemcarl_vanilla"
+        reward["kind"] = args.reward
+    if reward:
+        from aemcarl.policies.registry import learned_spec
+
+        reward.setdefault("kind", learned_spec(policy).reward)
+        overrides["reward"] = reward
     if args.humans is not None:
         overrides["human_num"] = args.humans
     if args.visible:
@@ -193,19 +209,19 @@ def cmd_train(args: argparse.Namespace) -> int:
     rl = dataclasses.replace(base.rl, **{k: v for k, v in rl_fields.items() if v is not None})
     optim = dataclasses.replace(base.optim, **{k: v for k, v in (("name", args.optimizer), ("learning_rate", args.lr))
                                                if v is not None})
-    config = dataclasses.replace(base, policy=args.policy, sim_overrides=overrides, il=il, rl=rl, optim=optim,
+    config = dataclasses.replace(base, policy=policy, sim_overrides=overrides, il=il, rl=rl, optim=optim,
                                  seed=args.seed, device=args.device)
     if args.device == "cuda":
         import torch
 
         if not torch.cuda.is_available():
             raise ConfigError("--device cuda: no CUDA device is available here")
-    out = Path(args.out or f"runs/{args.policy}")
+    out = Path(args.out or f"runs/{policy}")
     command = "aemcarl " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else "aemcarl train"
     trainer = Trainer(config, out, resume=args.resume, command=command, show_progress=not args.no_progress)
     summary = trainer.fit()
     timers = summary["timers"]
-    print(f"trained {args.policy} in {summary['seconds'] / 60:.1f} min "
+    print(f"trained {policy} in {summary['seconds'] / 60:.1f} min "
           f"(exploration {timers['simulation'] / 60:.1f} min of which lookahead+network "
           f"{timers['lookahead'] / 60:.1f}, gradient steps {timers['gradient'] / 60:.1f}, "
           f"imitation fit {timers['imitation_fit'] / 60:.1f}, validation {timers['validation'] / 60:.1f}); "
@@ -216,8 +232,9 @@ def cmd_train(args: argparse.Namespace) -> int:
         from aemcarl.policies.loading import load_policy
         from aemcarl.train.checkpoint import save_json
 
-        policy, manifest = load_policy(args.policy, trainer.sim_cfg, out / "best.pt")
-        records, _ = run_episodes(policy, trainer.sim_cfg, "test", range(args.test_cases), batch_size=50)
+        test_cfg = dataclasses.replace(trainer.sim_cfg, reward=make_config(config.sim_preset).reward)
+        learned, manifest = load_policy(policy, test_cfg, out / "best.pt")
+        records, _ = run_episodes(learned, test_cfg, "test", range(args.test_cases), batch_size=50)
         metrics = {k: v for k, v in summarize(records).items() if not k.endswith("_ci")}
         metrics["cases"] = args.test_cases
         manifest["test_metrics"] = metrics
@@ -262,7 +279,13 @@ def build_parser() -> argparse.ArgumentParser:
         p.set_defaults(func=func)
 
     p = sub.add_parser("train", help="train a learned policy (imitation + RL), resumable")
-    p.add_argument("--policy", required=True, help="cadrl, lstm_rl, sarl or lm_sarl")
+    p.add_argument("--policy", required=True, help="cadrl, lstm_rl, sarl, lm_sarl or aemcarl")
+    p.add_argument("--gru-steps", default=None, help="aemcarl: 1, 2, 3 or adaptive (default adaptive)")
+    p.add_argument("--reward", default=None, help="vanilla or adaptive (default: the policy's own)")
+    for flag, text in (("beta", "weight of p_collision (2.0)"), ("sigma-xy", "position std (2.0)"),
+                       ("sigma-theta", "heading std (2.0)"), ("dt-agent", "robot look-ahead s (0.4)"),
+                       ("dt-obstacle", "human look-ahead s (0.5)")):
+        p.add_argument(f"--{flag}", type=float, default=None, help=f"adaptive reward: {text}")
     p.add_argument("--preset", default="crowdnav", help="crowdnav or paper (default crowdnav)")
     p.add_argument("--out", default=None, help="run directory (default runs/POLICY)")
     p.add_argument("--resume", action="store_true", help="continue the run in --out")

@@ -34,7 +34,17 @@ def load_policy(
         raise ConfigError(
             f"no shipped checkpoint for {name!r}: train one (aemcarl train --policy {name}) and pass --checkpoint"
         )
-    policy = build_value_policy(name, cfg, device=device)
-    manifest = load_weights(policy.model, path, name)
+    from aemcarl.sim.config import RewardConfig
+
+    manifest = {}
+    manifest_path = path.with_suffix(".json")
+    if manifest_path.is_file():
+        import json
+
+        manifest = json.loads(manifest_path.read_text())
+    trained_reward = manifest.get("sim", {}).get("reward")
+    reward = RewardConfig(**trained_reward) if trained_reward else None
+    policy = build_value_policy(name, cfg, device=device, reward=reward)
+    manifest = load_weights(policy.model, path, name) or manifest
     policy.model.eval()  # no dropout or batch statistics at test time
     return policy, manifest

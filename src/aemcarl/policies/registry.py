@@ -2,16 +2,18 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 
 from torch import nn
 
 from aemcarl.errors import unknown_name
+from aemcarl.models.aemcarl import AEMCARLValue, FixedSteps
 from aemcarl.models.crowdnav import CADRL, LSTMRL, SARL
 from aemcarl.policies.transform import JOINT_DIM
 from aemcarl.policies.value_planner import FeatureSpec, ValuePolicy
-from aemcarl.sim.config import SimConfig
+from aemcarl.sim.config import RewardConfig, SimConfig
 
 LOCAL_MAP_DIM = 4 * 4 * 3
 
@@ -26,6 +28,8 @@ class LearnedPolicySpec:
     lookahead: str = "ground_truth"
     multiagent_training: bool = True
     """False: trained and validated with one human (CADRL), tested with any crowd."""
+    reward: str = "vanilla"
+    """Reward of the planner's lookahead and of training (AEMCARL: its adaptive reward)."""
 
 
 LEARNED: dict[str, LearnedPolicySpec] = {
@@ -35,6 +39,14 @@ LEARNED: dict[str, LearnedPolicySpec] = {
     "lm_sarl": LearnedPolicySpec(
         "lm_sarl", lambda: SARL(input_dim=JOINT_DIM + LOCAL_MAP_DIM), FeatureSpec(local_map=True)
     ),
+    "aemcarl": LearnedPolicySpec("aemcarl", AEMCARLValue, reward="adaptive"),
+    "aemcarl_vanilla": LearnedPolicySpec("aemcarl_vanilla", AEMCARLValue),
+    **{
+        f"aemcarl_gru{k}": LearnedPolicySpec(
+            f"aemcarl_gru{k}", lambda k=k: AEMCARLValue(FixedSteps(k)), reward="adaptive"
+        )
+        for k in (1, 2, 3)
+    },
 }
 SCRIPTED = ("orca", "linear")
 POLICY_NAMES = (*SCRIPTED, *LEARNED)
@@ -47,8 +59,19 @@ def learned_spec(name: str) -> LearnedPolicySpec:
     return LEARNED[name]
 
 
-def build_value_policy(name: str, cfg: SimConfig, device: str = "cpu", gamma: float = 0.9) -> ValuePolicy:
-    """A fresh (untrained) value policy `name` for `cfg`."""
+def planning_config(name: str, cfg: SimConfig, reward: RewardConfig | None = None) -> SimConfig:
+    """`cfg` with the reward policy `name` plans (and trains) with: `reward`, else its kind's defaults."""
+    kind = learned_spec(name).reward
+    if reward is None:
+        reward = cfg.reward if cfg.reward.kind == kind else RewardConfig(kind=kind)
+    return dataclasses.replace(cfg, reward=reward)
+
+
+def build_value_policy(
+    name: str, cfg: SimConfig, device: str = "cpu", gamma: float = 0.9, reward: RewardConfig | None = None,
+) -> ValuePolicy:
+    """A fresh (untrained) value policy `name` acting in `cfg`, planning with its own reward."""
     spec = learned_spec(name)
     model = spec.model().to(device)
-    return ValuePolicy(name, model, cfg, spec.features, spec.lookahead, gamma=gamma, device=device)
+    return ValuePolicy(name, model, planning_config(name, cfg, reward), spec.features, spec.lookahead,
+                       gamma=gamma, device=device)

@@ -90,6 +90,7 @@ class ValuePolicy:
         self.actions = action_table(cfg.kinematics, cfg.robot_v_pref, cfg.speed_samples, cfg.rotation_samples)
         self.epsilon = 0.0
         self.rng = np.random.default_rng(0)
+        self.last_insight: dict[str, np.ndarray] = {}
 
     # ------------------------------------------------------------------ rows
     def _tensor(self, array: np.ndarray) -> torch.Tensor:
@@ -133,15 +134,27 @@ class ValuePolicy:
         batch, k = rows.shape[:2]
         values = self.model(rows.reshape(batch * k, *rows.shape[2:]), mask.reshape(batch * k, -1))
         discount = self.gamma ** (self.cfg.time_step * state.robot_v_pref)
-        return look.reward + discount[:, None] * values.reshape(batch, k).cpu().numpy()
+        reward = self.reward_fn(state, look.outcome)  # the policy's own reward (AEMCARL: adaptive)
+        return reward + discount[:, None] * values.reshape(batch, k).cpu().numpy()
 
     def choose(self, state: CrowdState, look: Lookahead) -> np.ndarray:
         """(B,) greedy action indices, or uniform ones with probability `epsilon` (scalar or (B,))."""
-        best = self.q_values(state, look).argmax(axis=1)
+        q = self.q_values(state, look)
+        best = q.argmax(axis=1)
         if np.any(self.epsilon > 0):  # a scalar, or one rate per env
             explore = self.rng.random(len(best)) < self.epsilon
             best = np.where(explore, self.rng.integers(0, len(self.actions), len(best)), best)
+        self._remember_insight(best, q.shape[1])
         return best
+
+    def _remember_insight(self, chosen: np.ndarray, candidates: int) -> None:
+        """Keep what the network saw for the chosen candidates: attention over humans, GRU steps per token."""
+        self.last_insight = {}
+        flat = torch.as_tensor(np.arange(len(chosen)) * candidates + chosen)
+        for key, attr in (("human_weights", "last_attention"), ("token_steps", "last_steps")):
+            value = getattr(self.model, attr, None)
+            if isinstance(value, torch.Tensor) and value.shape[0] == len(chosen) * candidates:
+                self.last_insight[key] = value[flat].cpu().numpy()
 
     def act_indices(self, sim: CrowdSim) -> np.ndarray:
         """(B,) action indices for every env of `sim`, using its lookahead."""

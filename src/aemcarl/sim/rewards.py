@@ -53,6 +53,8 @@ def register_reward(name: str, factory: Callable[[SimConfig], Reward]) -> None:
 
 def make_reward(cfg: SimConfig) -> Reward:
     """The reward named by `cfg.reward.kind`."""
+    from aemcarl.sim import adaptive_reward  # noqa: F401  (registers "adaptive")
+
     if cfg.reward.kind not in REWARDS:
         raise unknown_name("reward", cfg.reward.kind, REWARDS)
     return REWARDS[cfg.reward.kind](cfg)

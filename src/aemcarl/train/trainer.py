@@ -29,7 +29,7 @@ from torch import nn
 from aemcarl import __version__
 from aemcarl.errors import ConfigError
 from aemcarl.policies.orca import OrcaPolicy
-from aemcarl.policies.registry import build_value_policy, learned_spec
+from aemcarl.policies.registry import build_value_policy, learned_spec, planning_config
 from aemcarl.policies.value_planner import ValuePolicy
 from aemcarl.sim.config import SimConfig, make_config
 from aemcarl.sim.scenarios import PHASE_OFFSETS
@@ -133,11 +133,16 @@ class Trainer:
         self.command = command
         self.show_progress = show_progress
         self.run = RunDir(run_dir, config, resume)
-        self.sim_cfg = make_config(config.sim_preset, **config.sim_overrides)
+        overrides = dict(config.sim_overrides)
+        reward = overrides.pop("reward", None)
+        self.sim_cfg = make_config(config.sim_preset, reward=reward, **overrides)
+        if reward is None:  # train with the policy's own reward (AEMCARL: adaptive)
+            self.sim_cfg = planning_config(config.policy, self.sim_cfg)
         self.spec = learned_spec(config.policy)
         self.train_humans = None if self.spec.multiagent_training else 1
         torch.manual_seed(config.seed)
-        self.policy: ValuePolicy = build_value_policy(config.policy, self.sim_cfg, config.device, config.gamma)
+        self.policy: ValuePolicy = build_value_policy(config.policy, self.sim_cfg, config.device, config.gamma,
+                                                      reward=self.sim_cfg.reward)
         self.policy.rng = np.random.default_rng(config.seed)
         self.model: nn.Module = self.policy.model
         self.target = copy.deepcopy(self.model)
@@ -227,7 +232,9 @@ class Trainer:
         def act(sim, index):  # noqa: ANN001, ANN202
             start = time.perf_counter()
             self.policy.epsilon = epsilons(index)
+            self.model.eval()  # decisions without dropout noise; gradient steps train with it
             actions = self.policy.act_batch(sim)
+            self.model.train()
             self.timers.lookahead += time.perf_counter() - start
             return actions
         return act

@@ -1,0 +1,186 @@
+"""AEMCARL's value network (paper §IV): HEM (GRU steps) + APM (halting) + TFM (transformer) + value head.
+
+Wang et al., "Adaptive Environment Modeling Based Reinforcement Learning for Collision Avoidance
+in Complex Scenes", IROS 2022. Every sub-module is usable alone:
+
+- `GatedMLPCell` (HEM, Eq. 3): a GRU cell whose three gates are two-layer MLPs on [h, s].
+- `AdaptiveHalting` / `FixedSteps` (APM, Eq. 5-6): when each token stops; injected into `HEM`.
+- `HEM`: up to `max_steps` serial GRU steps over all N + 1 tokens in parallel, weights independent of N.
+- `AEMCARLValue`: HEM -> transformer encoder -> robot token -> MLP on [f_TF, robot state].
+
+Deviations from the authors' code, on purpose: halting is decided per token, not once for the
+whole batch (a token's environment, not its batch neighbours, should decide how much it needs);
+no ReLU before the gate sigmoids (it forced every gate >= 0.5); dropout is off in `eval()`, which
+the evaluation uses; the value head has the paper's (150, 100, 100, 1), not the code's (100, 50, 1).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import torch
+from torch import nn
+
+from aemcarl.models.common import mlp
+from aemcarl.policies.transform import JOINT_DIM, ROBOT_DIM
+
+
+def robot_token(rows: torch.Tensor) -> torch.Tensor:
+    """(B, 1, 13) the robot's own row: its part, then itself as a 'human' at distance 0 (first token)."""
+    robot = rows[:, :1, :ROBOT_DIM]
+    vx, vy, radius = robot[..., 4:5], robot[..., 5:6], robot[..., 3:4]
+    zero = torch.zeros_like(radius)
+    return torch.cat([robot, zero, zero, vx, vy, radius, zero, radius + radius], dim=-1)
+
+
+class GatedMLPCell(nn.Module):
+    """h' = (1 - z) h + z q with z, r = sigmoid(MLP([h, s])), q = tanh(MLP([r * h, s])) (paper Eq. 3).
+
+    Shape:
+        s (T, D_in), h (T, H) -> (T, H)
+    """
+
+    def __init__(self, input_dim: int = JOINT_DIM, dims: Sequence[int] = (100, 50)) -> None:
+        super().__init__()
+        self.hidden_dim = dims[-1]
+        self.update = mlp(self.hidden_dim + input_dim, dims)
+        self.reset = mlp(self.hidden_dim + input_dim, dims)
+        self.candidate = mlp(self.hidden_dim + input_dim, dims)
+
+    def forward(self, s: torch.Tensor, h: torch.Tensor) -> torch.Tensor:  # noqa: D102
+        hs = torch.cat([h, s], dim=-1)
+        z = torch.sigmoid(self.update(hs))
+        r = torch.sigmoid(self.reset(hs))
+        q = torch.tanh(self.candidate(torch.cat([r * h, s], dim=-1)))
+        return (1 - z) * h + z * q
+
+
+class AdaptiveHalting:
+    """The paper's rule (Eq. 6): stop at N(t) = min{n : sum_{k<=n} p_k >= 1 - eps}, at most `max_steps`.
+
+    Unlike Graves' ACT there is no remainder and no ponder cost: y = (1 / N(t)) sum_{n<=N(t)} p_n h_n.
+    """
+
+    def __init__(self, epsilon: float = 0.05, max_steps: int = 3) -> None:
+        self.epsilon, self.max_steps = epsilon, max_steps
+
+    def halted(self, cumulative: torch.Tensor, step: int) -> torch.Tensor:
+        """Which tokens stop after `step` (1-based) given their summed halting probabilities."""
+        if step >= self.max_steps:
+            return torch.ones_like(cumulative, dtype=torch.bool)
+        return cumulative >= 1 - self.epsilon
+
+
+class FixedSteps:
+    """Exactly `steps` GRU steps for every token (the paper's 1/2/3-GRU ablations), same output rule."""
+
+    def __init__(self, steps: int) -> None:
+        self.max_steps = steps
+
+    def halted(self, cumulative: torch.Tensor, step: int) -> torch.Tensor:
+        """All tokens stop at `steps`."""
+        return torch.full_like(cumulative, step >= self.max_steps, dtype=torch.bool)
+
+
+class HEM(nn.Module):
+    """Hierarchical environment model with adaptive perception: serial GRU steps, halting per token.
+
+    Training runs every step for every token and masks what a halted token would not have
+    computed; `eval()` runs each step only on the tokens still going. Both give the same output.
+
+    Shape:
+        tokens (B, T, D_in) -> y (B, T, H); `last_steps` (B, T) holds the GRU steps each token used.
+    """
+
+    def __init__(self, cell: GatedMLPCell, halting: AdaptiveHalting | FixedSteps) -> None:
+        super().__init__()
+        self.cell = cell
+        self.halt = nn.Linear(cell.hidden_dim, 1)
+        self.halting = halting
+        self.last_steps: torch.Tensor | None = None
+
+    def forward(self, tokens: torch.Tensor) -> torch.Tensor:  # noqa: D102
+        shape = tokens.shape[:-1]
+        s = tokens.reshape(-1, tokens.shape[-1])
+        count = s.shape[0]
+        h = s.new_zeros(count, self.cell.hidden_dim)
+        weighted = torch.zeros_like(h)
+        cumulative = s.new_zeros(count)
+        steps = torch.zeros(count, dtype=torch.long, device=s.device)
+        running = torch.ones(count, dtype=torch.bool, device=s.device)
+        for step in range(1, self.halting.max_steps + 1):
+            if self.training:  # dense: compute all, keep the running tokens' results
+                h_new = self.cell(s, h)
+                p = torch.sigmoid(self.halt(h_new)).squeeze(-1)
+                keep = running[:, None]
+                h = torch.where(keep, h_new, h)
+                weighted = weighted + torch.where(keep, p[:, None] * h_new, torch.zeros_like(h_new))
+                cumulative = cumulative + torch.where(running, p, torch.zeros_like(p))
+                active = running
+            else:  # sparse: only the tokens still running are computed
+                active = running
+                index = torch.nonzero(running).squeeze(-1)
+                h_new = self.cell(s[index], h[index])
+                p = torch.sigmoid(self.halt(h_new)).squeeze(-1)
+                h = h.index_copy(0, index, h_new)
+                weighted = weighted.index_add(0, index, p[:, None] * h_new)
+                cumulative = cumulative.index_add(0, index, p)
+            steps = steps + active.long()
+            running = running & ~self.halting.halted(cumulative, step)
+            if not bool(running.any()):
+                break
+        self.last_steps = steps.reshape(shape).detach()
+        return (weighted / steps[:, None].to(weighted.dtype)).reshape(*shape, -1)
+
+
+class AEMCARLValue(nn.Module):
+    """AEMCARL value network: V(s) from robot-centric rows, robot token first.
+
+    Args:
+        halting: `AdaptiveHalting()` (default) or `FixedSteps(k)` for the ablations.
+        gru_dims: HEM gate MLP sizes; the last is the token feature size (paper: 100, 50).
+        layers, heads, feedforward: transformer encoder (authors' reading of (150, 150, 150), 2 heads).
+        value_dims: value head on [f_TF, robot state] (paper: 150, 100, 100, 1).
+
+    Shape:
+        rows (B, N, 13), mask (B, N) True = padding -> (B,). After a call, `last_steps` (B, N + 1)
+        and `last_attention` (B, N) (the robot token's attention over the humans, first layer).
+
+    """
+
+    def __init__(
+        self, halting: AdaptiveHalting | FixedSteps | None = None, gru_dims: Sequence[int] = (100, 50),
+        layers: int = 3, heads: int = 2, feedforward: int = 150, dropout: float = 0.1,
+        value_dims: Sequence[int] = (150, 100, 100, 1),
+    ) -> None:
+        super().__init__()
+        self.hem = HEM(GatedMLPCell(JOINT_DIM, gru_dims), halting or AdaptiveHalting())
+        width = gru_dims[-1]
+        layer = nn.TransformerEncoderLayer(width, heads, feedforward, dropout, batch_first=True)
+        self.tfm = nn.TransformerEncoder(layer, layers, enable_nested_tensor=False)
+        self.value = mlp(width + ROBOT_DIM, value_dims)
+        self.last_attention: torch.Tensor | None = None
+
+    @property
+    def last_steps(self) -> torch.Tensor | None:
+        """(B, N + 1) GRU steps per token of the last call, robot token first."""
+        return self.hem.last_steps
+
+    def forward(self, rows: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:  # noqa: D102
+        tokens = torch.cat([robot_token(rows), rows], dim=1)
+        y = self.hem(tokens)
+        padding = None
+        if mask is not None and bool(mask.any()):
+            padding = torch.cat([torch.zeros_like(mask[:, :1]), mask], dim=1)
+        features = self.tfm(y, src_key_padding_mask=padding)
+        if not self.training:
+            self.last_attention = self._robot_attention(y, padding)
+        return self.value(torch.cat([features[:, 0], rows[:, 0, :ROBOT_DIM]], dim=-1)).squeeze(-1)
+
+    @torch.no_grad()
+    def _robot_attention(self, y: torch.Tensor, padding: torch.Tensor | None) -> torch.Tensor:
+        """Attention of the robot token over the humans in the first encoder layer (for drawing)."""
+        first = self.tfm.layers[0]
+        x = first.norm1(y) if first.norm_first else y
+        _, weights = first.self_attn(x[:, :1], x, x, key_padding_mask=padding, need_weights=True)
+        return weights[:, 0, 1:]

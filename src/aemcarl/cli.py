@@ -57,7 +57,7 @@ def config_from_args(args: argparse.Namespace) -> SimConfig:
     return make_config(args.preset, **overrides)
 
 
-def _describe(cfg: SimConfig, lookahead: str | None = None) -> dict:
+def _describe(cfg: SimConfig, lookahead: str | None = None, policy: object = None) -> dict:
     protocol = {
         "time_step": cfg.time_step, "time_limit": cfg.time_limit, "outcome_order": cfg.outcome_order,
         "scenario": cfg.scenario, "human_num": cfg.human_num, "human_policy": cfg.human_policy,
@@ -67,6 +67,9 @@ def _describe(cfg: SimConfig, lookahead: str | None = None) -> dict:
         protocol["recording"] = cfg.recording
     if lookahead:
         protocol["lookahead"] = lookahead
+    planning = getattr(policy, "cfg", None)
+    if planning is not None and planning.reward.kind != cfg.reward.kind:
+        protocol["planning_reward"] = planning.reward.kind
     return protocol
 
 
@@ -147,7 +150,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     elapsed = time.perf_counter() - started
     if args.json:
         lookahead = getattr(policy, "lookahead_model", None)
-        out = {"policy": args.policy, "phase": args.phase, "protocol": _describe(cfg, lookahead),
+        out = {"policy": args.policy, "phase": args.phase, "protocol": _describe(cfg, lookahead, policy),
                "checkpoint": manifest.get("commit") and {k: manifest.get(k) for k in ("command", "commit")}, **summary,
                "seconds": elapsed, "episodes": [r.to_dict() for r in records]}
         print(json.dumps(out, default=float))
@@ -155,7 +158,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     if sys.stderr.isatty():
         print(file=sys.stderr)
     print(f"policy {args.policy} on {args.cases} {args.phase} cases; "
-          f"protocol {_describe(cfg, getattr(policy, 'lookahead_model', None))}")
+          f"protocol {_describe(cfg, getattr(policy, 'lookahead_model', None), policy)}")
     print(f"success   {_fmt_ci(summary, 'success_rate')}")
     print(f"collision {_fmt_ci(summary, 'collision_rate')}")
     print(f"timeout   {_fmt_ci(summary, 'timeout_rate')}")
@@ -164,6 +167,9 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     print(f"danger frequency (per step) {_fmt_ci(summary, 'danger_frequency')}")
     print(f"min separation (m)          {_fmt_ci(summary, 'min_separation')}")
     print(f"path length (m, successes)  {_fmt_ci(summary, 'path_length', 2)}")
+    if "gru_usage" in summary:
+        usage = ", ".join(f"{k} steps {v:.1%}" for k, v in summary["gru_usage"].items())
+        print(f"GRU usage (share of tokens) {usage}")
     print(f"({elapsed:.1f} s)")
     return 0
 

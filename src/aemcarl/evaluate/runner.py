@@ -26,6 +26,8 @@ class _Episode:
         self.positions = [robot_pos.copy()]
         self.velocities: list[np.ndarray] = []
         self.trajectory: list[dict] = []
+        self.gru_steps = np.zeros(4, dtype=int)  # tokens per GRU step count, AEMCARL only
+        self.saw_gru = False
 
 
 def _snapshot(sim: CrowdSim, b: int) -> dict:
@@ -42,6 +44,7 @@ def _record(ep: _Episode, event: int, time: float, dt: float, v_pref: float, gam
     vel = np.array(ep.velocities)
     jerk = np.diff(vel, n=2, axis=0) / dt**2 if len(vel) > 2 else np.zeros((0, 2))
     return EpisodeRecord(
+        gru_steps=ep.gru_steps.tolist() if ep.saw_gru else None,
         case=ep.case, seed=ep.seed, outcome=OUTCOME_NAMES[Event(event)], time=round(float(time), 10),
         steps=len(rewards), discounted_return=float((discount * rewards).sum()),
         min_separation=float(d_min.min()) if len(d_min) else float("inf"),
@@ -87,6 +90,16 @@ def run_episodes(
     start(list(range(batch)))
     while any(ep is not None for ep in running):
         actions = policy.act_batch(sim)
+        insight = getattr(policy, "last_insight", {})
+        for b, ep in enumerate(running):
+            if ep is None:
+                continue
+            if "token_steps" in insight:
+                present = np.concatenate([[True], ~sim.state.human_mask[b]])
+                ep.gru_steps += np.bincount(insight["token_steps"][b][present], minlength=4)[:4]
+                ep.saw_gru = True
+            if keep_trajectories and insight:  # what the network saw when it chose this step's action
+                ep.trajectory[-1].update({k: np.asarray(v[b]) for k, v in insight.items()})
         result = sim.step(actions)
         finished = []
         for b, ep in enumerate(running):

@@ -179,8 +179,9 @@ class AEMCARLValue(nn.Module):
 
     @torch.no_grad()
     def _robot_attention(self, y: torch.Tensor, padding: torch.Tensor | None) -> torch.Tensor:
-        """Attention of the robot token over the humans in the first encoder layer (for drawing)."""
+        """The robot token's attention over the humans in the first encoder layer, renormalised (for drawing)."""
         first = self.tfm.layers[0]
         x = first.norm1(y) if first.norm_first else y
         _, weights = first.self_attn(x[:, :1], x, x, key_padding_mask=padding, need_weights=True)
-        return weights[:, 0, 1:]
+        humans = weights[:, 0, 1:]
+        return humans / humans.sum(-1, keepdim=True).clamp(min=1e-12)  # shares among the humans

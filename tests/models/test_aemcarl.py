@@ -1,0 +1,93 @@
+import math
+
+import torch
+from torch import nn
+
+from aemcarl.models.aemcarl import HEM, AdaptiveHalting, AEMCARLValue, FixedSteps, GatedMLPCell
+
+
+class ScriptedHalt(nn.Module):
+    """Returns preset halting logits: call n gives column n for every token (dense mode)."""
+
+    def __init__(self, probabilities):
+        super().__init__()
+        self.p = torch.tensor(probabilities)  # (tokens, steps)
+        self.calls = 0
+
+    def forward(self, h):
+        p = self.p[:, self.calls]
+        self.calls += 1
+        return torch.logit(p)[:, None]
+
+
+def test_halting_rule_on_hand_set_probabilities():
+    torch.manual_seed(0)
+    cell = GatedMLPCell()
+    hem = HEM(cell, AdaptiveHalting(epsilon=0.05, max_steps=3)).train()
+    probabilities = [[0.96, 0.5, 0.5],  # halts at 1 (0.96 >= 0.95)
+                     [0.5, 0.45, 0.5],  # 0.95 at step 2 -> halts at 2
+                     [0.1, 0.1, 0.1]]  # never reaches 0.95 -> 3 steps
+    hem.halt = ScriptedHalt(probabilities)
+    s = torch.randn(1, 3, 13)
+    y = hem(s)
+    assert hem.last_steps.tolist() == [[1, 2, 3]]
+    # Eq. 6 by hand: y = (1 / N) sum_{n <= N} p_n h_n, h_n from the cell applied n times
+    flat = s[0]
+    h = torch.zeros(3, 50)
+    states = []
+    for _ in range(3):
+        h = cell(flat, h)
+        states.append(h)
+    for token, steps in enumerate([1, 2, 3]):
+        expected = sum(probabilities[token][n] * states[n][token] for n in range(steps)) / steps
+        torch.testing.assert_close(y[0, token], expected, atol=1e-6, rtol=1e-5)
+
+
+def test_sparse_inference_equals_dense_and_skips_halted_tokens():
+    torch.manual_seed(1)
+    hem = HEM(GatedMLPCell(), AdaptiveHalting())
+    with torch.no_grad():
+        hem.halt.weight.normal_(0, 2.0)  # a mix of step counts
+    s = torch.randn(64, 6, 13)
+    dense = hem.train()(s)
+    dense_steps = hem.last_steps.clone()
+    calls = []
+    hook = hem.cell.register_forward_hook(lambda _m, inputs, _o: calls.append(inputs[0].shape[0]))
+    sparse = hem.eval()(s)
+    hook.remove()
+    torch.testing.assert_close(dense, sparse)
+    assert torch.equal(dense_steps, hem.last_steps)
+    counts = torch.bincount(dense_steps.flatten(), minlength=4)
+    assert (counts[1:] > 0).sum() >= 2  # really a mix
+    # step n only computes the tokens that have not halted before it
+    assert calls == [int((dense_steps >= n).sum()) for n in range(1, len(calls) + 1)]
+
+
+def test_fixed_depth_variants_use_exactly_k_steps():
+    for k in (1, 2, 3):
+        model = AEMCARLValue(FixedSteps(k)).eval()
+        rows = torch.randn(4, 5, 13)
+        model(rows)
+        assert torch.all(model.last_steps == k) and model.last_steps.shape == (4, 6)
+
+
+def test_permuting_humans_does_not_change_the_value():
+    torch.manual_seed(0)
+    model = AEMCARLValue().eval()
+    rows = torch.randn(3, 5, 13)
+    rows[:, :, :6] = rows[:, :1, :6]
+    perm = torch.tensor([4, 2, 0, 3, 1])
+    torch.testing.assert_close(model(rows), model(rows[:, perm]), atol=1e-5, rtol=1e-5)
+
+
+def test_eval_is_deterministic_and_padding_is_ignored():
+    torch.manual_seed(0)
+    model = AEMCARLValue().eval()
+    rows = torch.randn(2, 3, 13)
+    rows[:, :, :6] = rows[:, :1, :6]
+    torch.testing.assert_close(model(rows), model(rows))  # no dropout noise at evaluation
+    padded = torch.cat([rows, torch.zeros(2, 2, 13)], dim=1)
+    mask = torch.tensor([[False, False, False, True, True]] * 2)
+    torch.testing.assert_close(model(padded, mask), model(rows), atol=1e-5, rtol=1e-5)
+    assert model.last_attention.shape == (2, 3)
+    assert math.isclose(float(model.last_attention.sum(-1)[0]), 1.0, rel_tol=1e-5)

@@ -63,6 +63,8 @@ def run_episodes(
     The result does not depend on `batch_size`: each env runs the same functions as a single env.
     """
     cases = list(cases)
+    if keep_trajectories and hasattr(policy, "record_attention"):
+        policy.record_attention = True
     batch = max(1, min(batch_size, len(cases)))
     sim = CrowdSim(cfg, batch_size=batch)
     queue = iter(cases)

@@ -159,7 +159,7 @@ class AEMCARLValue(nn.Module):
         layer = nn.TransformerEncoderLayer(width, heads, feedforward, dropout, batch_first=True)
         self.tfm = nn.TransformerEncoder(layer, layers, enable_nested_tensor=False)
         self.value = mlp(width + ROBOT_DIM, value_dims)
-        self.last_attention: torch.Tensor | None = None
+        self._last_tokens: tuple[torch.Tensor, torch.Tensor | None] | None = None
 
     @property
     def last_steps(self) -> torch.Tensor | None:
@@ -173,13 +173,19 @@ class AEMCARLValue(nn.Module):
         if mask is not None and bool(mask.any()):
             padding = torch.cat([torch.zeros_like(mask[:, :1]), mask], dim=1)
         features = self.tfm(y, src_key_padding_mask=padding)
-        if not self.training:
-            self.last_attention = self._robot_attention(y, padding)
+        self._last_tokens = (y.detach(), padding)
         return self.value(torch.cat([features[:, 0], rows[:, 0, :ROBOT_DIM]], dim=-1)).squeeze(-1)
 
+    @property
     @torch.no_grad()
-    def _robot_attention(self, y: torch.Tensor, padding: torch.Tensor | None) -> torch.Tensor:
-        """The robot token's attention over the humans in the first encoder layer, renormalised (for drawing)."""
+    def last_attention(self) -> torch.Tensor | None:
+        """(B, N) the robot token's attention over the humans in the first encoder layer of the last call.
+
+        Renormalised over the humans, for drawing; computed only when asked for.
+        """
+        if self._last_tokens is None:
+            return None
+        y, padding = self._last_tokens
         first = self.tfm.layers[0]
         x = first.norm1(y) if first.norm_first else y
         _, weights = first.self_attn(x[:, :1], x, x, key_padding_mask=padding, need_weights=True)

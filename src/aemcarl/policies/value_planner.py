@@ -91,6 +91,8 @@ class ValuePolicy:
         self.epsilon = 0.0
         self.rng = np.random.default_rng(0)
         self.last_insight: dict[str, np.ndarray] = {}
+        self.record_attention = False
+        """Keep the network's attention over humans for the chosen actions (costs a little; for drawing)."""
 
     # ------------------------------------------------------------------ rows
     def _tensor(self, array: np.ndarray) -> torch.Tensor:
@@ -151,7 +153,8 @@ class ValuePolicy:
         """Keep what the network saw for the chosen candidates: attention over humans, GRU steps per token."""
         self.last_insight = {}
         flat = torch.as_tensor(np.arange(len(chosen)) * candidates + chosen)
-        for key, attr in (("human_weights", "last_attention"), ("token_steps", "last_steps")):
+        wanted = (("human_weights", "last_attention"),) if self.record_attention else ()
+        for key, attr in (*wanted, ("token_steps", "last_steps")):
             value = getattr(self.model, attr, None)
             if isinstance(value, torch.Tensor) and value.shape[0] == len(chosen) * candidates:
                 self.last_insight[key] = value[flat].cpu().numpy()

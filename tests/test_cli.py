@@ -50,3 +50,35 @@ def test_user_errors_are_one_line(args, message):
     assert out.returncode == 2
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0]
+
+
+def test_train_tiny_run_and_resume_errors(tmp_path):
+    out = tmp_path / "cadrl"
+    args = ("train", "--policy", "cadrl", "--out", str(out), "--il-episodes", "20", "--il-epochs", "2",
+            "--episodes", "8", "--num-envs", "4", "--train-batches", "2", "--val-interval", "4", "--val-cases", "4",
+            "--test-cases", "4", "--no-progress")
+    first = run(*args)
+    assert first.returncode == 0, first.stderr
+    assert "test (4 cases)" in first.stdout and (out / "best.pt").exists() and (out / "best.json").exists()
+    again = run(*args)
+    assert again.returncode == 2 and "already holds a 'cadrl' run: pass --resume" in again.stderr
+    other = run("train", "--policy", "cadrl", "--out", str(out), "--resume", "--episodes", "9", "--no-progress")
+    assert other.returncode == 2 and "was started with" in other.stderr
+    evaluate = run("evaluate", "--policy", "cadrl", "--checkpoint", str(out / "best.pt"), "--cases", "3")
+    assert evaluate.returncode == 0, evaluate.stderr
+    wrong = run("evaluate", "--policy", "sarl", "--checkpoint", str(out / "best.pt"), "--cases", "3")
+    assert wrong.returncode == 2 and "holds a 'cadrl' model, not 'sarl'" in wrong.stderr
+
+
+@pytest.mark.parametrize("args,message", [
+    (("train", "--policy", "sral"), "unknown learned policy 'sral'"),
+    (("train", "--policy", "sarl", "--gru-steps", "2"), "--gru-steps '2': expected 1, 2, 3 or adaptive"),
+    (("train", "--policy", "aemcarl", "--gru-steps", "4"), "--gru-steps '4'"),
+    (("train", "--policy", "sarl", "--optimizer", "rmsprop"), "unknown optimizer 'rmsprop'"),
+    (("evaluate", "--policy", "sarl", "--checkpoint", "/no/such.pt", "--cases", "2"), "not found"),
+])
+def test_train_and_checkpoint_user_errors(args, message, tmp_path):
+    out = run(*args, "--out", str(tmp_path / "x")) if args[0] == "train" else run(*args)
+    assert out.returncode == 2
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], out.stderr

@@ -127,6 +127,26 @@ def _fmt_ci(summary: dict, key: str, digits: int = 3) -> str:
     return f"{value:.{digits}f} [{ci[0]:.{digits}f}, {ci[1]:.{digits}f}]"
 
 
+def _record_in_manifest(args: argparse.Namespace, cfg: SimConfig, policy: object, summary: dict) -> None:
+    """Write this evaluation into the checkpoint's manifest (test_metrics_by_humans; test_metrics at 5 humans)."""
+    from aemcarl.policies.loading import shipped_checkpoint
+    from aemcarl.train.checkpoint import save_json
+
+    if args.policy in ("orca", "linear"):
+        raise ConfigError(f"--record needs a learned policy with a checkpoint, not {args.policy!r}")
+    path = Path(args.checkpoint) if args.checkpoint else shipped_checkpoint(args.policy)
+    manifest_path = path.with_suffix(".json")
+    manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else {"policy": args.policy}
+    entry = {k: v for k, v in summary.items() if not k.endswith("_ci")}
+    entry.update({"cases": args.cases, "phase": args.phase,
+                  "protocol": _describe(cfg, getattr(policy, "lookahead_model", None), policy),
+                  "command": "aemcarl " + " ".join(sys.argv[1:])})
+    manifest.setdefault("test_metrics_by_humans", {})[str(cfg.human_num)] = entry
+    if cfg.human_num == 5 and args.phase == "test":
+        manifest["test_metrics"] = entry
+    save_json(manifest, manifest_path)
+
+
 def cmd_evaluate(args: argparse.Namespace) -> int:
     """Evaluate a robot policy on seeded cases and print metrics with 95% intervals."""
     from aemcarl.evaluate.metrics import summarize
@@ -148,6 +168,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     records, _ = run_episodes(policy, cfg, args.phase, range(args.cases), batch_size=args.batch, progress=progress)
     summary = summarize(records)
     elapsed = time.perf_counter() - started
+    if args.record:
+        _record_in_manifest(args, cfg, policy, summary)
     if args.json:
         lookahead = getattr(policy, "lookahead_model", None)
         out = {"policy": args.policy, "phase": args.phase, "protocol": _describe(cfg, lookahead, policy),
@@ -211,7 +233,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     il = dataclasses.replace(base.il, **{k: v for k, v in (("episodes", args.il_episodes), ("epochs", args.il_epochs))
                                          if v is not None})
     rl_fields = {"episodes": args.episodes, "train_batches": args.train_batches, "num_envs": args.num_envs,
-                 "val_interval": args.val_interval, "val_cases": args.val_cases}
+                 "val_interval": args.val_interval, "val_cases": args.val_cases, "val_humans": args.val_humans}
     rl = dataclasses.replace(base.rl, **{k: v for k, v in rl_fields.items() if v is not None})
     optim = dataclasses.replace(base.optim, **{k: v for k, v in (("name", args.optimizer), ("learning_rate", args.lr))
                                                if v is not None})
@@ -282,6 +304,7 @@ def build_parser() -> argparse.ArgumentParser:
             p.add_argument("--cases", type=int, default=500, help="number of cases from 0 (default 500)")
             p.add_argument("--batch", type=int, default=32, help="episodes simulated together (default 32)")
             p.add_argument("--json", action="store_true", help="print one JSON object")
+            p.add_argument("--record", action="store_true", help="write the result into the checkpoint's manifest")
         p.set_defaults(func=func)
 
     p = sub.add_parser("train", help="train a learned policy (imitation + RL), resumable")
@@ -304,6 +327,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--num-envs", type=int, default=None, help="episodes explored at once (default 16)")
     p.add_argument("--val-interval", type=int, default=None, help="episodes between validations (default 1000)")
     p.add_argument("--val-cases", type=int, default=None, help="validation cases (default 100)")
+    p.add_argument("--val-humans", type=int, default=None, help="humans in validation (default: as in training)")
     p.add_argument("--optimizer", default=None, help="adam or sgd (default adam)")
     p.add_argument("--lr", type=float, default=None, help="RL learning rate (default 0.001)")
     p.add_argument("--seed", type=int, default=0, help="torch / exploration seed (default 0)")

@@ -48,6 +48,8 @@ class RLConfig:
     """Episodes between validations on the val cases."""
     val_cases: int = 100
     """Validation cases (seeds 0..99)."""
+    val_humans: int | None = None
+    """Humans in the validation cases (default: the training crowd; CADRL trains with 1 human)."""
     num_envs: int = 16
     """Episodes explored at once on the batched simulator (CrowdNav: 1)."""
     checkpoint_interval: int = 250

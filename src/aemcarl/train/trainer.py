@@ -249,8 +249,8 @@ class Trainer:
         items = [(k, PHASE_OFFSETS["val"] + k) for k in range(cases)]
         def greedy(sim, _index):  # noqa: ANN001, ANN202
             return self.policy.act_batch(sim)
-        for ep in explore(self.sim_cfg, greedy, self.policy, items, min(cases, 50), "val", self.train_humans,
-                          record=False):
+        humans = self.config.rl.val_humans if self.config.rl.val_humans is not None else self.train_humans
+        for ep in explore(self.sim_cfg, greedy, self.policy, items, min(cases, 50), "val", humans, record=False):
             outcomes.append(ep.outcome)
             returns.append(sum(r * self.discount**t for t, r in enumerate(ep.rewards)))
         self.model.train()

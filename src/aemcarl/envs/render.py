@@ -53,6 +53,11 @@ def _draw(ax: plt.Axes, trajectory: list[dict], index: int, low: np.ndarray, hig
     heading = heading / max(np.hypot(*heading), 1e-9) * robot[4]
     ax.arrow(*robot[0:2], *heading, color="black", width=0.02, zorder=5)
     weights = snap.get("human_weights")
+    if weights is not None:  # colour by attention, from the least (blue) to the most (red) attended human
+        weights = np.asarray(weights, dtype=float)
+        weights = (weights - weights.min()) / max(float(np.ptp(weights)), 1e-6)
+        ax.text(0.02, 0.97, "colour: attention (blue least, red most)", transform=ax.transAxes, fontsize=7,
+                va="top")
     cmap = matplotlib.colormaps["coolwarm"]
     for i, (human, pad) in enumerate(zip(snap["humans"], snap["human_mask"], strict=True)):
         if pad:

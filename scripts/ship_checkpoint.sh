@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# Ship a run's best checkpoint in the package and record its test metrics (500 cases) in its manifest.
+#   scripts/ship_checkpoint.sh RUN_DIR POLICY PRESET [HUMANS...]     e.g. runs/sarl sarl crowdnav 5
+set -euo pipefail
+cd "$(dirname "$0")/.."
+run=$1 name=$2 preset=$3
+shift 3
+dest=src/aemcarl/checkpoints/$name
+mkdir -p "$dest"
+cp "$run/best.pt" "$dest/$name.pt"
+cp "$run/best.json" "$dest/$name.json"
+# the commit and command are those the run started from (its config.json), whatever HEAD is now
+.venv/bin/python - "$run/config.json" "$dest/$name.json" <<'PY'
+import json, sys
+started, manifest = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+manifest["commit"], manifest["command"] = started["commit"], started["command"]
+json.dump(manifest, open(sys.argv[2], "w"), indent=2)
+PY
+for humans in "${@:-5}"; do
+  .venv/bin/aemcarl evaluate --policy "$name" --preset "$preset" --humans "$humans" --phase test --cases 500 --record
+done

@@ -28,6 +28,7 @@ def atomic_write(path: Path, write) -> None:  # noqa: ANN001
     os.close(fd)
     try:
         write(tmp)
+        os.chmod(tmp, 0o644)  # mkstemp makes files private; checkpoints are meant to be shared
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):

@@ -19,3 +19,4 @@ PY
 for humans in "${@:-5}"; do
   .venv/bin/aemcarl evaluate --policy "$name" --preset "$preset" --humans "$humans" --phase test --cases 500 --record
 done
+rm -f "$dest"/*.lock

@@ -135,16 +135,20 @@ def _record_in_manifest(args: argparse.Namespace, cfg: SimConfig, policy: object
     if args.policy in ("orca", "linear"):
         raise ConfigError(f"--record needs a learned policy with a checkpoint, not {args.policy!r}")
     path = Path(args.checkpoint) if args.checkpoint else shipped_checkpoint(args.policy)
+    import fcntl
+
     manifest_path = path.with_suffix(".json")
-    manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else {"policy": args.policy}
     entry = {k: v for k, v in summary.items() if not k.endswith("_ci")}
     entry.update({"cases": args.cases, "phase": args.phase,
                   "protocol": _describe(cfg, getattr(policy, "lookahead_model", None), policy),
                   "command": "aemcarl " + " ".join(sys.argv[1:])})
-    manifest.setdefault("test_metrics_by_humans", {})[str(cfg.human_num)] = entry
-    if cfg.human_num == 5 and args.phase == "test":
-        manifest["test_metrics"] = entry
-    save_json(manifest, manifest_path)
+    with open(manifest_path.with_suffix(".lock"), "w") as lock:  # several evaluations may record at once
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else {"policy": args.policy}
+        manifest.setdefault("test_metrics_by_humans", {})[str(cfg.human_num)] = entry
+        if cfg.human_num == 5 and args.phase == "test":
+            manifest["test_metrics"] = entry
+        save_json(manifest, manifest_path)
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:

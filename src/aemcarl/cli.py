@@ -17,7 +17,7 @@ import numpy as np
 
 from aemcarl.errors import AemcarlError, ConfigError
 from aemcarl.sim.config import PRESETS, SCENARIOS, SimConfig, make_config
-from aemcarl.sim.scenarios import CASE_FIELDS, PHASE_SIZES, case_seed
+from aemcarl.sim.scenarios import CASE_FIELDS, case_seed
 
 
 def _sim_arguments(parser: argparse.ArgumentParser) -> None:
@@ -78,9 +78,10 @@ def cmd_cases(args: argparse.Namespace) -> int:
     from aemcarl.sim.simulator import sample_seeded
 
     cfg = config_from_args(args)
-    if args.count < 0 or args.start < 0 or args.start + args.count > PHASE_SIZES.get(args.phase, 0):
-        case_seed(args.phase, args.start + max(args.count, 1) - 1)  # raises the range error
+    if args.count < 0:
         raise ConfigError(f"--count must be >= 0, got {args.count!r}")
+    case_seed(args.phase, args.start)  # both ends in range, or a one-line error naming the bad case
+    case_seed(args.phase, args.start + max(args.count, 1) - 1)
     entries = []
     for k in range(args.start, args.start + args.count):
         seed = case_seed(args.phase, k)

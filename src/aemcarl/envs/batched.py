@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
+from aemcarl.envs.crowd_env import human_slots, observation_space, observations_of
 from aemcarl.errors import ConfigError
 from aemcarl.sim.config import SimConfig, make_config
 from aemcarl.sim.dynamics import OUTCOME_NAMES, Event
@@ -31,8 +32,6 @@ class BatchedCrowdEnv:
         self, num_envs: int, seeds: Iterable[int], preset: str = "crowdnav", config: SimConfig | None = None,
         phase: str = "train", action_type: str = "discrete", **overrides: Any,
     ) -> None:
-        from aemcarl.envs.crowd_env import human_slots, observation_space
-
         self.cfg = config if config is not None else make_config(preset, **overrides)
         self.num_envs = num_envs
         self.phase = phase
@@ -71,11 +70,7 @@ class BatchedCrowdEnv:
 
     def observations(self) -> dict[str, np.ndarray]:
         """Stacked observations (robot (B, 9), humans (B, N, 5), human_mask (B, N))."""
-        s = self.sim.state
-        humans = s.human_rows()
-        mask = s.human_mask.astype(np.int8)
-        humans = np.where(s.human_mask[..., None], 0.0, humans)
-        return {"robot": s.robot_rows(), "humans": humans[:, : self.slots], "human_mask": mask[:, : self.slots]}
+        return observations_of(self.sim.state, self.slots)
 
     def step(self, actions: np.ndarray):
         """Step all envs with discrete indices (B,) or raw actions (B, 2)."""

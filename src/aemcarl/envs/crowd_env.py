@@ -40,16 +40,16 @@ def observation_space(cfg: SimConfig) -> spaces.Dict:
     })
 
 
-def observation_of(state: CrowdState, b: int, slots: int) -> dict[str, np.ndarray]:
-    """Observation of env `b`, humans padded (or truncated) to `slots` rows."""
-    humans = np.zeros((slots, 5))
-    mask = np.ones(slots, dtype=np.int8)
-    rows = state.human_rows()[b]
-    n = min(slots, len(rows))
-    humans[:n] = rows[:n]
-    mask[:n] = state.human_mask[b, :n]
+def observations_of(state: CrowdState, slots: int) -> dict[str, np.ndarray]:
+    """Observations of all B envs, humans padded (or truncated) to `slots` rows, padding rows zero."""
+    batch = state.batch_size
+    humans = np.zeros((batch, slots, 5))
+    mask = np.ones((batch, slots), dtype=np.int8)
+    n = min(slots, state.human_num)
+    humans[:, :n] = state.human_rows()[:, :n]
+    mask[:, :n] = state.human_mask[:, :n]
     humans[mask.astype(bool)] = 0.0
-    return {"robot": state.robot_rows()[b], "humans": humans, "human_mask": mask}
+    return {"robot": state.robot_rows(), "humans": humans, "human_mask": mask}
 
 
 def human_full_states(state: CrowdState, b: int) -> np.ndarray:
@@ -149,7 +149,7 @@ class CrowdNavEnv(gym.Env):
         self._next_seed = episode_seed + 1
         self.phase, self.seed_value = phase, episode_seed
         self.sim.reset([sample_seeded(self.cfg, episode_seed, phase)])
-        self.trajectory = [self._snapshot()]
+        self.trajectory = [self.sim.state.snapshot(0)]
         return self._observation(), {"seed": episode_seed, "phase": phase, "time": 0.0}
 
     def step(self, action: Any):  # noqa: D102
@@ -163,7 +163,7 @@ class CrowdNavEnv(gym.Env):
             command = np.asarray(action, dtype=np.float64).reshape(1, 2)
         result = self.sim.step(command)
         event = Event(int(result.event[0]))
-        self.trajectory.append(self._snapshot())
+        self.trajectory.append(self.sim.state.snapshot(0))
         info = {
             "event": OUTCOME_NAMES.get(event, event.name.lower()),
             "d_min": float(result.d_min[0]),
@@ -183,11 +183,5 @@ class CrowdNavEnv(gym.Env):
         return render_frame(self.trajectory, self.cfg, len(self.trajectory) - 1)
 
     def _observation(self) -> dict[str, np.ndarray]:
-        return observation_of(self.sim.state, 0, self.slots)
+        return {key: value[0] for key, value in observations_of(self.sim.state, self.slots).items()}
 
-    def _snapshot(self) -> dict[str, np.ndarray]:
-        s = self.sim.state
-        return {
-            "robot": s.robot_rows()[0].copy(), "humans": s.human_rows()[0].copy(),
-            "human_mask": s.human_mask[0].copy(), "time": float(s.time[0]),
-        }

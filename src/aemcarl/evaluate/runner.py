@@ -30,12 +30,6 @@ class _Episode:
         self.saw_gru = False
 
 
-def _snapshot(sim: CrowdSim, b: int) -> dict:
-    s = sim.state
-    return {"robot": s.robot_rows()[b].copy(), "humans": s.human_rows()[b].copy(),
-            "human_mask": s.human_mask[b].copy(), "time": float(s.time[b])}
-
-
 def _record(ep: _Episode, event: int, time: float, dt: float, v_pref: float, gamma: float) -> EpisodeRecord:
     rewards = np.array(ep.rewards)
     d_min = np.array(ep.d_min)
@@ -87,7 +81,7 @@ def run_episodes(
             for b, case, seed in targets:
                 running[b] = _Episode(case, seed, sim.state.robot_pos[b])
                 if keep_trajectories:
-                    running[b].trajectory.append(_snapshot(sim, b))
+                    running[b].trajectory.append(sim.state.snapshot(b))
 
     start(list(range(batch)))
     while any(ep is not None for ep in running):
@@ -112,7 +106,7 @@ def run_episodes(
             ep.positions.append(sim.state.robot_pos[b].copy())
             ep.velocities.append(sim.state.robot_vel[b].copy())
             if keep_trajectories:
-                ep.trajectory.append(_snapshot(sim, b))
+                ep.trajectory.append(sim.state.snapshot(b))
             if result.event[b] >= Event.SUCCESS:
                 rec = _record(ep, int(result.event[b]), sim.state.time[b], cfg.time_step,
                               float(sim.state.robot_v_pref[b]), gamma)

@@ -93,6 +93,12 @@ class CrowdState:
         """Deep copy of every array."""
         return CrowdState(**{f.name: getattr(self, f.name).copy() for f in dataclasses.fields(self)})
 
+    def snapshot(self, b: int) -> dict:
+        """Copy of env `b` for a trajectory (rendering): robot row, human rows, padding mask, time."""
+        rows = self.select(b)
+        return {"robot": rows.robot_rows()[0], "humans": rows.human_rows()[0],
+                "human_mask": self.human_mask[b].copy(), "time": float(self.time[b])}
+
     def robot_rows(self) -> np.ndarray:
         """(B, 9) robot full states in `ROBOT_FIELDS` order."""
         return np.concatenate(

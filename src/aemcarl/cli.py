@@ -1,4 +1,4 @@
-"""`aemcarl simulate | cases | evaluate`: the command line.
+"""`aemcarl simulate | cases | evaluate | train | benchmark | compare`: the command line.
 
 User mistakes (`AemcarlError`) print one line on stderr and exit with code 2.
 """
@@ -278,6 +278,61 @@ def cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_benchmark(args: argparse.Namespace) -> int:
+    """Run a suite (resuming what a results folder already holds) and write its tables, figures and page."""
+    import shlex
+
+    from aemcarl.benchmark import load_suite, play, write_report, write_results_page
+    from aemcarl.benchmark.report import headline, summarize_cells
+    from aemcarl.train.checkpoint import save_json
+
+    suite = load_suite(args.suite)
+    out = Path(args.out or f"results/{suite.name}")
+    stored = out / "suite.json"
+    if stored.is_file():
+        saved = json.loads(stored.read_text())
+        if saved != json.loads(json.dumps(suite.to_dict())):
+            raise ConfigError(f"results folder {str(out)!r} holds another suite ({saved.get('name')!r} with other "
+                              "settings): choose another --out")
+    out.mkdir(parents=True, exist_ok=True)
+    save_json(suite.to_dict(), stored)
+    backend = "ray" if args.ray or args.ray_address else "local"
+    log, seconds = play(suite, out, workers=args.workers, use_ray=args.ray, ray_address=args.ray_address,
+                        chunk=args.chunk, batch=args.batch, show_progress=not args.no_progress)
+    timing = out / "timing.json"
+    total = seconds + (json.loads(timing.read_text())["seconds"] if timing.is_file() else 0.0)
+    save_json({"seconds": total, "workers": args.workers, "backend": backend}, timing)
+    written = write_report(out, suite, log, total, args.workers, backend, render=not args.no_render)
+    print(f"benchmark {suite.name}: {len(log.rows)} episodes in {out} ({seconds / 60:.1f} min this run, "
+          f"{total / 60:.1f} min in all)")
+    for kind, paths in written.items():
+        for path in paths:
+            print(f"  {kind}: {path}")
+    if args.results_page:
+        command = "aemcarl " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else "aemcarl benchmark"
+        page = write_results_page(Path(args.results_page), out, suite, command)
+        print(f"  page: {page}")
+    print(headline(summarize_cells(suite, log)))
+    return 0
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    """Print how run B differs from run A per cell and metric, with p-values."""
+    from aemcarl.benchmark import compare, format_comparison, load_summary
+
+    rows = compare(load_summary(args.a), load_summary(args.b), alpha=args.alpha)
+    if not rows:
+        raise ConfigError(f"{args.a!r} and {args.b!r} share no cell (policy, scenario, humans, visibility)")
+    if args.significant:
+        rows = [r for r in rows if r["significant"]]
+    if args.json:
+        print(json.dumps(rows))
+    else:
+        print(format_comparison(rows))
+        print(f"* p < {args.alpha} (two-sided)")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
     parser = argparse.ArgumentParser(prog="aemcarl", description=__doc__.splitlines()[0])
@@ -311,6 +366,27 @@ def build_parser() -> argparse.ArgumentParser:
             p.add_argument("--json", action="store_true", help="print one JSON object")
             p.add_argument("--record", action="store_true", help="write the result into the checkpoint's manifest")
         p.set_defaults(func=func)
+
+    p = sub.add_parser("benchmark", help="run a benchmark suite: tables, figures, videos (resumable)")
+    p.add_argument("--suite", default="quick", help="paper, realcrowd, quick or a suite .toml file (default quick)")
+    p.add_argument("--out", default=None, help="results folder (default results/SUITE)")
+    p.add_argument("--workers", type=int, default=1, help="worker processes (or Ray CPUs) (default 1)")
+    p.add_argument("--ray", action="store_true", help="run the episodes as tasks on a local Ray instance")
+    p.add_argument("--ray-address", default=None, help="run on the Ray cluster at ADDRESS (implies --ray)")
+    p.add_argument("--chunk", type=int, default=100, help="cases per task (default 100)")
+    p.add_argument("--batch", type=int, default=32, help="episodes simulated together in a task (default 32)")
+    p.add_argument("--results-page", default=None, help="also write a Markdown results page (e.g. docs/results.md)")
+    p.add_argument("--no-render", action="store_true", help="skip the trajectory plots and GIFs")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_benchmark)
+
+    p = sub.add_parser("compare", help="difference of two benchmark results per method and metric")
+    p.add_argument("a", help="results folder A")
+    p.add_argument("b", help="results folder B")
+    p.add_argument("--alpha", type=float, default=0.05, help="significance level (default 0.05)")
+    p.add_argument("--significant", action="store_true", help="only the significant differences")
+    p.add_argument("--json", action="store_true", help="print JSON rows")
+    p.set_defaults(func=cmd_compare)
 
     p = sub.add_parser("train", help="train a learned policy (imitation + RL), resumable")
     p.add_argument("--policy", required=True, help="cadrl, lstm_rl, sarl, lm_sarl or aemcarl")

@@ -50,3 +50,28 @@ def test_metrics_of_a_scripted_episode_equal_hand_computed_values():
     assert record.danger_steps == 0 and record.jerk == pytest.approx(0.0)
     s = summarize([record])
     assert s["success_rate"] == 1.0 and s["danger_frequency"] == 0.0 and s["nav_time"] == pytest.approx(7.75)
+
+
+def test_jerk_and_gru_usage_on_hand_built_records():
+    a = EpisodeRecord(0, 0, "success", 10.0, 40, 0.5, 0.3, 9.0, 0, 0, 2.0, gru_steps=[0, 2, 6, 2])
+    b = EpisodeRecord(1, 1, "success", 12.0, 48, 0.4, 0.1, 11.0, 0, 0, 4.0, gru_steps=[0, 0, 5, 5])
+    s = summarize([a, b])
+    assert s["jerk"] == pytest.approx(3.0)
+    assert s["gru_usage"] == pytest.approx({"1": 2 / 20, "2": 11 / 20, "3": 7 / 20})
+
+
+def test_mean_and_ratio_intervals_cover_the_truth_in_simulation():
+    from aemcarl.evaluate.metrics import ratio_interval, t_interval
+
+    rng = np.random.default_rng(1)
+    trials = 1000
+    mean_hits = ratio_hits = 0
+    for _ in range(trials):
+        times = rng.gamma(20.0, 0.55, size=60)  # nav-time-like, true mean 11
+        _, lo, hi = t_interval(times)
+        mean_hits += lo <= 11.0 <= hi
+        steps = rng.integers(30, 90, size=80)
+        danger = rng.binomial(steps, 0.1)  # true per-step rate 0.1
+        _, lo, hi = ratio_interval(danger, steps)
+        ratio_hits += lo <= 0.1 <= hi
+    assert mean_hits / trials >= 0.93 and ratio_hits / trials >= 0.93  # nominal 0.95

@@ -91,39 +91,44 @@ def render_frame(trajectory: list[dict], cfg: SimConfig | None = None, index: in
         plt.close(fig)
 
 
+def _draw_paths(ax: plt.Axes, trajectory: list[dict], title: str = "", limits: tuple | None = None) -> None:
+    """The whole episode on `ax`: robot and human paths with time marks every 2 s."""
+    low, high = limits if limits is not None else _limits(trajectory)
+    ax.set_xlim(low[0], high[0])
+    ax.set_ylim(low[1], high[1])
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    robot = np.array([t["robot"][0:2] for t in trajectory])
+    humans = np.array([t["humans"][:, 0:2] for t in trajectory])
+    masks = np.array([t["human_mask"] for t in trajectory]).astype(bool)
+    times = np.array([t["time"] for t in trajectory])
+    for i in range(humans.shape[1]):
+        keep = ~masks[:, i]
+        if keep.any():
+            ax.plot(humans[keep, i, 0], humans[keep, i, 1], color=cm.tab10(i % 10), lw=1, alpha=0.8)
+            last = np.flatnonzero(keep)[-1]
+            ax.text(*humans[last, i], str(i), fontsize=7)
+    ax.plot(robot[:, 0], robot[:, 1], color="goldenrod", lw=2, label="robot")
+    marks = np.flatnonzero(np.isclose(np.mod(times + 1e-9, 2.0), 0, atol=1e-6))
+    for k in marks:
+        r = trajectory[k]["robot"]
+        ax.add_patch(Circle(robot[k], r[4], fill=False, color="goldenrod"))
+        ax.text(*robot[k], f"{times[k]:.0f}", fontsize=6)
+        for i in np.flatnonzero(~masks[k]):
+            ax.add_patch(Circle(humans[k, i], trajectory[k]["humans"][i, 4], fill=False,
+                                color=cm.tab10(i % 10), alpha=0.7))
+    ax.plot(*trajectory[0]["robot"][5:7], marker="*", color="red", markersize=14, label="goal")
+    ax.legend(loc="upper right")
+    ax.set_title(title or f"episode of {times[-1]:.2f} s")
+
+
 def plot_trajectory(trajectory: list[dict], path: str | Path, title: str = "") -> Path:
     """PNG of the whole episode: robot and human paths with time marks every 2 s."""
     path = Path(path)
     fig, ax = plt.subplots(figsize=(7, 7), dpi=100)
     try:
-        low, high = _limits(trajectory)
-        ax.set_xlim(low[0], high[0])
-        ax.set_ylim(low[1], high[1])
-        ax.set_aspect("equal")
-        ax.set_xlabel("x (m)")
-        ax.set_ylabel("y (m)")
-        robot = np.array([t["robot"][0:2] for t in trajectory])
-        humans = np.array([t["humans"][:, 0:2] for t in trajectory])
-        masks = np.array([t["human_mask"] for t in trajectory]).astype(bool)
-        times = np.array([t["time"] for t in trajectory])
-        for i in range(humans.shape[1]):
-            keep = ~masks[:, i]
-            if keep.any():
-                ax.plot(humans[keep, i, 0], humans[keep, i, 1], color=cm.tab10(i % 10), lw=1, alpha=0.8)
-                last = np.flatnonzero(keep)[-1]
-                ax.text(*humans[last, i], str(i), fontsize=7)
-        ax.plot(robot[:, 0], robot[:, 1], color="goldenrod", lw=2, label="robot")
-        marks = np.flatnonzero(np.isclose(np.mod(times + 1e-9, 2.0), 0, atol=1e-6))
-        for k in marks:
-            r = trajectory[k]["robot"]
-            ax.add_patch(Circle(robot[k], r[4], fill=False, color="goldenrod"))
-            ax.text(*robot[k], f"{times[k]:.0f}", fontsize=6)
-            for i in np.flatnonzero(~masks[k]):
-                ax.add_patch(Circle(humans[k, i], trajectory[k]["humans"][i, 4], fill=False,
-                                    color=cm.tab10(i % 10), alpha=0.7))
-        ax.plot(*trajectory[0]["robot"][5:7], marker="*", color="red", markersize=14, label="goal")
-        ax.legend(loc="upper right")
-        ax.set_title(title or f"episode of {times[-1]:.2f} s")
+        _draw_paths(ax, trajectory, title)
         path.parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(path)
     finally:
@@ -131,11 +136,58 @@ def plot_trajectory(trajectory: list[dict], path: str | Path, title: str = "") -
     return path
 
 
-def save_animation(trajectory: list[dict], path: str | Path, fps: int = 4) -> Path:
-    """GIF or MP4 (by suffix) of the episode, one frame per step."""
-    import imageio.v2 as imageio
+def _shared_limits(panels: dict[str, list[dict]]) -> tuple[np.ndarray, np.ndarray]:
+    lows, highs = zip(*(_limits(t) for t in panels.values()), strict=True)
+    return np.min(lows, axis=0), np.max(highs, axis=0)
 
+
+def _grid(count: int, size: float) -> tuple[plt.Figure, np.ndarray]:
+    cols = min(count, 4)
+    rows = -(-count // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(size * cols, size * rows), dpi=80, squeeze=False)
+    for ax in axes.flat[count:]:
+        ax.axis("off")
+    return fig, axes.flat[:count]
+
+
+def plot_side_by_side(panels: dict[str, list[dict]], path: str | Path) -> Path:
+    """PNG with one whole-episode panel per title (e.g. the same case under every policy), same axes."""
     path = Path(path)
+    fig, axes = _grid(len(panels), 4.5)
+    try:
+        limits = _shared_limits(panels)
+        for ax, (title, trajectory) in zip(axes, panels.items(), strict=True):
+            _draw_paths(ax, trajectory, title, limits)
+        fig.tight_layout()
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path)
+    finally:
+        plt.close(fig)
+    return path
+
+
+def animate_side_by_side(panels: dict[str, list[dict]], path: str | Path, fps: int = 5) -> Path:
+    """GIF or MP4 with one animated panel per title; a finished episode holds its last frame."""
+    path = Path(path)
+    _check_animation_path(path)
+    fig, axes = _grid(len(panels), 4.0)
+    try:
+        low, high = _shared_limits(panels)
+        frames = []
+        for index in range(max(len(t) for t in panels.values())):
+            for ax, (title, trajectory) in zip(axes, panels.items(), strict=True):
+                _draw(ax, trajectory, min(index, len(trajectory) - 1), low, high)
+                ax.set_title(f"{title}  t = {trajectory[min(index, len(trajectory) - 1)]['time']:.1f} s",
+                             fontsize=9)
+            fig.canvas.draw()
+            frames.append(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy())
+    finally:
+        plt.close(fig)
+    _write_frames(frames, path, fps)
+    return path
+
+
+def _check_animation_path(path: Path) -> None:
     if path.suffix.lower() not in ANIMATION_FORMATS:
         raise ConfigError(f"animation file {str(path)!r} must end in {' or '.join(ANIMATION_FORMATS)}")
     if path.suffix.lower() == ".mp4":
@@ -145,7 +197,22 @@ def save_animation(trajectory: list[dict], path: str | Path, fps: int = 4) -> Pa
             raise DependencyNotInstalled(
                 "MP4 needs ffmpeg from 'imageio-ffmpeg' (pip install imageio-ffmpeg); or write a .gif"
             ) from exc
+
+
+def _write_frames(frames: list[np.ndarray], path: Path, fps: int) -> None:
+    import imageio.v2 as imageio
+
     path.parent.mkdir(parents=True, exist_ok=True)
+    if path.suffix.lower() == ".gif":
+        imageio.mimsave(path, frames, duration=1000 / fps, loop=0)
+    else:
+        imageio.mimsave(path, frames, fps=fps, codec="libx264", macro_block_size=8)
+
+
+def save_animation(trajectory: list[dict], path: str | Path, fps: int = 4) -> Path:
+    """GIF or MP4 (by suffix) of the episode, one frame per step."""
+    path = Path(path)
+    _check_animation_path(path)
     fig, ax = plt.subplots(figsize=(6, 6), dpi=80)
     try:
         low, high = _limits(trajectory)
@@ -156,10 +223,7 @@ def save_animation(trajectory: list[dict], path: str | Path, fps: int = 4) -> Pa
             frames.append(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy())
     finally:
         plt.close(fig)
-    if path.suffix.lower() == ".gif":
-        imageio.mimsave(path, frames, duration=1000 / fps, loop=0)
-    else:
-        imageio.mimsave(path, frames, fps=fps, codec="libx264", macro_block_size=8)
+    _write_frames(frames, path, fps)
     return path
 
 

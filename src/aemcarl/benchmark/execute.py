@@ -1,0 +1,250 @@
+"""Play a suite's episodes on local worker processes or Ray tasks; the per-episode records are the checkpoint.
+
+Every cell's cases are cut into tasks of `chunk` cases, each played by `run_episodes` with `batch`
+envs at once. The driver is the only writer of `episodes.jsonl`: local workers stream each episode
+to it as soon as it ends (a kill loses only the episodes still running), Ray tasks hand theirs back
+when they finish. A rerun reads the file and plays only the (cell, case) pairs it lacks. The same
+tasks run the same functions on either backend, so the records, and the summaries, are identical.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import multiprocessing as mp
+import os
+import queue as queue_module
+import sys
+import time
+from collections.abc import Callable, Iterable
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from pathlib import Path
+
+from aemcarl.benchmark.suite import Cell, Suite
+from aemcarl.errors import ConfigError, DependencyNotInstalled
+from aemcarl.evaluate.metrics import EpisodeRecord
+
+EPISODES_FILE = "episodes.jsonl"
+
+
+@dataclass(frozen=True)
+class Task:
+    """Some cases of one cell."""
+
+    cell: Cell
+    preset: str
+    phase: str
+    cases: tuple[int, ...]
+    batch: int
+
+
+def episode_row(cell: Cell, record: EpisodeRecord) -> dict:
+    """One line of episodes.jsonl: the cell, then the episode's record."""
+    return {"cell": cell.key, "policy": cell.policy, "scenario": cell.scenario, "recording": cell.recording,
+            "humans": cell.humans, "visible": cell.visible, **record.to_dict()}
+
+
+def record_of(row: dict) -> EpisodeRecord:
+    """The `EpisodeRecord` of an episodes.jsonl line."""
+    fields = {k: row[k] for k in EpisodeRecord.__dataclass_fields__ if k in row}
+    if fields.get("min_separation") is None:
+        fields["min_separation"] = math.inf
+    return EpisodeRecord(**fields)
+
+
+def run_task(task: Task, sink: queue_module.Queue | None = None) -> list[dict]:
+    """Play one task in this process; each finished episode also goes to `sink` right away."""
+    import torch
+
+    from aemcarl.evaluate.runner import run_episodes
+    from aemcarl.policies.loading import load_policy
+
+    torch.set_num_threads(1)
+    cfg = task.cell.sim_config(task.preset)
+    policy, _ = load_policy(task.cell.policy, cfg)
+    rows: list[dict] = []
+
+    def finished(record: EpisodeRecord) -> None:
+        row = episode_row(task.cell, record)
+        rows.append(row)
+        if sink is not None:
+            sink.put(row)
+
+    run_episodes(policy, cfg, task.phase, task.cases, batch_size=task.batch, progress=finished)
+    return rows
+
+
+class EpisodeLog:
+    """Append-only JSON Lines of finished episodes, keyed by (cell, case)."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.rows: dict[tuple[str, int], dict] = {}
+        if path.exists():
+            self._read()
+        self._handle = open(path, "a")
+
+    def _read(self) -> None:
+        lines = self.path.read_text().splitlines(keepends=True)
+        good = []
+        for line in lines:
+            try:
+                row = json.loads(line)
+            except json.JSONDecodeError:  # the half-written last line of a killed run
+                continue
+            if line.endswith("\n") and (row["cell"], row["case"]) not in self.rows:
+                self.rows[(row["cell"], row["case"])] = row
+                good.append(line)
+        if len(good) != len(lines):  # drop the broken or repeated lines, atomically
+            tmp = self.path.with_suffix(".tmp")
+            tmp.write_text("".join(good))
+            os.replace(tmp, self.path)
+
+    def __contains__(self, key: tuple[str, int]) -> bool:
+        return key in self.rows
+
+    def add(self, row: dict) -> bool:
+        """Write `row` unless its (cell, case) is already there; True if written."""
+        key = (row["cell"], row["case"])
+        if key in self.rows:
+            return False
+        self.rows[key] = row
+        self._handle.write(json.dumps(row) + "\n")
+        self._handle.flush()
+        return True
+
+    def close(self) -> None:
+        """Flush to disk."""
+        self._handle.flush()
+        os.fsync(self._handle.fileno())
+        self._handle.close()
+
+    def records(self, cell: Cell) -> list[EpisodeRecord]:
+        """The cell's records in case order."""
+        rows = [row for (key, _), row in self.rows.items() if key == cell.key]
+        return [record_of(row) for row in sorted(rows, key=lambda r: r["case"])]
+
+
+def plan_tasks(suite: Suite, log: EpisodeLog, chunk: int, batch: int) -> list[Task]:
+    """Tasks covering every (cell, case) not yet in `log`, costliest cells first (better packing)."""
+    if chunk < 1 or batch < 1:
+        raise ConfigError(f"--chunk and --batch must be >= 1, got {chunk!r} and {batch!r}")
+    tasks = []
+    for cell in suite.cells():
+        todo = [case for case in suite.case_numbers() if (cell.key, case) not in log]
+        for i in range(0, len(todo), chunk):
+            tasks.append(Task(cell, suite.preset, suite.phase, tuple(todo[i : i + chunk]), batch))
+    return sorted(tasks, key=lambda t: -(t.cell.humans or 20) * len(t.cases))
+
+
+def _run_local(tasks: list[Task], workers: int, on_row: Callable[[dict], None]) -> None:
+    if workers == 1:
+        for task in tasks:
+            for row in run_task(task):
+                on_row(row)
+        return
+    context = mp.get_context("spawn")
+    with context.Manager() as manager, ProcessPoolExecutor(workers, mp_context=context) as pool:
+        sink = manager.Queue()
+        pending: set[Future] = {pool.submit(run_task, task, sink) for task in tasks}
+        try:
+            while pending:
+                done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+                _drain(sink, on_row)
+                for future in done:
+                    future.result()  # a worker's error stops the benchmark
+            _drain(sink, on_row)
+        except BaseException:
+            for future in pending:
+                future.cancel()
+            raise
+
+
+def _drain(sink: queue_module.Queue, on_row: Callable[[dict], None]) -> None:
+    while True:
+        try:
+            on_row(sink.get_nowait())
+        except queue_module.Empty:
+            return
+
+
+def _run_ray(tasks: list[Task], workers: int, address: str | None, on_row: Callable[[dict], None]) -> None:
+    try:
+        import ray
+    except ImportError as exc:
+        raise DependencyNotInstalled("--ray needs Ray: pip install 'aemcarl[ray]'") from exc
+    started_here = not ray.is_initialized()
+    if started_here:
+        if address:
+            ray.init(address=address, log_to_driver=False)
+        else:
+            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+    try:
+        remote = ray.remote(num_cpus=1)(run_task)
+        pending = [remote.remote(task) for task in tasks]
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1)
+            for row in ray.get(done[0]):
+                on_row(row)
+    finally:
+        if started_here:
+            ray.shutdown()
+
+
+def play(suite: Suite, out: Path, workers: int = 1, use_ray: bool = False, ray_address: str | None = None,
+         chunk: int = 100, batch: int = 32, show_progress: bool = True) -> tuple[EpisodeLog, float]:
+    """Play every missing episode of `suite` into `out/episodes.jsonl`; the log and the seconds it took."""
+    if workers < 1:
+        raise ConfigError(f"--workers must be >= 1, got {workers!r}")
+    out.mkdir(parents=True, exist_ok=True)
+    log = EpisodeLog(out / EPISODES_FILE)
+    tasks = plan_tasks(suite, log, chunk, batch)
+    total = sum(len(t.cases) for t in tasks)
+    bar = _bar(total, suite.name, show_progress)
+    outcomes: list[str] = []
+
+    def on_row(row: dict) -> None:
+        if log.add(row) and bar is not None:
+            outcomes.append(row["outcome"])
+            bar.update(1)
+            if len(outcomes) % 20 == 0:
+                recent = outcomes[-200:]
+                bar.set_postfix(success=f"{recent.count('success') / len(recent):.2f}", cell=row["cell"])
+
+    started = time.perf_counter()
+    try:
+        if not tasks:
+            pass
+        elif use_ray or ray_address:
+            _run_ray(tasks, workers, ray_address, on_row)
+        else:
+            _run_local(tasks, workers, on_row)
+    finally:
+        log.close()
+        if bar is not None:
+            bar.close()
+    return log, time.perf_counter() - started
+
+
+def _bar(total: int, name: str, show: bool):  # noqa: ANN202
+    if not show or total == 0:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=f"benchmark {name}", unit="ep", file=sys.stderr, mininterval=1.0)
+
+
+def load_log(path: Path) -> EpisodeLog:
+    """Read a finished results folder's episodes (read-only use)."""
+    file = path / EPISODES_FILE
+    if not file.is_file():
+        raise ConfigError(f"{str(path)!r} holds no benchmark results (no {EPISODES_FILE})")
+    log = EpisodeLog(file)
+    log.close()
+    return log
+
+
+def cells_in(log: EpisodeLog) -> Iterable[str]:
+    """Cell keys present in a log, in first-seen order."""
+    return dict.fromkeys(key for key, _ in log.rows).keys()

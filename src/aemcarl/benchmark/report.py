@@ -1,0 +1,386 @@
+"""What a benchmark writes: summaries (CSV, JSON), Markdown tables in the paper's layout, figures, pages."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+from aemcarl.benchmark.execute import EpisodeLog
+from aemcarl.benchmark.suite import Cell, Suite
+from aemcarl.evaluate.metrics import summarize
+
+METRICS = ("success_rate", "collision_rate", "timeout_rate", "nav_time", "discounted_return", "danger_frequency",
+           "min_separation", "path_length", "intrusion_share", "jerk")
+"""Summary metrics, in table order (defined in aemcarl.evaluate.metrics and docs/metrics.md)."""
+
+LABELS = {"orca": "ORCA", "linear": "Linear", "cadrl": "CADRL", "lstm_rl": "LSTM-RL", "sarl": "SARL",
+          "lm_sarl": "LM-SARL", "aemcarl": "AEMCARL", "aemcarl_vanilla": "AEMCARL (vanilla reward)",
+          "aemcarl_gru1": "AEMCARL (1 GRU step)", "aemcarl_gru2": "AEMCARL (2 GRU steps)",
+          "aemcarl_gru3": "AEMCARL (3 GRU steps)"}
+
+PAPER_TABLE = {
+    # The AEMCARL paper, Table II (paper preset, 5 humans, invisible robot): success, collision, time, timeout.
+    "orca": (0.43, 0.57, 10.93, 0.00, "AEMCARL paper, Table II"),
+    "lm_sarl_linear": (0.90, 0.09, 11.15, 0.01, "AEMCARL paper, Table II"),
+    "rgl_linear": (0.91, 0.01, 10.37, 0.08, "AEMCARL paper, Table II"),
+    "mp_rgl_onestep": (0.92, 0.02, 10.44, 0.06, "AEMCARL paper, Table II"),
+    "mp_rgl_multistep": (0.97, 0.01, 10.95, 0.02, "AEMCARL paper, Table II"),
+    "aemcarl": (1.00, 0.00, 11.09, 0.00, "AEMCARL paper, Table II"),
+    # The SARL paper (CrowdNav, dt 0.25 s, 25 s limit, ground-truth lookahead): success, collision only.
+    "cadrl": (0.78, None, None, None, "CrowdNav (SARL) paper"),
+    "lstm_rl": (0.95, None, None, None, "CrowdNav (SARL) paper"),
+    "sarl": (0.99, 0.01, None, None, "CrowdNav (SARL) paper"),
+    "lm_sarl": (1.00, None, None, None, "CrowdNav (SARL) paper"),
+}
+"""Published figures beside ours (only what the papers state)."""
+
+
+def label(policy: str) -> str:
+    """Display name of a policy."""
+    return LABELS.get(policy, policy)
+
+
+def summarize_cells(suite: Suite, log: EpisodeLog) -> list[dict]:
+    """One summary row per cell of the suite that has episodes."""
+    rows = []
+    for cell in suite.cells():
+        records = log.records(cell)
+        if not records:
+            continue
+        rows.append({"cell": cell.key, "policy": cell.policy, "scenario": cell.scenario,
+                     "recording": cell.recording, "humans": cell.humans, "visible": cell.visible,
+                     **summarize(records)})
+    return rows
+
+
+def policy_provenance(policies: tuple[str, ...]) -> dict[str, dict]:
+    """Where each policy's weights came from (manifest: command, commit, training preset, lookahead)."""
+    from aemcarl.policies.loading import shipped_checkpoint
+
+    info = {}
+    for name in policies:
+        path = shipped_checkpoint(name).with_suffix(".json") if name not in ("orca", "linear") else None
+        if path is None or not path.is_file():
+            info[name] = {"checkpoint": None}
+            continue
+        manifest = json.loads(path.read_text())
+        info[name] = {"checkpoint": f"aemcarl/checkpoints/{name}/{name}.pt", "command": manifest.get("command"),
+                      "commit": manifest.get("commit"), "trained_preset": manifest.get("train", {}).get("sim_preset"),
+                      "lookahead": manifest.get("lookahead"), "train_seconds": manifest.get("train_seconds")}
+    return info
+
+
+def protocol(suite: Suite) -> dict:
+    """The simulation protocol every cell shares, stated for the results page."""
+    from aemcarl.sim.config import make_config
+
+    cfg = make_config(suite.preset)
+    return {"preset": suite.preset, "time_step": cfg.time_step, "time_limit": cfg.time_limit,
+            "outcome_order": cfg.outcome_order, "human_policy": cfg.human_policy, "phase": suite.phase,
+            "cases": suite.cases, "first_case": suite.first_case, "kinematics": cfg.kinematics,
+            "scenarios": list(suite.scenarios), "recordings": list(suite.recordings)}
+
+
+def write_summary(out: Path, suite: Suite, rows: list[dict], seconds: float, workers: int, backend: str) -> None:
+    """summary.json (everything) and summary.csv (one flat row per cell)."""
+    summary = {"suite": suite.to_dict(), "protocol": protocol(suite),
+               "policies": policy_provenance(suite.policy_names()), "cells": rows,
+               "run": {"seconds": seconds, "workers": workers, "backend": backend}}
+    (out / "summary.json").write_text(json.dumps(_finite(summary), indent=1, default=_json_default) + "\n")
+    columns = ["cell", "policy", "scenario", "recording", "humans", "visible", "n_episodes"]
+    for metric in METRICS:
+        columns += [metric, f"{metric}_lo", f"{metric}_hi"]
+    columns += ["gru_1", "gru_2", "gru_3"]
+    with open(out / "summary.csv", "w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(columns)
+        for row in rows:
+            flat = [row[c] for c in columns[:7]]
+            for metric in METRICS:
+                flat += [row[metric], *row[f"{metric}_ci"]]
+            usage = row.get("gru_usage", {})
+            flat += [usage.get(str(k), "") for k in (1, 2, 3)]
+            writer.writerow(flat)
+
+
+def _finite(value: object) -> object:
+    """`value` with NaN and infinities as None (strict JSON)."""
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _json_default(value: object) -> object:
+    if isinstance(value, float | np.floating):
+        return None if not math.isfinite(value) else float(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+def _fmt(value: float | None, digits: int = 2) -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "-"
+    return f"{value:.{digits}f}"
+
+
+def _setting(row: dict) -> tuple:
+    return row["scenario"], row["recording"], row["visible"]
+
+
+def _groups(rows: list[dict]) -> dict[tuple, list[dict]]:
+    """Rows by setting (scenario, recording, visible), in first-seen order."""
+    groups: dict[tuple, list[dict]] = {}
+    for row in rows:
+        groups.setdefault(_setting(row), []).append(row)
+    return groups
+
+
+def _title(scenario: str, recording: str | None, visible: bool) -> str:
+    where = f"{scenario} ({recording})" if recording else scenario
+    return f"{where}, {'visible' if visible else 'invisible'} robot"
+
+
+def markdown_tables(rows: list[dict], with_paper: bool = True) -> str:
+    """The paper's layout per setting: main table, success vs humans, then the extended metrics."""
+    parts = []
+    for (scenario, recording, visible), group in _groups(rows).items():
+        parts.append(f"### {_title(scenario, recording, visible)}\n")
+        crowds = sorted({r["humans"] for r in group}, key=lambda h: -1 if h is None else h)
+        main = 5 if 5 in crowds else crowds[0]
+        crowd = "recorded pedestrians" if main is None else f"{main} humans"
+        paper_col = with_paper and not visible and main == 5 and scenario == "circle_crossing"
+        head = "| method | success | collision | time (s) | timeout |"
+        parts.append(f"Main table ({crowd}; success with its 95% interval; time over successes):\n")
+        parts.append(head + (" published (success / collision / time / timeout) |" if paper_col else ""))
+        parts.append("|---" * (5 + paper_col) + "|")
+        for r in (r for r in group if r["humans"] == main):
+            lo, hi = r["success_rate_ci"]
+            line = (f"| {label(r['policy'])} | {r['success_rate']:.3f} [{lo:.3f}, {hi:.3f}] | "
+                    f"{r['collision_rate']:.3f} | {_fmt(r['nav_time'])} | {r['timeout_rate']:.3f} |")
+            if paper_col:
+                ref = PAPER_TABLE.get(r["policy"])
+                line += (f" {' / '.join(_fmt(v) for v in ref[:4])} ({ref[4]}) |" if ref else " - |")
+            parts.append(line)
+        parts.append("")
+        if len(crowds) > 1:
+            parts.append("Success rate vs number of humans (trained with 5, no retraining):\n")
+            parts.append("| method | " + " | ".join(str(h) for h in crowds) + " |")
+            parts.append("|---" * (len(crowds) + 1) + "|")
+            for policy in dict.fromkeys(r["policy"] for r in group):
+                cells = {r["humans"]: r for r in group if r["policy"] == policy}
+                parts.append(f"| {label(policy)} | "
+                             + " | ".join(_fmt(cells[h]["success_rate"], 3) if h in cells else "-" for h in crowds)
+                             + " |")
+            parts.append("")
+        for humans in crowds:
+            crowd = "recorded pedestrians" if humans is None else f"{humans} humans"
+            parts.append(f"Extended metrics, {crowd}:\n")
+            parts.append("| method | collision | timeout | time (s) | return | danger freq | min sep (m) | "
+                         "path (m) | intrusion | jerk (m/s^3) |")
+            parts.append("|---" * 10 + "|")
+            for r in (r for r in group if r["humans"] == humans):
+                parts.append(
+                    f"| {label(r['policy'])} | {r['collision_rate']:.3f} | {r['timeout_rate']:.3f} | "
+                    f"{_fmt(r['nav_time'])} | {_fmt(r['discounted_return'], 3)} | {_fmt(r['danger_frequency'], 3)} | "
+                    f"{_fmt(r['min_separation'], 3)} | {_fmt(r['path_length'])} | {_fmt(r['intrusion_share'], 3)} | "
+                    f"{_fmt(r['jerk'])} |")
+            parts.append("")
+        usage = [r for r in group if "gru_usage" in r]
+        if usage:
+            parts.append("GRU usage (share of tokens using 1 / 2 / 3 GRU steps):\n")
+            parts.append("| method | humans | 1 | 2 | 3 |")
+            parts.append("|---|---|---|---|---|")
+            for r in usage:
+                shares = [r["gru_usage"].get(str(k), 0.0) for k in (1, 2, 3)]
+                crowd = "recorded" if r["humans"] is None else r["humans"]
+                parts.append(f"| {label(r['policy'])} | {crowd} | " + " | ".join(f"{s:.1%}" for s in shares) + " |")
+            parts.append("")
+    return "\n".join(parts)
+
+
+def headline(rows: list[dict]) -> str:
+    """The first setting's title and main table (what the CLI prints)."""
+    group = [r for r in rows if _setting(r) == _setting(rows[0])] if rows else []
+    blocks = markdown_tables(group).split("\n\n")
+    return "\n".join((blocks[0], blocks[2])) if len(blocks) > 2 else ""
+
+
+def plot_versus_humans(rows: list[dict], metric: str, ylabel: str, path: Path) -> Path | None:
+    """One panel per setting: `metric` (with its 95% interval) against the number of humans, a line per policy."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    groups = {k: g for k, g in _groups(rows).items() if len({r["humans"] for r in g} - {None}) > 1}
+    if not groups:
+        return None
+    fig, axes = plt.subplots(1, len(groups), figsize=(5.5 * len(groups), 4.2), dpi=100, squeeze=False)
+    try:
+        for ax, (key, group) in zip(axes.flat, groups.items(), strict=True):
+            for policy in dict.fromkeys(r["policy"] for r in group):
+                mine = sorted((r for r in group if r["policy"] == policy), key=lambda r: r["humans"])
+                x = np.array([r["humans"] for r in mine])
+                y = np.array([r[metric] for r in mine])
+                ci = np.array([r[f"{metric}_ci"] for r in mine], dtype=float)
+                ax.errorbar(x, y, yerr=[y - ci[:, 0], ci[:, 1] - y], marker="o", capsize=3, label=label(policy))
+            ax.set_xlabel("number of humans")
+            ax.set_ylabel(ylabel)
+            ax.set_title(_title(*key), fontsize=10)
+            ax.grid(alpha=0.3)
+            ax.set_xticks(sorted({r["humans"] for r in group}))
+            if metric.endswith("_rate"):
+                ax.set_ylim(-0.02, 1.02)
+        axes.flat[0].legend(fontsize=8)
+        fig.tight_layout()
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path)
+    finally:
+        plt.close(fig)
+    return path
+
+
+def plot_gru_usage(rows: list[dict], path: Path) -> Path | None:
+    """Stacked bars: share of tokens using 1/2/3 GRU steps per crowd size, per AEMCARL variant (paper Fig. 4)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    usage = [r for r in rows if "gru_usage" in r and not r["visible"] and r["humans"] is not None]
+    if not usage:
+        return None
+    policies = list(dict.fromkeys(r["policy"] for r in usage))
+    fig, axes = plt.subplots(1, len(policies), figsize=(4.5 * len(policies), 3.8), dpi=100, squeeze=False)
+    try:
+        for ax, policy in zip(axes.flat, policies, strict=True):
+            mine = sorted((r for r in usage if r["policy"] == policy), key=lambda r: r["humans"])
+            x = np.arange(len(mine))
+            bottom = np.zeros(len(mine))
+            for k, color in zip((1, 2, 3), ("tab:green", "tab:orange", "tab:red"), strict=True):
+                share = np.array([r["gru_usage"].get(str(k), 0.0) for r in mine])
+                ax.bar(x, share, bottom=bottom, color=color, label=f"{k} step{'s' if k > 1 else ''}")
+                bottom += share
+            ax.set_xticks(x, [str(r["humans"]) for r in mine])
+            ax.set_xlabel("number of humans")
+            ax.set_ylabel("share of tokens")
+            ax.set_ylim(0, 1)
+            ax.set_title(f"{label(policy)}: GRU steps per token", fontsize=10)
+        axes.flat[0].legend(fontsize=8, loc="lower left")
+        fig.tight_layout()
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path)
+    finally:
+        plt.close(fig)
+    return path
+
+
+def render_cases(suite: Suite, out: Path) -> list[Path]:
+    """Side-by-side trajectory plots (PNG) and animations (GIF) of the suite's render cases, every policy."""
+    import torch
+
+    from aemcarl.envs.render import animate_side_by_side, plot_side_by_side
+    from aemcarl.evaluate.runner import run_episodes
+    from aemcarl.policies.loading import load_policy
+
+    spec = suite.render
+    if not spec.cases:
+        return []
+    torch.set_num_threads(1)
+    scenario = spec.scenario or suite.scenarios[0]
+    humans = None if scenario == "replay" else spec.humans
+    recording = spec.recording or (suite.recordings[0] if scenario == "replay" else None)
+    written = []
+    for case in spec.cases:
+        panels = {}
+        for policy in suite.policy_names():
+            cell = Cell(policy, scenario, recording, humans, spec.visible)
+            cfg = cell.sim_config(suite.preset)
+            learned, _ = load_policy(policy, cfg)
+            (record,), trajectories = run_episodes(learned, cfg, suite.phase, [case], batch_size=1,
+                                                   keep_trajectories=True)
+            panels[f"{label(policy)}: {record.outcome} {record.time:.1f} s"] = trajectories[case]
+        crowd = "recorded" if humans is None else f"{humans}h"
+        stem = out / "trajectories" / f"{suite.phase}{case}_{crowd}_{'visible' if spec.visible else 'invisible'}"
+        written.append(plot_side_by_side(panels, stem.with_suffix(".png")))
+        if spec.gif:
+            written.append(animate_side_by_side(panels, stem.with_suffix(".gif")))
+    return written
+
+
+def write_report(out: Path, suite: Suite, log: EpisodeLog, seconds: float, workers: int, backend: str,
+                 render: bool = True) -> dict:
+    """Every file of a results folder from its episodes; returns the paths written, by kind."""
+    rows = summarize_cells(suite, log)
+    write_summary(out, suite, rows, seconds, workers, backend)
+    tables = markdown_tables(rows)
+    (out / "tables.md").write_text(f"# Benchmark `{suite.name}`\n\n{suite.description}\n\n{tables}")
+    figures = out / "figures"
+    written = {"tables": [out / "tables.md"], "summary": [out / "summary.json", out / "summary.csv"], "figures": []}
+    for metric, ylabel, name in (("success_rate", "success rate", "success_vs_humans.png"),
+                                 ("danger_frequency", "danger frequency (per step)", "danger_vs_humans.png")):
+        path = plot_versus_humans(rows, metric, ylabel, figures / name)
+        if path:
+            written["figures"].append(path)
+    path = plot_gru_usage(rows, figures / "gru_usage.png")
+    if path:
+        written["figures"].append(path)
+    written["trajectories"] = render_cases(suite, out) if render else []
+    return written
+
+
+def write_results_page(page: Path, out: Path, suite: Suite, command: str) -> Path:
+    """A Markdown page (e.g. docs/results.md) of this run beside the published numbers, with its figures."""
+    summary = json.loads((out / "summary.json").read_text())
+    rows = summary["cells"]
+    figure_dir = page.parent / "figures" / suite.name
+    figure_dir.mkdir(parents=True, exist_ok=True)
+    pictures = sorted((out / "figures").glob("*.png")) + sorted((out / "trajectories").glob("*"))
+    for picture in pictures:
+        shutil.copy2(picture, figure_dir / picture.name)
+    proto = summary["protocol"]
+    lines = [
+        f"# Results: suite `{suite.name}`", "",
+        f"Regenerate with `{command}` (episodes already in the results folder are not replayed).", "",
+        "## Protocol", "",
+        f"- {suite.description}.",
+        f"- Simulator preset `{proto['preset']}`: dt {proto['time_step']} s, time limit {proto['time_limit']} s, "
+        f"outcome order {proto['outcome_order']}, humans driven by {proto['human_policy']}, "
+        f"{proto['kinematics']} robot.",
+        f"- Cases {proto['first_case']}..{proto['first_case'] + proto['cases'] - 1} of phase `{proto['phase']}` "
+        "(seeds as in CrowdNav); every policy plays the same cases.",
+        "- Each learned policy plans with its own lookahead model and reward (below) and uses its shipped "
+        "checkpoint; all were trained with 5 humans and an invisible robot.",
+        f"- Run: {summary['run']['seconds'] / 60:.1f} min with {summary['run']['workers']} "
+        f"{summary['run']['backend']} workers.", "",
+        "| policy | checkpoint trained under preset | lookahead | training command | commit |",
+        "|---|---|---|---|---|",
+    ]
+    for name, info in summary["policies"].items():
+        if info.get("checkpoint"):
+            lines.append(f"| {label(name)} | {info['trained_preset']} | {info['lookahead']} | "
+                         f"`{info['command']}` | {str(info['commit'])[:10]} |")
+        else:
+            lines.append(f"| {label(name)} | (scripted) | - | - | - |")
+    lines += ["", "Published numbers come from the AEMCARL paper's Table II (same preset) or the CrowdNav "
+              "paper (dt 0.25 s, 25 s limit), as marked.", "", "## Tables", "", markdown_tables(rows), "## Figures", ""]
+    rel = figure_dir.relative_to(page.parent)
+    for picture in pictures:
+        if picture.suffix == ".png":
+            lines.append(f"![{picture.stem}]({rel}/{picture.name})")
+            lines.append("")
+        else:
+            lines.append(f"- animation: [{picture.name}]({rel}/{picture.name})")
+    page.parent.mkdir(parents=True, exist_ok=True)
+    page.write_text("\n".join(lines) + "\n")
+    return page

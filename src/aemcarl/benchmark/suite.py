@@ -1,0 +1,204 @@
+"""Benchmark suites as data: which policies, on which scenarios, crowds, visibilities and cases.
+
+A suite is a TOML file (the shipped ones live beside this module: `paper`, `realcrowd`, `quick`):
+
+    name = "paper"
+    preset = "paper"                 # simulator preset of every cell
+    phase = "test"                   # seeds: case k of phase p uses seed offset(p) + k (CrowdNav)
+    cases = 500                      # cases first_case .. first_case + cases - 1
+    first_case = 0
+    policies = "available"           # or a list of names; "available" = ORCA + every shipped checkpoint
+    scenarios = ["circle_crossing"]  # replay scenarios need `recordings`
+    recordings = []                  # shipped names or obsmat.txt paths (replay only)
+    humans = [5, 10, 15, 20]         # ignored by replay cells: a recording brings its own pedestrians
+    visible = [false, true]
+
+    [render]                         # side-by-side trajectories of chosen cases for all policies
+    cases = [0, 7]
+    humans = 5
+    visible = false
+    gif = true
+
+The cells of a suite are the product policies x scenarios (x recordings) x humans x visible.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+from aemcarl.errors import ConfigError, unknown_name
+from aemcarl.sim.config import PRESETS, SCENARIOS, SimConfig, make_config
+from aemcarl.sim.scenarios import case_seed
+
+SHIPPED_SUITES = ("paper", "realcrowd", "quick")
+
+
+@dataclass(frozen=True)
+class RenderSpec:
+    """Which episodes to draw side by side for every policy."""
+
+    cases: tuple[int, ...] = ()
+    humans: int = 5
+    visible: bool = False
+    scenario: str | None = None
+    """Default: the suite's first scenario."""
+    recording: str | None = None
+    gif: bool = True
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One policy in one setting: the unit of a summary row."""
+
+    policy: str
+    scenario: str
+    recording: str | None
+    humans: int | None  # None: the recording's own pedestrians
+    visible: bool
+
+    @property
+    def key(self) -> str:
+        """Stable text key (episodes.jsonl, summary rows, comparisons)."""
+        where = f"{self.scenario}:{self.recording}" if self.recording else self.scenario
+        crowd = "recorded" if self.humans is None else str(self.humans)
+        return f"{self.policy}|{where}|{crowd}|{'visible' if self.visible else 'invisible'}"
+
+    def sim_config(self, preset: str) -> SimConfig:
+        """The simulator config of this cell."""
+        overrides: dict = {"scenario": self.scenario, "train_scenario": self.scenario,
+                           "robot_visible": self.visible}
+        if self.humans is not None:
+            overrides["human_num"] = self.humans
+        if self.recording is not None:
+            overrides["recording"] = self.recording
+        return make_config(preset, **overrides)
+
+
+@dataclass(frozen=True)
+class Suite:
+    """A whole benchmark: its cells and cases."""
+
+    name: str
+    policies: tuple[str, ...] | str = "available"
+    preset: str = "paper"
+    phase: str = "test"
+    cases: int = 500
+    first_case: int = 0
+    scenarios: tuple[str, ...] = ("circle_crossing",)
+    recordings: tuple[str, ...] = ()
+    humans: tuple[int, ...] = (5,)
+    visible: tuple[bool, ...] = (False,)
+    description: str = ""
+    render: RenderSpec = field(default_factory=RenderSpec)
+
+    def __post_init__(self) -> None:
+        if self.preset not in PRESETS:
+            raise unknown_name(f"suite {self.name!r}: preset", self.preset, PRESETS)
+        for scenario in self.scenarios:
+            if scenario not in SCENARIOS:
+                raise unknown_name(f"suite {self.name!r}: scenario", scenario, SCENARIOS)
+        if "replay" in self.scenarios and not self.recordings:
+            raise ConfigError(f"suite {self.name!r}: scenario 'replay' needs recordings = [...]")
+        if self.cases < 1:
+            raise ConfigError(f"suite {self.name!r}: cases must be >= 1, got {self.cases!r}")
+        case_seed(self.phase, self.first_case)  # phase known and both ends in range, or a one-line error
+        case_seed(self.phase, self.first_case + self.cases - 1)
+        if any(h < 0 for h in self.humans):
+            raise ConfigError(f"suite {self.name!r}: humans must be >= 0, got {list(self.humans)!r}")
+        for name in self.policy_names():
+            from aemcarl.policies.registry import POLICY_NAMES
+
+            if name not in POLICY_NAMES:
+                raise unknown_name(f"suite {self.name!r}: policy", name, POLICY_NAMES)
+
+    def policy_names(self) -> tuple[str, ...]:
+        """The suite's policies; "available" means ORCA and every policy with a shipped checkpoint."""
+        if self.policies == "available":
+            return available_policies()
+        return tuple(self.policies)
+
+    def case_numbers(self) -> list[int]:
+        """The case numbers every cell plays."""
+        return list(range(self.first_case, self.first_case + self.cases))
+
+    def cells(self) -> list[Cell]:
+        """Every (policy, scenario, recording, humans, visible) of the suite, in a stable order."""
+        settings = []
+        for scenario in self.scenarios:
+            if scenario == "replay":
+                settings += [(scenario, rec, None) for rec in self.recordings]
+            else:
+                settings += [(scenario, None, h) for h in self.humans]
+        return [Cell(policy, scenario, rec, humans, visible)
+                for policy, (scenario, rec, humans), visible
+                in itertools.product(self.policy_names(), settings, self.visible)]
+
+    def to_dict(self) -> dict:
+        """Plain dict (JSON-ready), with the policy list resolved."""
+        data = dataclasses.asdict(self)
+        data["policies"] = list(self.policy_names())
+        return data
+
+
+def available_policies() -> tuple[str, ...]:
+    """ORCA and every learned policy whose checkpoint ships with the package, in registry order."""
+    from aemcarl.policies.loading import shipped_checkpoint
+    from aemcarl.policies.registry import LEARNED
+
+    return ("orca", *(name for name in LEARNED if shipped_checkpoint(name).is_file()))
+
+
+def suite_path(name_or_path: str) -> Path:
+    """Path of a shipped suite name or of a user's TOML file."""
+    if name_or_path in SHIPPED_SUITES:
+        return Path(str(resources.files("aemcarl.benchmark") / "suites" / f"{name_or_path}.toml"))
+    path = Path(name_or_path)
+    if path.suffix != ".toml" or not path.is_file():
+        raise ConfigError(
+            f"suite {name_or_path!r} not found: give a shipped suite ({', '.join(SHIPPED_SUITES)}) or a .toml file"
+        )
+    return path
+
+
+def load_suite(name_or_path: str) -> Suite:
+    """Read and check a suite; unknown keys and bad values are one-line ConfigErrors."""
+    path = suite_path(name_or_path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML ({exc})") from exc
+    return suite_from_dict(data, default_name=path.stem)
+
+
+def suite_from_dict(data: dict, default_name: str = "suite") -> Suite:
+    """A `Suite` from its TOML/JSON form."""
+    data = dict(data)
+    data.setdefault("name", default_name)
+    allowed = {f.name for f in dataclasses.fields(Suite)}
+    for key in data:
+        if key not in allowed:
+            raise unknown_name(f"suite {data['name']!r}: key", key, allowed)
+    render = dict(data.pop("render", {}))
+    render_keys = {f.name for f in dataclasses.fields(RenderSpec)}
+    for key in render:
+        if key not in render_keys:
+            raise unknown_name(f"suite {data['name']!r}: key render.", key, render_keys)
+    if "cases" in render:
+        render["cases"] = tuple(render["cases"])
+    for key in ("scenarios", "recordings", "humans", "visible"):
+        if key in data:
+            value = data[key]
+            data[key] = tuple(value) if isinstance(value, list) else (value,)
+    if isinstance(data.get("policies"), list):
+        data["policies"] = tuple(data["policies"])
+    elif data.get("policies", "available") != "available":
+        raise ConfigError(f"suite {data['name']!r}: policies must be a list of names or \"available\"")
+    try:
+        return Suite(**data, render=RenderSpec(**render))
+    except TypeError as exc:  # wrong value types
+        raise ConfigError(f"suite {data['name']!r}: {exc}") from exc

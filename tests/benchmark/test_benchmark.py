@@ -1,0 +1,122 @@
+import json
+
+import pytest
+
+from aemcarl.benchmark import compare, load_suite, play, write_report
+from aemcarl.benchmark.compare import mean_test, rate_test
+from aemcarl.benchmark.execute import EPISODES_FILE, EpisodeLog
+from aemcarl.benchmark.report import markdown_tables, summarize_cells
+from aemcarl.benchmark.suite import SHIPPED_SUITES, suite_from_dict
+from aemcarl.errors import ConfigError
+
+TINY = {"name": "tiny", "preset": "paper", "cases": 6, "policies": ["orca", "sarl"], "humans": [5],
+        "visible": [False]}
+
+
+@pytest.mark.parametrize("name", SHIPPED_SUITES)
+def test_shipped_suites_load(name):
+    suite = load_suite(name)
+    assert suite.cells() and suite.cases >= 1
+
+
+def test_paper_suite_is_the_paper_protocol():
+    suite = load_suite("paper")
+    assert suite.preset == "paper" and suite.phase == "test" and suite.cases == 500
+    assert {c.humans for c in suite.cells()} == {5, 10, 15, 20} and {c.visible for c in suite.cells()} == {False, True}
+    assert "orca" in suite.policy_names() and "aemcarl" in suite.policy_names()
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    ({"colour": 1}, "unknown suite 'tiny': key 'colour'"),
+    ({"policies": ["sarl", "sarll"]}, "unknown suite 'tiny': policy 'sarll'"),
+    ({"preset": "fast"}, "unknown suite 'tiny': preset 'fast'"),
+    ({"cases": 501}, "case 500 is out of range for phase 'test'"),
+    ({"scenarios": ["replay"]}, "needs recordings"),
+])
+def test_bad_suites_are_one_line_errors(change, message):
+    with pytest.raises(ConfigError, match=message):
+        suite_from_dict({**TINY, **change})
+
+
+def test_a_missing_suite_file_is_a_clear_error():
+    with pytest.raises(ConfigError, match="suite 'nowhere.toml' not found"):
+        load_suite("nowhere.toml")
+
+
+def test_cells_are_the_product_of_the_axes():
+    suite = suite_from_dict({**TINY, "humans": [5, 10], "visible": [False, True]})
+    assert len(suite.cells()) == 2 * 2 * 2
+    replay = suite_from_dict({**TINY, "scenarios": ["replay"], "recordings": ["eth_univ", "ucy_zara01"]})
+    assert [c.recording for c in replay.cells()] == ["eth_univ", "ucy_zara01"] * 2
+    assert all(c.humans is None for c in replay.cells())
+
+
+def summaries(out):
+    return [{k: v for k, v in row.items()} for row in json.loads((out / "summary.json").read_text())["cells"]]
+
+
+def run(suite, out, **kwargs):
+    log, seconds = play(suite, out, show_progress=False, chunk=3, **kwargs)
+    write_report(out, suite, log, seconds, kwargs.get("workers", 1), "local", render=False)
+    return log
+
+
+def test_workers_give_the_same_records_as_one_process(tmp_path):
+    suite = suite_from_dict(TINY)
+    one = run(suite, tmp_path / "one")
+    two = run(suite, tmp_path / "two", workers=2)
+    assert one.rows == two.rows and len(one.rows) == 2 * 6
+    assert summaries(tmp_path / "one") == summaries(tmp_path / "two")
+    for name in ("summary.csv", "tables.md", "figures/success_vs_humans.png"):
+        assert (tmp_path / "one" / name).is_file() or name.endswith(".png")  # one crowd size: no curve to draw
+
+
+def test_resuming_a_killed_benchmark_neither_duplicates_nor_drops(tmp_path):
+    suite = suite_from_dict(TINY)
+    full = run(suite, tmp_path / "full")
+    out = tmp_path / "killed"
+    out.mkdir()
+    lines = (tmp_path / "full" / EPISODES_FILE).read_text().splitlines(keepends=True)
+    (out / EPISODES_FILE).write_text("".join(lines[:5]) + lines[5][:17])  # five episodes and a torn line
+    resumed = run(suite, out)
+    text = (out / EPISODES_FILE).read_text().splitlines()
+    keys = [(json.loads(line)["cell"], json.loads(line)["case"]) for line in text]
+    assert len(keys) == len(set(keys)) == 12
+    assert resumed.rows == full.rows
+    assert summaries(out) == summaries(tmp_path / "full")
+
+
+def test_ray_gives_the_same_summaries_as_local_workers(tmp_path):
+    pytest.importorskip("ray")
+    suite = suite_from_dict(TINY)
+    run(suite, tmp_path / "local", workers=2)
+    log, seconds = play(suite, tmp_path / "ray", workers=2, use_ray=True, show_progress=False, chunk=3)
+    write_report(tmp_path / "ray", suite, log, seconds, 2, "ray", render=False)
+    assert summaries(tmp_path / "ray") == summaries(tmp_path / "local")
+
+
+def test_tables_and_comparison_of_a_run_with_itself(tmp_path):
+    suite = suite_from_dict(TINY)
+    log = run(suite, tmp_path / "a")
+    rows = summarize_cells(suite, log)
+    text = markdown_tables(rows)
+    assert "| ORCA |" in text and "| SARL |" in text and "0.43 / 0.57 / 10.93 / 0.00" in text
+    summary = json.loads((tmp_path / "a" / "summary.json").read_text())
+    diffs = compare(summary, summary)
+    assert diffs and not any(d["significant"] for d in diffs)
+    assert all(d["difference"] == 0 or d["difference"] != d["difference"] for d in diffs)
+
+
+def test_significance_tests_on_known_values():
+    assert rate_test(50, 100, 50, 100) == pytest.approx(1.0)
+    assert rate_test(40, 100, 60, 100) == pytest.approx(0.004678, abs=1e-5)  # z = 2.8284
+    assert mean_test(1.0, [0.9, 1.1], 1.0, [0.8, 1.2]) == pytest.approx(1.0)
+    assert mean_test(0.0, [-0.1, 0.1], 0.3, [0.2, 0.4]) < 0.001
+
+
+def test_episode_log_skips_repeated_episodes(tmp_path):
+    log = EpisodeLog(tmp_path / EPISODES_FILE)
+    row = {"cell": "orca|circle_crossing|5|invisible", "case": 3, "outcome": "success"}
+    assert log.add(row) and not log.add(dict(row))
+    log.close()
+    assert len((tmp_path / EPISODES_FILE).read_text().splitlines()) == 1

@@ -373,7 +373,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=1, help="worker processes (or Ray CPUs) (default 1)")
     p.add_argument("--ray", action="store_true", help="run the episodes as tasks on a local Ray instance")
     p.add_argument("--ray-address", default=None, help="run on the Ray cluster at ADDRESS (implies --ray)")
-    p.add_argument("--chunk", type=int, default=100, help="cases per task (default 100)")
+    p.add_argument("--chunk", type=int, default=250, help="cases per task (default 250)")
     p.add_argument("--batch", type=int, default=32, help="episodes simulated together in a task (default 32)")
     p.add_argument("--results-page", default=None, help="also write a Markdown results page (e.g. docs/results.md)")
     p.add_argument("--no-render", action="store_true", help="skip the trajectory plots and GIFs")

@@ -120,3 +120,21 @@ def test_episode_log_skips_repeated_episodes(tmp_path):
     assert log.add(row) and not log.add(dict(row))
     log.close()
     assert len((tmp_path / EPISODES_FILE).read_text().splitlines()) == 1
+
+
+def test_ray_missing_is_a_clear_error(tmp_path, monkeypatch):
+    import sys
+
+    from aemcarl.errors import DependencyNotInstalled
+
+    monkeypatch.setitem(sys.modules, "ray", None)  # as if Ray were not installed
+    with pytest.raises(DependencyNotInstalled, match=r"pip install 'aemcarl\[ray\]'"):
+        play(suite_from_dict(TINY), tmp_path, use_ray=True, show_progress=False)
+
+
+def test_a_results_folder_of_another_suite_is_refused(tmp_path, capsys):
+    from aemcarl.cli import main
+
+    (tmp_path / "suite.json").write_text(json.dumps({"name": "paper"}))
+    assert main(["benchmark", "--suite", "quick", "--out", str(tmp_path), "--no-progress"]) == 2
+    assert "holds another suite" in capsys.readouterr().err

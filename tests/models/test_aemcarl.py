@@ -91,3 +91,30 @@ def test_eval_is_deterministic_and_padding_is_ignored():
     torch.testing.assert_close(model(padded, mask), model(rows), atol=1e-5, rtol=1e-5)
     assert model.last_attention.shape == (2, 3)
     assert math.isclose(float(model.last_attention.sum(-1)[0]), 1.0, rel_tol=1e-5)
+
+
+def test_split_gate_layers_equal_the_plain_gru_of_eq3():
+    torch.manual_seed(0)
+    cell = GatedMLPCell()
+    s, h = torch.randn(7, 13), torch.randn(7, 50)
+
+    def plain(s, h):
+        hs = torch.cat([h, s], -1)
+        z, r = torch.sigmoid(cell.update(hs)), torch.sigmoid(cell.reset(hs))
+        return (1 - z) * h + z * torch.tanh(cell.candidate(torch.cat([r * h, s], -1)))
+
+    torch.testing.assert_close(cell(s, h), plain(s, h))
+    zero = torch.zeros(7, 50)
+    torch.testing.assert_close(cell(s, zero, h_is_zero=True), plain(s, zero))
+
+
+def test_robot_query_shortcut_equals_the_full_encoder():
+    torch.manual_seed(0)
+    model = AEMCARLValue().eval()
+    rows = torch.randn(5, 4, 13)
+    mask = torch.tensor([[False] * 4, [False, False, True, True], [False] * 4, [False, True, True, True], [False] * 4])
+    with torch.no_grad():
+        for padding in (None, torch.cat([torch.zeros(5, 1, dtype=torch.bool), mask], 1)):
+            y = model.hem(torch.cat([torch.zeros(5, 1, 13), rows], 1))
+            full = model.tfm(y, src_key_padding_mask=padding)[:, 0]
+            torch.testing.assert_close(model._robot_feature(y, padding), full, atol=1e-5, rtol=1e-5)

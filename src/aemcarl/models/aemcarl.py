@@ -36,8 +36,12 @@ def robot_token(rows: torch.Tensor) -> torch.Tensor:
 class GatedMLPCell(nn.Module):
     """h' = (1 - z) h + z q with z, r = sigmoid(MLP([h, s])), q = tanh(MLP([r * h, s])) (paper Eq. 3).
 
+    The first layer of each gate is split as W [h, s] = W_h h + W_s s: `input_part(s)` computes the
+    W_s s of all three gates once, and HEM reuses it over its GRU steps (same s every step); with
+    h = 0 (the first step) the W_h h products are skipped. Same parameters as the plain form.
+
     Shape:
-        s (T, D_in), h (T, H) -> (T, H)
+        s (T, D_in), h (T, H), s_part (T, 3 * dims[0]) -> (T, H)
     """
 
     def __init__(self, input_dim: int = JOINT_DIM, dims: Sequence[int] = (100, 50)) -> None:
@@ -47,11 +51,29 @@ class GatedMLPCell(nn.Module):
         self.reset = mlp(self.hidden_dim + input_dim, dims)
         self.candidate = mlp(self.hidden_dim + input_dim, dims)
 
-    def forward(self, s: torch.Tensor, h: torch.Tensor) -> torch.Tensor:  # noqa: D102
-        hs = torch.cat([h, s], dim=-1)
-        z = torch.sigmoid(self.update(hs))
-        r = torch.sigmoid(self.reset(hs))
-        q = torch.tanh(self.candidate(torch.cat([r * h, s], dim=-1)))
+    def input_part(self, s: torch.Tensor) -> torch.Tensor:
+        """W_s s + b of the first layers of the update, reset and candidate gates, side by side."""
+        first = [gate[0] for gate in (self.update, self.reset, self.candidate)]
+        weight = torch.cat([layer.weight[:, self.hidden_dim:] for layer in first])
+        return nn.functional.linear(s, weight, torch.cat([layer.bias for layer in first]))
+
+    def forward(self, s: torch.Tensor, h: torch.Tensor, s_part: torch.Tensor | None = None,
+                h_is_zero: bool = False) -> torch.Tensor:
+        """One GRU step; pass `s_part = input_part(s)` when it is reused, `h_is_zero` when h = 0."""
+        if s_part is None:
+            s_part = self.input_part(s)
+        width = self.update[0].out_features
+        hidden = self.hidden_dim
+        if h_is_zero:  # first GRU step: z and r see only s, and r * h = 0
+            pre_zr, pre_q = s_part[:, : 2 * width], s_part[:, 2 * width :]
+        else:
+            w_zr = torch.cat([self.update[0].weight[:, :hidden], self.reset[0].weight[:, :hidden]])
+            pre_zr = torch.addmm(s_part[:, : 2 * width], h, w_zr.T)
+        z = torch.sigmoid(self.update[1:](pre_zr[:, :width]))
+        r = torch.sigmoid(self.reset[1:](pre_zr[:, width:]))
+        if not h_is_zero:
+            pre_q = torch.addmm(s_part[:, 2 * width :], r * h, self.candidate[0].weight[:, :hidden].T)
+        q = torch.tanh(self.candidate[1:](pre_q))
         return (1 - z) * h + z * q
 
 
@@ -108,9 +130,10 @@ class HEM(nn.Module):
         cumulative = s.new_zeros(count)
         steps = torch.zeros(count, dtype=torch.long, device=s.device)
         running = torch.ones(count, dtype=torch.bool, device=s.device)
+        s_part = self.cell.input_part(s)  # the same s at every step
         for step in range(1, self.halting.max_steps + 1):
             if self.training:  # dense: compute all, keep the running tokens' results
-                h_new = self.cell(s, h)
+                h_new = self.cell(s, h, s_part, h_is_zero=step == 1)
                 p = torch.sigmoid(self.halt(h_new)).squeeze(-1)
                 keep = running[:, None]
                 h = torch.where(keep, h_new, h)
@@ -120,7 +143,10 @@ class HEM(nn.Module):
             else:  # sparse: only the tokens still running are computed
                 active = running
                 index = torch.nonzero(running).squeeze(-1)
-                h_new = self.cell(s[index], h[index])
+                if step == 1:  # everyone runs the first step
+                    h_new = self.cell(s, h, s_part, h_is_zero=True)
+                else:
+                    h_new = self.cell(s[index], h[index], s_part[index])
                 p = torch.sigmoid(self.halt(h_new)).squeeze(-1)
                 h = h.index_copy(0, index, h_new)
                 weighted = weighted.index_add(0, index, p[:, None] * h_new)
@@ -172,9 +198,26 @@ class AEMCARLValue(nn.Module):
         padding = None
         if mask is not None and bool(mask.any()):
             padding = torch.cat([torch.zeros_like(mask[:, :1]), mask], dim=1)
-        features = self.tfm(y, src_key_padding_mask=padding)
         self._last_tokens = (y.detach(), padding)
-        return self.value(torch.cat([features[:, 0], rows[:, 0, :ROBOT_DIM]], dim=-1)).squeeze(-1)
+        return self.value(torch.cat([self._robot_feature(y, padding), rows[:, 0, :ROBOT_DIM]], dim=-1)).squeeze(-1)
+
+    def _robot_feature(self, y: torch.Tensor, padding: torch.Tensor | None) -> torch.Tensor:
+        """(B, width) the encoder's output at the robot token.
+
+        At evaluation the last layer is computed for the robot token's query only (the value reads
+        nothing else): same result, a third less encoder work.
+        """
+        if self.training or self.tfm.layers[-1].norm_first:
+            return self.tfm(y, src_key_padding_mask=padding)[:, 0]
+        *first, last = self.tfm.layers
+        x = y
+        for layer in first:
+            x = layer(x, src_key_padding_mask=padding)
+        query = x[:, :1]
+        attended = last.self_attn(query, x, x, key_padding_mask=padding, need_weights=False)[0]
+        out = last.norm1(query + attended)
+        out = last.norm2(out + last.linear2(last.activation(last.linear1(out))))
+        return out[:, 0]
 
     @property
     @torch.no_grad()

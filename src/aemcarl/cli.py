@@ -131,9 +131,10 @@ def _fmt_ci(summary: dict, key: str, digits: int = 3) -> str:
 def _record_in_manifest(args: argparse.Namespace, cfg: SimConfig, policy: object, summary: dict) -> None:
     """Write this evaluation into the checkpoint's manifest (test_metrics_by_humans; test_metrics at 5 humans)."""
     from aemcarl.policies.loading import shipped_checkpoint
+    from aemcarl.policies.registry import SCRIPTED
     from aemcarl.train.checkpoint import save_json
 
-    if args.policy in ("orca", "linear"):
+    if args.policy in SCRIPTED:
         raise ConfigError(f"--record needs a learned policy with a checkpoint, not {args.policy!r}")
     path = Path(args.checkpoint) if args.checkpoint else shipped_checkpoint(args.policy)
     import fcntl
@@ -284,14 +285,16 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
 
     from aemcarl.benchmark import load_suite, play, write_report, write_results_page
     from aemcarl.benchmark.report import headline, summarize_cells
+    from aemcarl.benchmark.suite import suite_settings
     from aemcarl.train.checkpoint import save_json
 
     suite = load_suite(args.suite)
     out = Path(args.out or f"results/{suite.name}")
     stored = out / "suite.json"
+    settings = suite_settings(suite)
     if stored.is_file():
         saved = json.loads(stored.read_text())
-        if saved != json.loads(json.dumps(suite.to_dict())):
+        if suite_settings(saved) != settings:
             raise ConfigError(f"results folder {str(out)!r} holds another suite ({saved.get('name')!r} with other "
                               "settings): choose another --out")
     out.mkdir(parents=True, exist_ok=True)
@@ -353,7 +356,7 @@ def build_parser() -> argparse.ArgumentParser:
         p = sub.add_parser(name, help=text)
         _sim_arguments(p)
         p.add_argument("--policy", default="orca",
-                       help="robot policy: orca, linear, cadrl, lstm_rl, sarl, lm_sarl (default orca)")
+                       help="robot policy: orca, rvo, linear or a learned one (aemcarl, sarl, ...) (default orca)")
         p.add_argument("--checkpoint", default=None, help="weights of a learned policy (default: the shipped ones)")
         p.add_argument("--safety-space", type=float, default=0.0, help="ORCA robot's extra radius (m)")
         p.add_argument("--phase", default="test", help="val, test or train (default test)")

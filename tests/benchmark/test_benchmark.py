@@ -138,3 +138,20 @@ def test_a_results_folder_of_another_suite_is_refused(tmp_path, capsys):
     (tmp_path / "suite.json").write_text(json.dumps({"name": "paper"}))
     assert main(["benchmark", "--suite", "quick", "--out", str(tmp_path), "--no-progress"]) == 2
     assert "holds another suite" in capsys.readouterr().err
+
+
+def test_episodes_of_other_weights_are_replayed(tmp_path):
+    from aemcarl.benchmark.execute import weights_fingerprint
+
+    suite = suite_from_dict(TINY)
+    run(suite, tmp_path)
+    path = tmp_path / EPISODES_FILE
+    rows = [json.loads(line) for line in path.read_text().splitlines()]
+    for row in rows:
+        if row["policy"] == "sarl":
+            row["weights"] = "0123456789ab"  # as if an older sarl checkpoint had played them
+    path.write_text("".join(json.dumps(r) + "\n" for r in rows))
+    log = run(suite, tmp_path)
+    assert len(log.rows) == 12
+    assert {r["weights"] for r in log.rows.values() if r["policy"] == "sarl"} == {weights_fingerprint("sarl")}
+    assert all(r["weights"] is None for r in log.rows.values() if r["policy"] == "orca")

@@ -3,12 +3,15 @@
 Every cell's cases are cut into tasks of `chunk` cases, each played by `run_episodes` with `batch`
 envs at once. The driver is the only writer of `episodes.jsonl`: local workers stream each episode
 to it as soon as it ends (a kill loses only the episodes still running), Ray tasks hand theirs back
-when they finish. A rerun reads the file and plays only the (cell, case) pairs it lacks. The same
+when they finish. A rerun reads the file and plays only the (cell, case) pairs it lacks, and
+replays those that another version of a policy's shipped weights played (each record carries
+the fingerprint of the weights behind it). The same
 tasks run the same functions on either backend, so the records, and the summaries, are identical.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import multiprocessing as mp
@@ -37,12 +40,24 @@ class Task:
     phase: str
     cases: tuple[int, ...]
     batch: int
+    weights: str | None = None
 
 
-def episode_row(cell: Cell, record: EpisodeRecord) -> dict:
-    """One line of episodes.jsonl: the cell, then the episode's record."""
+def weights_fingerprint(policy: str) -> str | None:
+    """First 12 hex digits of the SHA-256 of the policy's shipped weights (None for scripted policies)."""
+    from aemcarl.policies.loading import shipped_checkpoint
+    from aemcarl.policies.registry import SCRIPTED
+
+    if policy in SCRIPTED:
+        return None
+    path = shipped_checkpoint(policy)
+    return hashlib.sha256(path.read_bytes()).hexdigest()[:12] if path.is_file() else None
+
+
+def episode_row(cell: Cell, record: EpisodeRecord, weights: str | None = None) -> dict:
+    """One line of episodes.jsonl: the cell and the weights that played it, then the episode's record."""
     return {"cell": cell.key, "policy": cell.policy, "scenario": cell.scenario, "recording": cell.recording,
-            "humans": cell.humans, "visible": cell.visible, **record.to_dict()}
+            "humans": cell.humans, "visible": cell.visible, "weights": weights, **record.to_dict()}
 
 
 def record_of(row: dict) -> EpisodeRecord:
@@ -66,7 +81,7 @@ def run_task(task: Task, sink: queue_module.Queue | None = None) -> list[dict]:
     rows: list[dict] = []
 
     def finished(record: EpisodeRecord) -> None:
-        row = episode_row(task.cell, record)
+        row = episode_row(task.cell, record, task.weights)
         rows.append(row)
         if sink is not None:
             sink.put(row)
@@ -104,6 +119,21 @@ class EpisodeLog:
     def __contains__(self, key: tuple[str, int]) -> bool:
         return key in self.rows
 
+    def drop_stale(self, weights: dict[str, str | None]) -> int:
+        """Forget (and delete from the file) episodes played by other weights than `weights[policy]`."""
+        stale = [key for key, row in self.rows.items()
+                 if row["policy"] in weights and row.get("weights") != weights[row["policy"]]]
+        if not stale:
+            return 0
+        for key in stale:
+            del self.rows[key]
+        self._handle.close()
+        tmp = self.path.with_suffix(".tmp")
+        tmp.write_text("".join(json.dumps(row) + "\n" for row in self.rows.values()))
+        os.replace(tmp, self.path)
+        self._handle = open(self.path, "a")
+        return len(stale)
+
     def add(self, row: dict) -> bool:
         """Write `row` unless its (cell, case) is already there; True if written."""
         key = (row["cell"], row["case"])
@@ -130,11 +160,12 @@ def plan_tasks(suite: Suite, log: EpisodeLog, chunk: int, batch: int) -> list[Ta
     """Tasks covering every (cell, case) not yet in `log`, costliest cells first (better packing)."""
     if chunk < 1 or batch < 1:
         raise ConfigError(f"--chunk and --batch must be >= 1, got {chunk!r} and {batch!r}")
+    weights = {policy: weights_fingerprint(policy) for policy in suite.policy_names()}
     tasks = []
     for cell in suite.cells():
         todo = [case for case in suite.case_numbers() if (cell.key, case) not in log]
         for i in range(0, len(todo), chunk):
-            tasks.append(Task(cell, suite.preset, suite.phase, tuple(todo[i : i + chunk]), batch))
+            tasks.append(Task(cell, suite.preset, suite.phase, tuple(todo[i : i + chunk]), batch, weights[cell.policy]))
     return sorted(tasks, key=lambda t: -(t.cell.humans or 20) * len(t.cases))
 
 
@@ -199,6 +230,9 @@ def play(suite: Suite, out: Path, workers: int = 1, use_ray: bool = False, ray_a
         raise ConfigError(f"--workers must be >= 1, got {workers!r}")
     out.mkdir(parents=True, exist_ok=True)
     log = EpisodeLog(out / EPISODES_FILE)
+    stale = log.drop_stale({policy: weights_fingerprint(policy) for policy in suite.policy_names()})
+    if stale and show_progress:
+        print(f"{stale} episodes were played by other weights than the shipped ones: replaying them", file=sys.stderr)
     tasks = plan_tasks(suite, log, chunk, batch)
     total = sum(len(t.cases) for t in tasks)
     bar = _bar(total, suite.name, show_progress)

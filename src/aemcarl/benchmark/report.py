@@ -18,7 +18,9 @@ METRICS = ("success_rate", "collision_rate", "timeout_rate", "nav_time", "discou
            "min_separation", "path_length", "intrusion_share", "jerk")
 """Summary metrics, in table order (defined in aemcarl.evaluate.metrics and docs/metrics.md)."""
 
-LABELS = {"orca": "ORCA", "linear": "Linear", "cadrl": "CADRL", "lstm_rl": "LSTM-RL", "sarl": "SARL",
+LABELS = {"orca": "ORCA", "rvo": "RVO", "linear": "Linear", "lm_sarl_linear": "LM-SARL-Linear",
+          "rgl_linear": "RGL-Linear", "mp_rgl_onestep": "MP-RGL-Onestep", "mp_rgl_multistep": "MP-RGL-Multistep",
+          "g_gcnrl": "G-GCNRL", "sodarl": "SODARL", "cadrl": "CADRL", "lstm_rl": "LSTM-RL", "sarl": "SARL",
           "lm_sarl": "LM-SARL", "aemcarl": "AEMCARL", "aemcarl_vanilla": "AEMCARL (vanilla reward)",
           "aemcarl_gru1": "AEMCARL (1 GRU step)", "aemcarl_gru2": "AEMCARL (2 GRU steps)",
           "aemcarl_gru3": "AEMCARL (3 GRU steps)"}
@@ -61,10 +63,11 @@ def summarize_cells(suite: Suite, log: EpisodeLog) -> list[dict]:
 def policy_provenance(policies: tuple[str, ...]) -> dict[str, dict]:
     """Where each policy's weights came from (manifest: command, commit, training preset, lookahead)."""
     from aemcarl.policies.loading import shipped_checkpoint
+    from aemcarl.policies.registry import SCRIPTED
 
     info = {}
     for name in policies:
-        path = shipped_checkpoint(name).with_suffix(".json") if name not in ("orca", "linear") else None
+        path = shipped_checkpoint(name).with_suffix(".json") if name not in SCRIPTED else None
         if path is None or not path.is_file():
             info[name] = {"checkpoint": None}
             continue

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import json
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
@@ -139,10 +140,21 @@ class Suite:
                 in itertools.product(self.policy_names(), settings, self.visible)]
 
     def to_dict(self) -> dict:
-        """Plain dict (JSON-ready), with the policy list resolved."""
+        """Plain dict (JSON-ready): the suite as written, and `resolved_policies`."""
         data = dataclasses.asdict(self)
-        data["policies"] = list(self.policy_names())
+        data["policies"] = data["policies"] if isinstance(data["policies"], str) else list(data["policies"])
+        data["resolved_policies"] = list(self.policy_names())
         return data
+
+
+def suite_settings(suite: Suite | dict) -> dict:
+    """What must match for a results folder to be resumed: the suite as written (JSON form).
+
+    With `policies = "available"` a newly shipped checkpoint adds its cells to an old folder.
+    """
+    data = suite.to_dict() if isinstance(suite, Suite) else dict(suite)
+    data.pop("resolved_policies", None)
+    return json.loads(json.dumps(data))
 
 
 def available_policies() -> tuple[str, ...]:

@@ -27,6 +27,10 @@ def load_policy(
         return OrcaPolicy(cfg.time_step, safety_space, cfg.kinematics, cfg.orca_backend), {}
     if name == "linear":
         return LinearPolicy(cfg.kinematics), {}
+    if name == "rvo":
+        from aemcarl.policies.rvo import RVOPolicy
+
+        return RVOPolicy(cfg.time_step, safety_space=safety_space, kinematics=cfg.kinematics), {}
     if name not in LEARNED:
         raise unknown_name("policy", name, POLICY_NAMES)
     path = Path(checkpoint) if checkpoint is not None else shipped_checkpoint(name)

@@ -10,7 +10,9 @@ from torch import nn
 
 from aemcarl.errors import unknown_name
 from aemcarl.models.aemcarl import AEMCARLValue, FixedSteps
+from aemcarl.models.angular import AngularGridValue
 from aemcarl.models.crowdnav import CADRL, LSTMRL, SARL
+from aemcarl.models.graph import GCNValue, RGLValue
 from aemcarl.policies.transform import JOINT_DIM
 from aemcarl.policies.value_planner import FeatureSpec, ValuePolicy
 from aemcarl.sim.config import RewardConfig, SimConfig
@@ -39,6 +41,13 @@ LEARNED: dict[str, LearnedPolicySpec] = {
     "lm_sarl": LearnedPolicySpec(
         "lm_sarl", lambda: SARL(input_dim=JOINT_DIM + LOCAL_MAP_DIM), FeatureSpec(local_map=True)
     ),
+    "lm_sarl_linear": LearnedPolicySpec(
+        "lm_sarl_linear", lambda: SARL(input_dim=JOINT_DIM + LOCAL_MAP_DIM), FeatureSpec(local_map=True),
+        lookahead="constant_velocity",
+    ),
+    "rgl_linear": LearnedPolicySpec("rgl_linear", RGLValue, lookahead="constant_velocity"),
+    "g_gcnrl": LearnedPolicySpec("g_gcnrl", GCNValue),
+    "sodarl": LearnedPolicySpec("sodarl", AngularGridValue),
     "aemcarl": LearnedPolicySpec("aemcarl", AEMCARLValue, reward="adaptive"),
     "aemcarl_vanilla": LearnedPolicySpec("aemcarl_vanilla", AEMCARLValue),
     **{
@@ -48,7 +57,7 @@ LEARNED: dict[str, LearnedPolicySpec] = {
         for k in (1, 2, 3)
     },
 }
-SCRIPTED = ("orca", "linear")
+SCRIPTED = ("orca", "linear", "rvo")
 POLICY_NAMES = (*SCRIPTED, *LEARNED)
 
 

@@ -1,0 +1,103 @@
+"""Graph value networks: RGL (relational graph learning) and G-GCNRL (attention-weighted graph convolution).
+
+Both read the shared robot-centric rows `(B, N, 13)` (robot part first, see
+`aemcarl.policies.transform`) instead of RGL's world-frame states, and put the robot at node 0.
+
+References: Chen et al., "Relational Graph Learning for Crowd Navigation" (IROS 2020); Liu et al.,
+"Robot Navigation in Crowds via Deep Reinforcement Learning with Modeling of Spatial and Temporal
+Relations" / "...Graph Convolutional Networks with Attention Learned from Human Gaze" (RA-L 2020):
+G-GCNRL learned its attention from gaze data, which does not exist here; ours learns it end to end.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import torch
+from torch import nn
+
+from aemcarl.models.common import mlp
+from aemcarl.policies.transform import HUMAN_DIM, ROBOT_DIM
+
+
+def graph_nodes(rows: torch.Tensor, mask: torch.Tensor | None) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Robot features (B, 6), human features (B, N, 7) and a node mask (B, N + 1), robot node never padded."""
+    robot = rows[:, 0, :ROBOT_DIM]
+    humans = rows[..., ROBOT_DIM : ROBOT_DIM + HUMAN_DIM]
+    if mask is None:
+        mask = torch.zeros(rows.shape[:2], dtype=torch.bool, device=rows.device)
+    return robot, humans, torch.cat([torch.zeros_like(mask[:, :1]), mask], dim=1)
+
+
+def masked_adjacency(scores: torch.Tensor, node_mask: torch.Tensor) -> torch.Tensor:
+    """Row-softmax of (B, M, M) scores over the real nodes (padded columns get weight 0)."""
+    scores = scores.masked_fill(node_mask[:, None, :], float("-inf"))
+    return torch.softmax(scores, dim=-1)
+
+
+class RGLValue(nn.Module):
+    """RGL's graph model and value head.
+
+    Nodes: robot 6 -> (64, 32), humans 7 -> (64, 32). Relation: embedded Gaussian
+    A = softmax(X W X^T). Two graph convolutions with skips, H_{l+1} = ReLU(A H_l W_l) + H_l. The
+    value is an MLP (100, 100, 1) on the robot node.
+
+    Shape:
+        rows (B, N, 13), mask (B, N) True = padding -> (B,); `last_attention` (B, N): the robot's row of A.
+    """
+
+    def __init__(self, embed_dims: Sequence[int] = (64, 32), layers: int = 2,
+                 value_dims: Sequence[int] = (100, 100, 1)) -> None:
+        super().__init__()
+        width = embed_dims[-1]
+        self.robot_embed = mlp(ROBOT_DIM, embed_dims, last_relu=True)
+        self.human_embed = mlp(HUMAN_DIM, embed_dims, last_relu=True)
+        self.similarity = nn.Linear(width, width, bias=False)
+        self.convolutions = nn.ModuleList(nn.Linear(width, width, bias=False) for _ in range(layers))
+        self.value = mlp(width, value_dims)
+        self.last_attention: torch.Tensor | None = None
+
+    def forward(self, rows: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:  # noqa: D102
+        robot, humans, node_mask = graph_nodes(rows, mask)
+        x = torch.cat([self.robot_embed(robot)[:, None], self.human_embed(humans)], dim=1)
+        adjacency = masked_adjacency(self.similarity(x) @ x.transpose(1, 2), node_mask)
+        self.last_attention = adjacency[:, 0, 1:].detach()
+        h = x
+        for conv in self.convolutions:
+            h = torch.relu(adjacency @ conv(h)) + h
+        return self.value(h[:, 0]).squeeze(-1)
+
+
+class GCNValue(nn.Module):
+    """G-GCNRL: graph convolution over an attention-weighted adjacency, value at the robot node.
+
+    The adjacency is a learned pairwise attention, a_ij = softmax_j(MLP([x_i, x_j])), over
+    embeddings of the robot (6 -> 64, 32) and humans (7 -> 64, 32); two layers
+    H_{l+1} = ReLU(A H_l W_l); value MLP (100, 100, 1) on [robot node, robot features].
+
+    Shape:
+        rows (B, N, 13), mask (B, N) -> (B,); `last_attention` (B, N): the robot's row of A.
+    """
+
+    def __init__(self, embed_dims: Sequence[int] = (64, 32), attention_dims: Sequence[int] = (64, 1),
+                 layers: int = 2, value_dims: Sequence[int] = (100, 100, 1)) -> None:
+        super().__init__()
+        width = embed_dims[-1]
+        self.robot_embed = mlp(ROBOT_DIM, embed_dims, last_relu=True)
+        self.human_embed = mlp(HUMAN_DIM, embed_dims, last_relu=True)
+        self.attention = mlp(2 * width, attention_dims)
+        self.convolutions = nn.ModuleList(nn.Linear(width, width) for _ in range(layers))
+        self.value = mlp(width + ROBOT_DIM, value_dims)
+        self.last_attention: torch.Tensor | None = None
+
+    def forward(self, rows: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:  # noqa: D102
+        robot, humans, node_mask = graph_nodes(rows, mask)
+        x = torch.cat([self.robot_embed(robot)[:, None], self.human_embed(humans)], dim=1)
+        m = x.shape[1]
+        pairs = torch.cat([x[:, :, None].expand(-1, m, m, -1), x[:, None].expand(-1, m, m, -1)], dim=-1)
+        adjacency = masked_adjacency(self.attention(pairs).squeeze(-1), node_mask)
+        self.last_attention = adjacency[:, 0, 1:].detach()
+        h = x
+        for conv in self.convolutions:
+            h = torch.relu(adjacency @ conv(h))
+        return self.value(torch.cat([h[:, 0], robot], dim=-1)).squeeze(-1)

@@ -31,8 +31,9 @@ def test_rgl_relation_is_the_embedded_gaussian_softmax():
     rows = crowd(batch=1, humans=2)
     model(rows)
     with torch.no_grad():
-        x = torch.cat([model.robot_embed(rows[:, 0, :6])[:, None], model.human_embed(rows[..., 6:13])], dim=1)
-        expected = torch.softmax(model.similarity(x) @ x.transpose(1, 2), dim=-1)[:, 0, 1:]
+        g = model.graph
+        x = torch.cat([g.robot_embed(rows[:, 0, :6])[:, None], g.human_embed(rows[..., 6:13])], dim=1)
+        expected = torch.softmax(g.similarity(x) @ x.transpose(1, 2), dim=-1)[:, 0, 1:]
     torch.testing.assert_close(model.last_attention, expected)
 
 

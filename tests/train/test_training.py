@@ -96,3 +96,27 @@ def test_discounted_returns_and_memory_ring():
     memory.push(torch.ones(2, 1, 3), torch.zeros(2, 1, dtype=torch.bool), torch.tensor([4.0, 5.0]))
     assert len(memory) == 4 and memory.values.tolist() == [5.0, 2.0, 3.0, 4.0]
     assert memory.mask[0].tolist() == [False, True]  # one-human state padded to two
+
+
+def test_model_predictive_training_learns_the_humans_next_states(tmp_path):
+    """MP-RGL: the memory keeps the true next human states and the predictor's error on them falls."""
+    import dataclasses
+
+    config = dataclasses.replace(TINY, policy="mp_rgl_onestep", il=ImitationConfig(episodes=40, epochs=6))
+    trainer = Trainer(config, tmp_path / "run", show_progress=False)
+    before = None
+    original = trainer._loss
+
+    def spy(rows, mask, values, targets):
+        nonlocal before
+        assert targets is not None and targets.shape == (*rows.shape[:2], 4)
+        with torch.no_grad():
+            error = trainer.model.prediction_loss(rows, mask, targets, trainer.sim_cfg.time_step).item()
+        before = error if before is None else before
+        spy.last = error
+        return original(rows, mask, values, targets)
+
+    trainer._loss = spy
+    trainer.fit()
+    assert trainer.memory.human_targets is not None and trainer.memory.human_targets.abs().sum() > 0
+    assert spy.last < 0.5 * before

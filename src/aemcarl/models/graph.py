@@ -35,6 +35,33 @@ def masked_adjacency(scores: torch.Tensor, node_mask: torch.Tensor) -> torch.Ten
     return torch.softmax(scores, dim=-1)
 
 
+class RelationalGraph(nn.Module):
+    """RGL's graph model alone: node embeddings, embedded-Gaussian relation, GCN layers with skips.
+
+    Shape:
+        rows (B, N, 13), mask (B, N) -> node features (B, N + 1, width), robot node first.
+    """
+
+    def __init__(self, embed_dims: Sequence[int] = (64, 32), layers: int = 2) -> None:
+        super().__init__()
+        width = embed_dims[-1]
+        self.robot_embed = mlp(ROBOT_DIM, embed_dims, last_relu=True)
+        self.human_embed = mlp(HUMAN_DIM, embed_dims, last_relu=True)
+        self.similarity = nn.Linear(width, width, bias=False)
+        self.convolutions = nn.ModuleList(nn.Linear(width, width, bias=False) for _ in range(layers))
+        self.last_relation: torch.Tensor | None = None
+
+    def forward(self, rows: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:  # noqa: D102
+        robot, humans, node_mask = graph_nodes(rows, mask)
+        x = torch.cat([self.robot_embed(robot)[:, None], self.human_embed(humans)], dim=1)
+        adjacency = masked_adjacency(self.similarity(x) @ x.transpose(1, 2), node_mask)
+        self.last_relation = adjacency.detach()
+        h = x
+        for conv in self.convolutions:
+            h = torch.relu(adjacency @ conv(h)) + h
+        return h
+
+
 class RGLValue(nn.Module):
     """RGL's graph model and value head.
 
@@ -49,23 +76,17 @@ class RGLValue(nn.Module):
     def __init__(self, embed_dims: Sequence[int] = (64, 32), layers: int = 2,
                  value_dims: Sequence[int] = (100, 100, 1)) -> None:
         super().__init__()
-        width = embed_dims[-1]
-        self.robot_embed = mlp(ROBOT_DIM, embed_dims, last_relu=True)
-        self.human_embed = mlp(HUMAN_DIM, embed_dims, last_relu=True)
-        self.similarity = nn.Linear(width, width, bias=False)
-        self.convolutions = nn.ModuleList(nn.Linear(width, width, bias=False) for _ in range(layers))
-        self.value = mlp(width, value_dims)
-        self.last_attention: torch.Tensor | None = None
+        self.graph = RelationalGraph(embed_dims, layers)
+        self.value = mlp(embed_dims[-1], value_dims)
+
+    @property
+    @torch.no_grad()
+    def last_attention(self) -> torch.Tensor | None:
+        """(B, N) the robot's row of the relation matrix in the last call (computed when asked for)."""
+        return self.graph.last_relation[:, 0, 1:] if self.graph.last_relation is not None else None
 
     def forward(self, rows: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:  # noqa: D102
-        robot, humans, node_mask = graph_nodes(rows, mask)
-        x = torch.cat([self.robot_embed(robot)[:, None], self.human_embed(humans)], dim=1)
-        adjacency = masked_adjacency(self.similarity(x) @ x.transpose(1, 2), node_mask)
-        self.last_attention = adjacency[:, 0, 1:].detach()
-        h = x
-        for conv in self.convolutions:
-            h = torch.relu(adjacency @ conv(h)) + h
-        return self.value(h[:, 0]).squeeze(-1)
+        return self.value(self.graph(rows, mask)[:, 0]).squeeze(-1)
 
 
 class GCNValue(nn.Module):
@@ -101,3 +122,54 @@ class GCNValue(nn.Module):
         for conv in self.convolutions:
             h = torch.relu(adjacency @ conv(h))
         return self.value(torch.cat([h[:, 0], robot], dim=-1)).squeeze(-1)
+
+
+class HumanPredictor(nn.Module):
+    """MP-RGL's learned state predictor: its own relational graph, then an MLP per human node.
+
+    It predicts each human's next velocity and integrates it over the control period `time_step`
+    (as the simulator moves humans), giving next (px, py, vx, vy) in the current robot-centric
+    frame; radii are kept. Trained by MSE against the true next states.
+
+    Shape:
+        rows (B, N, 13), mask (B, N) -> (B, N, 4)
+    """
+
+    def __init__(self, embed_dims: Sequence[int] = (64, 32), layers: int = 2,
+                 motion_dims: Sequence[int] = (64, 2)) -> None:
+        super().__init__()
+        self.graph = RelationalGraph(embed_dims, layers)
+        self.motion = mlp(embed_dims[-1], motion_dims)
+
+    def forward(self, rows: torch.Tensor, mask: torch.Tensor | None, time_step: float) -> torch.Tensor:  # noqa: D102
+        velocity = self.motion(self.graph(rows, mask)[:, 1:])
+        position = rows[..., ROBOT_DIM : ROBOT_DIM + 2] + velocity * time_step
+        return torch.cat([position, velocity], dim=-1)
+
+
+class ModelPredictiveRGL(nn.Module):
+    """MP-RGL: an RGL value network and a learned human predictor, trained together.
+
+    `forward` is the value (what the planner and the TD loss use); `predictor` gives the humans'
+    next states that the planner looks ahead with.
+    """
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.value_net = RGLValue()
+        self.predictor = HumanPredictor()
+
+    @property
+    def last_attention(self) -> torch.Tensor | None:
+        """The value network's robot row of its relation matrix."""
+        return self.value_net.last_attention
+
+    def forward(self, rows: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:  # noqa: D102
+        return self.value_net(rows, mask)
+
+    def prediction_loss(self, rows: torch.Tensor, mask: torch.Tensor, targets: torch.Tensor,
+                        time_step: float) -> torch.Tensor:
+        """MSE of the predicted next (px, py, vx, vy) against the true ones, over real humans."""
+        error = (self.predictor(rows, mask, time_step) - targets) ** 2
+        keep = (~mask).to(error.dtype)[..., None]
+        return (error * keep).sum() / keep.sum().clamp(min=1) / error.shape[-1]

@@ -12,7 +12,7 @@ from aemcarl.errors import unknown_name
 from aemcarl.models.aemcarl import AEMCARLValue, FixedSteps
 from aemcarl.models.angular import AngularGridValue
 from aemcarl.models.crowdnav import CADRL, LSTMRL, SARL
-from aemcarl.models.graph import GCNValue, RGLValue
+from aemcarl.models.graph import GCNValue, ModelPredictiveRGL, RGLValue
 from aemcarl.policies.transform import JOINT_DIM
 from aemcarl.policies.value_planner import FeatureSpec, ValuePolicy
 from aemcarl.sim.config import RewardConfig, SimConfig
@@ -32,6 +32,9 @@ class LearnedPolicySpec:
     """False: trained and validated with one human (CADRL), tested with any crowd."""
     reward: str = "vanilla"
     """Reward of the planner's lookahead and of training (AEMCARL: its adaptive reward)."""
+    planning_depth: int | None = None
+    """Model-predictive planning depth with the network's own predictor (MP-RGL); None: one-step lookahead."""
+    planning_width: int = 2
 
 
 LEARNED: dict[str, LearnedPolicySpec] = {
@@ -46,6 +49,10 @@ LEARNED: dict[str, LearnedPolicySpec] = {
         lookahead="constant_velocity",
     ),
     "rgl_linear": LearnedPolicySpec("rgl_linear", RGLValue, lookahead="constant_velocity"),
+    "mp_rgl_onestep": LearnedPolicySpec("mp_rgl_onestep", ModelPredictiveRGL, lookahead="learned", planning_depth=1),
+    "mp_rgl_multistep": LearnedPolicySpec(
+        "mp_rgl_multistep", ModelPredictiveRGL, lookahead="learned", planning_depth=2, planning_width=2,
+    ),
     "g_gcnrl": LearnedPolicySpec("g_gcnrl", GCNValue),
     "sodarl": LearnedPolicySpec("sodarl", AngularGridValue),
     "aemcarl": LearnedPolicySpec("aemcarl", AEMCARLValue, reward="adaptive"),
@@ -82,5 +89,10 @@ def build_value_policy(
     """A fresh (untrained) value policy `name` acting in `cfg`, planning with its own reward."""
     spec = learned_spec(name)
     model = spec.model().to(device)
+    if spec.planning_depth is not None:
+        from aemcarl.policies.model_predictive import ModelPredictivePolicy
+
+        return ModelPredictivePolicy(name, model, planning_config(name, cfg, reward), spec.features,
+                                     gamma=gamma, device=device, depth=spec.planning_depth, width=spec.planning_width)
     return ValuePolicy(name, model, planning_config(name, cfg, reward), spec.features, spec.lookahead,
                        gamma=gamma, device=device)

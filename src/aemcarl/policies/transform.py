@@ -72,3 +72,13 @@ def local_maps(humans: torch.Tensor, mask: torch.Tensor, cell_num: int = 4, cell
     mean_vy = (onehot * other_vy[..., None]).sum(-2) / count.clamp(min=1)
     occupancy = (count > 0).to(humans.dtype)
     return torch.stack([occupancy, mean_vx, mean_vy], dim=-1).flatten(-2)
+
+
+def from_robot_frame(robot: torch.Tensor, local: torch.Tensor) -> torch.Tensor:
+    """World-frame (..., N, 4) px, py, vx, vy of robot-frame ones (the inverse of `robot_centric`'s frame)."""
+    dx, dy = robot[..., 5] - robot[..., 0], robot[..., 6] - robot[..., 1]
+    rot = torch.atan2(dy, dx)
+    c, s = torch.cos(rot)[..., None], torch.sin(rot)[..., None]
+    px, py, vx, vy = local.unbind(-1)
+    return torch.stack([robot[..., None, 0] + px * c - py * s, robot[..., None, 1] + px * s + py * c,
+                        vx * c - vy * s, vx * s + vy * c], dim=-1)

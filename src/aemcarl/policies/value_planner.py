@@ -95,13 +95,14 @@ class ValuePolicy:
         """Keep the network's attention over humans for the chosen actions (costs a little; for drawing)."""
 
     # ------------------------------------------------------------------ rows
-    def _tensor(self, array: np.ndarray) -> torch.Tensor:
+    def as_tensor(self, array: np.ndarray) -> torch.Tensor:
+        """float32 tensor on the policy's device."""
         return torch.as_tensor(np.ascontiguousarray(array), dtype=torch.float32, device=self.device)
 
     def state_rows(self, state: CrowdState) -> tuple[torch.Tensor, torch.Tensor]:
         """Rows (B, N, D) and mask (B, N) of the current states (what the replay memory stores)."""
         mask = torch.as_tensor(state.human_mask, device=self.device)
-        return features(self._tensor(state.robot_rows()), self._tensor(state.human_rows()), mask, self.spec,
+        return features(self.as_tensor(state.robot_rows()), self.as_tensor(state.human_rows()), mask, self.spec,
                         self.unicycle)
 
     def next_rows(self, state: CrowdState, look: Lookahead) -> tuple[torch.Tensor, torch.Tensor]:
@@ -114,13 +115,13 @@ class ValuePolicy:
         robot[..., 5:7] = state.robot_goal[:, None, :]
         robot[..., 7] = state.robot_v_pref[:, None]
         robot[..., 8] = motion.theta
-        humans = self._tensor(
+        humans = self.as_tensor(
             np.concatenate([look.humans.pos, look.humans.vel, state.human_radius[..., None]], axis=-1)
         )
         mask = torch.as_tensor(look.humans.mask, device=self.device)
         plain = FeatureSpec(sort_by_distance=self.spec.sort_by_distance)
         rows, mask_k = features(
-            self._tensor(robot), humans[:, None].expand(batch, k, *humans.shape[1:]),
+            self.as_tensor(robot), humans[:, None].expand(batch, k, *humans.shape[1:]),
             mask[:, None].expand(batch, k, mask.shape[-1]), plain, self.unicycle,
         )
         if self.spec.local_map:  # the maps depend on the humans only: once per env, shared by all candidates

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import torch
 
+from aemcarl.policies.transform import ROBOT_DIM, robot_centric
 from aemcarl.policies.value_planner import ValuePolicy
 from aemcarl.sim.config import SimConfig
 from aemcarl.sim.dynamics import Event
@@ -28,6 +29,8 @@ class Episode:
     rewards: list[float] = field(default_factory=list)
     rows: list[torch.Tensor] = field(default_factory=list)
     masks: list[torch.Tensor] = field(default_factory=list)
+    human_targets: list[torch.Tensor] = field(default_factory=list)
+    """Per step, the humans' true next (px, py, vx, vy) in that step's robot frame (learned predictors)."""
 
     @property
     def outcome(self) -> str:
@@ -42,8 +45,10 @@ def explore(
     """Yield episodes `(index, seed)` as they finish, `num_envs` played at once.
 
     The generator is lazy: while the caller works on a yielded episode (gradient steps), the
-    other envs wait, so the policy that acts is never more than `num_envs` episodes stale.
+    other envs wait, so the policy that acts is never more than `num_envs` episodes stale. When the
+    featurizer's model learns to predict humans (MP-RGL), each step also records their true next states.
     """
+    targets_wanted = record and hasattr(featurizer.model, "prediction_loss")
     queue = iter(episodes)
     sim = CrowdSim(cfg, batch_size=num_envs)
     running: list[Episode | None] = [None] * num_envs
@@ -68,7 +73,11 @@ def explore(
     while any(ep is not None for ep in running):
         if record:
             rows, mask = featurizer.state_rows(sim.state)
+            robot_before = featurizer.as_tensor(sim.state.robot_rows())
         result = sim.step(actor(sim, index))
+        if targets_wanted:
+            after = robot_centric(robot_before, featurizer.as_tensor(sim.state.human_rows()))
+            targets = after[..., ROBOT_DIM : ROBOT_DIM + 4]
         ended = []
         for b, ep in enumerate(running):
             if ep is None:
@@ -77,6 +86,8 @@ def explore(
             if record:
                 ep.rows.append(rows[b])
                 ep.masks.append(mask[b])
+            if targets_wanted:
+                ep.human_targets.append(targets[b])
             if result.event[b] >= Event.SUCCESS:
                 ep.event, ep.time = int(result.event[b]), float(sim.state.time[b])
                 ended.append(b)

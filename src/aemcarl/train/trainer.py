@@ -148,7 +148,8 @@ class Trainer:
         self.target = copy.deepcopy(self.model)
         dim = self.policy.state_rows(self._probe_state())[0].shape[-1]
         humans = self.sim_cfg.human_num if self.train_humans is None else self.train_humans
-        self.memory = ReplayMemory(config.rl.capacity, max(humans, 1), dim)
+        self.predicts = hasattr(self.model, "prediction_loss")  # MP-RGL: its predictor trains alongside
+        self.memory = ReplayMemory(config.rl.capacity, max(humans, 1), dim, with_human_targets=self.predicts)
         self.optimizer = self._optimizer(config.optim.name, config.optim.learning_rate)
         self.generator = torch.Generator().manual_seed(config.seed)
         self.progress = Progress()
@@ -205,10 +206,20 @@ class Trainer:
         self.policy.rng.bit_generator.state = blob["policy_rng"]
 
     # --------------------------------------------------------------- learning
+    def _loss(self, rows: torch.Tensor, mask: torch.Tensor, values: torch.Tensor,
+              human_targets: torch.Tensor | None) -> torch.Tensor:
+        """Value MSE, plus the predictor's MSE on the humans' next states for model-predictive policies."""
+        loss = nn.functional.mse_loss(self.model(rows, mask), values)
+        if human_targets is not None:
+            loss = loss + self.model.prediction_loss(rows, mask, human_targets, self.sim_cfg.time_step)
+        return loss
+
     def _gradient_step(self, batch_size: int) -> float:
         device = self.policy.device
-        rows, mask, values = (t.to(device) for t in self.memory.sample(batch_size, self.generator))
-        loss = nn.functional.mse_loss(self.model(rows, mask), values)
+        batch = self.memory.sample(batch_size, self.generator)
+        rows, mask, values = (t.to(device) for t in batch[:3])
+        targets = batch.human_targets.to(device) if batch.human_targets is not None else None
+        loss = self._loss(rows, mask, values, targets)
         self.optimizer.zero_grad()
         loss.backward()
         self.optimizer.step()
@@ -226,7 +237,8 @@ class Trainer:
                 next_values = self.target(rows[1:], masks[1:]) if len(rows) > 1 else torch.zeros(0)
             values = rewards.clone()
             values[:-1] += self.discount * next_values
-        self.memory.push(rows, masks, values)
+        targets = torch.stack(episode.human_targets) if self.predicts else None
+        self.memory.push(rows, masks, values, targets)
 
     def _timed_actor(self, epsilons):  # noqa: ANN001, ANN202
         def act(sim, index):  # noqa: ANN001, ANN202
@@ -281,7 +293,8 @@ class Trainer:
                 idx = order[i : i + batch]
                 rows, mask, values = (t[idx].to(self.policy.device) for t in
                                       (self.memory.rows, self.memory.mask, self.memory.values))
-                loss = nn.functional.mse_loss(self.model(rows, mask), values)
+                targets = self.memory.human_targets[idx].to(self.policy.device) if self.predicts else None
+                loss = self._loss(rows, mask, values, targets)
                 optimizer.zero_grad()
                 loss.backward()
                 optimizer.step()

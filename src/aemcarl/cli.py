@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from aemcarl.errors import AemcarlError, ConfigError
+from aemcarl.evaluate.runner import EVAL_BATCH
 from aemcarl.sim.config import PRESETS, SCENARIOS, SimConfig, make_config
 from aemcarl.sim.scenarios import CASE_FIELDS, case_seed
 
@@ -268,7 +269,7 @@ def cmd_train(args: argparse.Namespace) -> int:
 
         test_cfg = dataclasses.replace(trainer.sim_cfg, reward=make_config(config.sim_preset).reward)
         learned, manifest = load_policy(policy, test_cfg, out / "best.pt")
-        records, _ = run_episodes(learned, test_cfg, "test", range(args.test_cases), batch_size=50)
+        records, _ = run_episodes(learned, test_cfg, "test", range(args.test_cases))
         metrics = {k: v for k, v in summarize(records).items() if not k.endswith("_ci")}
         metrics["cases"] = args.test_cases
         manifest["test_metrics"] = metrics
@@ -365,7 +366,8 @@ def build_parser() -> argparse.ArgumentParser:
             p.add_argument("--render", action="append", help="write a .png, .gif or .mp4 (repeatable)")
         else:
             p.add_argument("--cases", type=int, default=500, help="number of cases from 0 (default 500)")
-            p.add_argument("--batch", type=int, default=32, help="episodes simulated together (default 32)")
+            p.add_argument("--batch", type=int, default=EVAL_BATCH,
+                           help=f"episodes simulated together (default {EVAL_BATCH})")
             p.add_argument("--json", action="store_true", help="print one JSON object")
             p.add_argument("--record", action="store_true", help="write the result into the checkpoint's manifest")
         p.set_defaults(func=func)
@@ -377,7 +379,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ray", action="store_true", help="run the episodes as tasks on a local Ray instance")
     p.add_argument("--ray-address", default=None, help="run on the Ray cluster at ADDRESS (implies --ray)")
     p.add_argument("--chunk", type=int, default=250, help="cases per task (default 250)")
-    p.add_argument("--batch", type=int, default=32, help="episodes simulated together in a task (default 32)")
+    p.add_argument("--batch", type=int, default=EVAL_BATCH,
+                   help=f"episodes simulated together in a task (default {EVAL_BATCH})")
     p.add_argument("--results-page", default=None, help="also write a Markdown results page (e.g. docs/results.md)")
     p.add_argument("--no-render", action="store_true", help="skip the trajectory plots and GIFs")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -14,6 +14,10 @@ from aemcarl.sim.scenarios import case_seed
 from aemcarl.sim.simulator import CrowdSim, sample_seeded
 
 GAMMA = 0.9
+EVAL_BATCH = 4
+"""Episodes played together by default. One decision already scores 81 candidates in one forward;
+more envs per batch only spill the activations out of the CPU caches (measured here: batch 4 is
+~35% faster than 32 for SARL and AEMCARL at 20 humans)."""
 
 
 class _Episode:
@@ -49,12 +53,14 @@ def _record(ep: _Episode, event: int, time: float, dt: float, v_pref: float, gam
 
 
 def run_episodes(
-    policy: Policy, cfg: SimConfig, phase: str, cases: Sequence[int], batch_size: int = 32,
+    policy: Policy, cfg: SimConfig, phase: str, cases: Sequence[int], batch_size: int = EVAL_BATCH,
     gamma: float = GAMMA, keep_trajectories: bool = False, progress: Callable[[EpisodeRecord], None] | None = None,
 ) -> tuple[list[EpisodeRecord], dict[int, list[dict]]]:
     """Play `cases` of `phase` with `policy`, `batch_size` at a time; records in case order.
 
     The result does not depend on `batch_size`: each env runs the same functions as a single env.
+    Once no case is left to start, the batch shrinks to the episodes still running (when the human
+    model keeps no per-env state), so the last long episodes do not drag finished envs along.
     """
     cases = list(cases)
     if keep_trajectories and hasattr(policy, "record_attention"):
@@ -118,4 +124,17 @@ def run_episodes(
                 finished.append(b)
         if finished:
             start(finished)
+        idle = sum(ep is None for ep in running)
+        stateless = not hasattr(sim.human_model, "reset")  # replayed humans keep per-env tracks
+        if stateless and 0 < idle < len(running) and 2 * idle >= len(running):
+            sim, running = _shrink(sim, running)
     return [records[c] for c in cases], trajectories
+
+
+def _shrink(sim: CrowdSim, running: list[_Episode | None]) -> tuple[CrowdSim, list[_Episode | None]]:
+    """A smaller simulator holding only the envs whose episodes still run (same states, same cases)."""
+    keep = np.array([b for b, ep in enumerate(running) if ep is not None])
+    smaller = CrowdSim(sim.cfg, batch_size=len(keep))
+    smaller.state = sim.state.select(keep)
+    smaller.cases = [sim.cases[b] for b in keep]
+    return smaller, [running[b] for b in keep]

@@ -28,6 +28,7 @@ from torch import nn
 
 from aemcarl import __version__
 from aemcarl.errors import ConfigError
+from aemcarl.evaluate.runner import EVAL_BATCH
 from aemcarl.policies.orca import OrcaPolicy
 from aemcarl.policies.registry import build_value_policy, learned_spec, planning_config
 from aemcarl.policies.value_planner import ValuePolicy
@@ -262,7 +263,7 @@ class Trainer:
         def greedy(sim, _index):  # noqa: ANN001, ANN202
             return self.policy.act_batch(sim)
         humans = self.config.rl.val_humans if self.config.rl.val_humans is not None else self.train_humans
-        for ep in explore(self.sim_cfg, greedy, self.policy, items, min(cases, 50), "val", humans, record=False):
+        for ep in explore(self.sim_cfg, greedy, self.policy, items, EVAL_BATCH, "val", humans, record=False):
             outcomes.append(ep.outcome)
             returns.append(sum(r * self.discount**t for t, r in enumerate(ep.rewards)))
         self.model.train()

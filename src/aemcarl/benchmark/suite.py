@@ -7,7 +7,7 @@ A suite is a TOML file (the shipped ones live beside this module: `paper`, `real
     phase = "test"                   # seeds: case k of phase p uses seed offset(p) + k (CrowdNav)
     cases = 500                      # cases first_case .. first_case + cases - 1
     first_case = 0
-    policies = "available"           # or a list of names; "available" = ORCA + every shipped checkpoint
+    policies = "available"           # or a list of names; "available" = ORCA, RVO + every shipped checkpoint
     scenarios = ["circle_crossing"]  # replay scenarios need `recordings`
     recordings = []                  # shipped names or obsmat.txt paths (replay only)
     humans = [5, 10, 15, 20]         # ignored by replay cells: a recording brings its own pedestrians
@@ -118,7 +118,7 @@ class Suite:
                 raise unknown_name(f"suite {self.name!r}: policy", name, POLICY_NAMES)
 
     def policy_names(self) -> tuple[str, ...]:
-        """The suite's policies; "available" means ORCA and every policy with a shipped checkpoint."""
+        """The suite's policies; "available" means ORCA, RVO and every policy with a shipped checkpoint."""
         if self.policies == "available":
             return available_policies()
         return tuple(self.policies)
@@ -158,11 +158,11 @@ def suite_settings(suite: Suite | dict) -> dict:
 
 
 def available_policies() -> tuple[str, ...]:
-    """ORCA and every learned policy whose checkpoint ships with the package, in registry order."""
+    """ORCA, RVO and every learned policy whose checkpoint ships with the package, in registry order."""
     from aemcarl.policies.loading import shipped_checkpoint
     from aemcarl.policies.registry import LEARNED
 
-    return ("orca", *(name for name in LEARNED if shipped_checkpoint(name).is_file()))
+    return ("orca", "rvo", *(name for name in LEARNED if shipped_checkpoint(name).is_file()))
 
 
 def suite_path(name_or_path: str) -> Path:

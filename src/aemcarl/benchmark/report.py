@@ -363,9 +363,10 @@ def write_results_page(page: Path, out: Path, suite: Suite, command: str) -> Pat
         f"- Cases {proto['first_case']}..{proto['first_case'] + proto['cases'] - 1} of phase `{proto['phase']}` "
         "(seeds as in CrowdNav); every policy plays the same cases.",
         "- Each learned policy plans with its own lookahead model and reward (below) and uses its shipped "
-        "checkpoint; all were trained with 5 humans and an invisible robot.",
-        f"- Run: {summary['run']['seconds'] / 60:.1f} min with {summary['run']['workers']} "
-        f"{summary['run']['backend']} workers.", "",
+        "checkpoint, trained with an invisible robot and 5 humans (CADRL: 1), under the preset named below; "
+        "it is tested under this suite's preset without retraining.",
+        f"- Run: {summary['run']['seconds'] / 60:.1f} min of playing episodes with {summary['run']['workers']} "
+        f"{summary['run']['backend']} worker{'s' if summary['run']['workers'] != 1 else ''}.", "",
         "| policy | checkpoint trained under preset | lookahead | training command | commit |",
         "|---|---|---|---|---|",
     ]

@@ -140,13 +140,16 @@ class HEM(nn.Module):
                 weighted = weighted + torch.where(keep, p[:, None] * h_new, torch.zeros_like(h_new))
                 cumulative = cumulative + torch.where(running, p, torch.zeros_like(p))
                 active = running
+            elif step == 1 or bool(running.all()):  # everyone still runs: no gathering needed
+                active = running
+                h = self.cell(s, h, s_part, h_is_zero=step == 1)
+                p = torch.sigmoid(self.halt(h)).squeeze(-1)
+                weighted = weighted + p[:, None] * h
+                cumulative = cumulative + p
             else:  # sparse: only the tokens still running are computed
                 active = running
                 index = torch.nonzero(running).squeeze(-1)
-                if step == 1:  # everyone runs the first step
-                    h_new = self.cell(s, h, s_part, h_is_zero=True)
-                else:
-                    h_new = self.cell(s[index], h[index], s_part[index])
+                h_new = self.cell(s[index], h[index], s_part[index])
                 p = torch.sigmoid(self.halt(h_new)).squeeze(-1)
                 h = h.index_copy(0, index, h_new)
                 weighted = weighted.index_add(0, index, p[:, None] * h_new)

@@ -288,37 +288,46 @@ def plot_gru_usage(rows: list[dict], path: Path) -> Path | None:
     return path
 
 
-def render_cases(suite: Suite, out: Path) -> list[Path]:
-    """Side-by-side trajectory plots (PNG) and animations (GIF) of the suite's render cases, every policy."""
+def render_case(suite: Suite, case: int, out: Path) -> list[Path]:
+    """Side-by-side trajectory plot (PNG) and animation (GIF) of one render case, every policy."""
     import torch
 
     from aemcarl.envs.render import animate_side_by_side, plot_side_by_side
     from aemcarl.evaluate.runner import run_episodes
     from aemcarl.policies.loading import load_policy
 
-    spec = suite.render
-    if not spec.cases:
-        return []
     torch.set_num_threads(1)
+    spec = suite.render
     scenario = spec.scenario or suite.scenarios[0]
     humans = None if scenario == "replay" else spec.humans
     recording = spec.recording or (suite.recordings[0] if scenario == "replay" else None)
-    written = []
-    for case in spec.cases:
-        panels = {}
-        for policy in suite.policy_names():
-            cell = Cell(policy, scenario, recording, humans, spec.visible)
-            cfg = cell.sim_config(suite.preset)
-            learned, _ = load_policy(policy, cfg)
-            (record,), trajectories = run_episodes(learned, cfg, suite.phase, [case], batch_size=1,
-                                                   keep_trajectories=True)
-            panels[f"{label(policy)}: {record.outcome} {record.time:.1f} s"] = trajectories[case]
-        crowd = "recorded" if humans is None else f"{humans}h"
-        stem = out / "trajectories" / f"{suite.phase}{case}_{crowd}_{'visible' if spec.visible else 'invisible'}"
-        written.append(plot_side_by_side(panels, stem.with_suffix(".png")))
-        if spec.gif:
-            written.append(animate_side_by_side(panels, stem.with_suffix(".gif")))
+    panels = {}
+    for policy in suite.policy_names():
+        cell = Cell(policy, scenario, recording, humans, spec.visible)
+        cfg = cell.sim_config(suite.preset)
+        learned, _ = load_policy(policy, cfg)
+        (record,), trajectories = run_episodes(learned, cfg, suite.phase, [case], batch_size=1,
+                                               keep_trajectories=True)
+        panels[f"{label(policy)}: {record.outcome} {record.time:.1f} s"] = trajectories[case]
+    crowd = "recorded" if humans is None else f"{humans}h"
+    stem = out / "trajectories" / f"{suite.phase}{case}_{crowd}_{'visible' if spec.visible else 'invisible'}"
+    written = [plot_side_by_side(panels, stem.with_suffix(".png"))]
+    if spec.gif:
+        written.append(animate_side_by_side(panels, stem.with_suffix(".gif")))
     return written
+
+
+def render_cases(suite: Suite, out: Path, workers: int = 1) -> list[Path]:
+    """`render_case` for every render case of the suite, on `workers` processes."""
+    cases = list(suite.render.cases)
+    if workers <= 1 or len(cases) <= 1:
+        return [path for case in cases for path in render_case(suite, case, out)]
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(min(workers, len(cases)), mp_context=mp.get_context("spawn")) as pool:
+        return [path for paths in pool.map(render_case, [suite] * len(cases), cases, [out] * len(cases))
+                for path in paths]
 
 
 def write_report(out: Path, suite: Suite, log: EpisodeLog, seconds: float, workers: int, backend: str,
@@ -338,7 +347,7 @@ def write_report(out: Path, suite: Suite, log: EpisodeLog, seconds: float, worke
     path = plot_gru_usage(rows, figures / "gru_usage.png")
     if path:
         written["figures"].append(path)
-    written["trajectories"] = render_cases(suite, out) if render else []
+    written["trajectories"] = render_cases(suite, out, workers if backend == "local" else 1) if render else []
     return written
 
 

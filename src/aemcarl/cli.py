@@ -303,10 +303,14 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     backend = "ray" if args.ray or args.ray_address else "local"
     log, seconds = play(suite, out, workers=args.workers, use_ray=args.ray, ray_address=args.ray_address,
                         chunk=args.chunk, batch=args.batch, show_progress=not args.no_progress)
-    timing = out / "timing.json"
-    total = seconds + (json.loads(timing.read_text())["seconds"] if timing.is_file() else 0.0)
-    save_json({"seconds": total, "workers": args.workers, "backend": backend}, timing)
-    written = write_report(out, suite, log, total, args.workers, backend, render=not args.no_render)
+    timing = out / "timing.json"  # one entry per run that played episodes
+    runs = json.loads(timing.read_text())["runs"] if timing.is_file() else []
+    played = len(log.rows) - sum(r["episodes"] for r in runs)
+    if played > 0:
+        runs.append({"seconds": seconds, "workers": args.workers, "backend": backend, "episodes": played})
+    save_json({"runs": runs}, timing)
+    total = sum(r["seconds"] for r in runs)
+    written = write_report(out, suite, log, runs, render=not args.no_render)
     print(f"benchmark {suite.name}: {len(log.rows)} episodes in {out} ({seconds / 60:.1f} min this run, "
           f"{total / 60:.1f} min in all)")
     for kind, paths in written.items():

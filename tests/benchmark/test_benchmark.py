@@ -57,7 +57,8 @@ def summaries(out):
 
 def run(suite, out, **kwargs):
     log, seconds = play(suite, out, show_progress=False, chunk=3, **kwargs)
-    write_report(out, suite, log, seconds, kwargs.get("workers", 1), "local", render=False)
+    write_report(out, suite, log, [{"seconds": seconds, "workers": kwargs.get("workers", 1), "backend": "local",
+                                    "episodes": len(log.rows)}], render=False)
     return log
 
 
@@ -91,7 +92,8 @@ def test_ray_gives_the_same_summaries_as_local_workers(tmp_path):
     suite = suite_from_dict(TINY)
     run(suite, tmp_path / "local", workers=2)
     log, seconds = play(suite, tmp_path / "ray", workers=2, use_ray=True, show_progress=False, chunk=3)
-    write_report(tmp_path / "ray", suite, log, seconds, 2, "ray", render=False)
+    write_report(tmp_path / "ray", suite, log, [{"seconds": seconds, "workers": 2, "backend": "ray",
+                                                 "episodes": len(log.rows)}], render=False)
     assert summaries(tmp_path / "ray") == summaries(tmp_path / "local")
 
 

@@ -89,11 +89,13 @@ def protocol(suite: Suite) -> dict:
             "scenarios": list(suite.scenarios), "recordings": list(suite.recordings)}
 
 
-def write_summary(out: Path, suite: Suite, rows: list[dict], seconds: float, workers: int, backend: str) -> None:
-    """summary.json (everything) and summary.csv (one flat row per cell)."""
+def write_summary(out: Path, suite: Suite, rows: list[dict], runs: list[dict]) -> None:
+    """summary.json (everything) and summary.csv (one flat row per cell).
+
+    `runs`: one entry per command that played episodes into this folder (seconds, workers, backend, episodes).
+    """
     summary = {"suite": suite.to_dict(), "protocol": protocol(suite),
-               "policies": policy_provenance(suite.policy_names()), "cells": rows,
-               "run": {"seconds": seconds, "workers": workers, "backend": backend}}
+               "policies": policy_provenance(suite.policy_names()), "cells": rows, "runs": runs}
     (out / "summary.json").write_text(json.dumps(_finite(summary), indent=1, default=_json_default) + "\n")
     columns = ["cell", "policy", "scenario", "recording", "humans", "visible", "n_episodes"]
     for metric in METRICS:
@@ -330,11 +332,10 @@ def render_cases(suite: Suite, out: Path, workers: int = 1) -> list[Path]:
                 for path in paths]
 
 
-def write_report(out: Path, suite: Suite, log: EpisodeLog, seconds: float, workers: int, backend: str,
-                 render: bool = True) -> dict:
+def write_report(out: Path, suite: Suite, log: EpisodeLog, runs: list[dict], render: bool = True) -> dict:
     """Every file of a results folder from its episodes; returns the paths written, by kind."""
     rows = summarize_cells(suite, log)
-    write_summary(out, suite, rows, seconds, workers, backend)
+    write_summary(out, suite, rows, runs)
     tables = markdown_tables(rows)
     (out / "tables.md").write_text(f"# Benchmark `{suite.name}`\n\n{suite.description}\n\n{tables}")
     figures = out / "figures"
@@ -347,7 +348,8 @@ def write_report(out: Path, suite: Suite, log: EpisodeLog, seconds: float, worke
     path = plot_gru_usage(rows, figures / "gru_usage.png")
     if path:
         written["figures"].append(path)
-    written["trajectories"] = render_cases(suite, out, workers if backend == "local" else 1) if render else []
+    workers = runs[-1]["workers"] if runs and runs[-1]["backend"] == "local" else 1
+    written["trajectories"] = render_cases(suite, out, workers) if render else []
     return written
 
 
@@ -374,8 +376,9 @@ def write_results_page(page: Path, out: Path, suite: Suite, command: str) -> Pat
         "- Each learned policy plans with its own lookahead model and reward (below) and uses its shipped "
         "checkpoint, trained with an invisible robot and 5 humans (CADRL: 1), under the preset named below; "
         "it is tested under this suite's preset without retraining.",
-        f"- Run: {summary['run']['seconds'] / 60:.1f} min of playing episodes with {summary['run']['workers']} "
-        f"{summary['run']['backend']} worker{'s' if summary['run']['workers'] != 1 else ''}.", "",
+        "- Episodes played by " + "; then ".join(
+            f"{r['episodes']} in {r['seconds'] / 60:.1f} min on {r['workers']} {r['backend']} "
+            f"worker{'s' if r['workers'] != 1 else ''}" for r in summary["runs"]) + ".", "",
         "| policy | checkpoint trained under preset | lookahead | training command | commit |",
         "|---|---|---|---|---|",
     ]

@@ -376,7 +376,7 @@ def write_results_page(page: Path, out: Path, suite: Suite, command: str) -> Pat
         "- Each learned policy plans with its own lookahead model and reward (below) and uses its shipped "
         "checkpoint, trained with an invisible robot and 5 humans (CADRL: 1), under the preset named below; "
         "it is tested under this suite's preset without retraining.",
-        "- Episodes played by " + "; then ".join(
+        "- Episodes played: " + "; then ".join(
             f"{r['episodes']} in {r['seconds'] / 60:.1f} min on {r['workers']} {r['backend']} "
             f"worker{'s' if r['workers'] != 1 else ''}" for r in summary["runs"]) + ".", "",
         "| policy | checkpoint trained under preset | lookahead | training command | commit |",

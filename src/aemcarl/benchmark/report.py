@@ -222,10 +222,9 @@ def headline(rows: list[dict]) -> str:
 
 def plot_versus_humans(rows: list[dict], metric: str, ylabel: str, path: Path) -> Path | None:
     """One panel per setting: `metric` (with its 95% interval) against the number of humans, a line per policy."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from aemcarl.envs.render import save_figure  # importing it selects the headless Agg backend
 
     groups = {k: g for k, g in _groups(rows).items() if len({r["humans"] for r in g} - {None}) > 1}
     if not groups:
@@ -247,9 +246,7 @@ def plot_versus_humans(rows: list[dict], metric: str, ylabel: str, path: Path) -
             if metric.endswith("_rate"):
                 ax.set_ylim(-0.02, 1.02)
         axes.flat[0].legend(fontsize=8)
-        fig.tight_layout()
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path)
+        save_figure(fig, path)
     finally:
         plt.close(fig)
     return path
@@ -257,10 +254,9 @@ def plot_versus_humans(rows: list[dict], metric: str, ylabel: str, path: Path) -
 
 def plot_gru_usage(rows: list[dict], path: Path) -> Path | None:
     """Stacked bars: share of tokens using 1/2/3 GRU steps per crowd size, per AEMCARL variant (paper Fig. 4)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from aemcarl.envs.render import save_figure  # importing it selects the headless Agg backend
 
     usage = [r for r in rows if "gru_usage" in r and not r["visible"] and r["humans"] is not None]
     if not usage:
@@ -282,9 +278,7 @@ def plot_gru_usage(rows: list[dict], path: Path) -> Path | None:
             ax.set_ylim(0, 1)
             ax.set_title(f"{label(policy)}: GRU steps per token", fontsize=10)
         axes.flat[0].legend(fontsize=8, loc="lower left")
-        fig.tight_layout()
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path)
+        save_figure(fig, path)
     finally:
         plt.close(fig)
     return path

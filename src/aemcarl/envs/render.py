@@ -24,6 +24,21 @@ from aemcarl.sim.config import SimConfig  # noqa: E402
 ANIMATION_FORMATS = (".gif", ".mp4")
 
 
+def save_figure(fig: plt.Figure, path: Path, tight: bool = True) -> Path:
+    """Write `fig` to `path` (folders made as needed); the caller closes it."""
+    if tight:
+        fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    return path
+
+
+def _grab(fig: plt.Figure) -> np.ndarray:
+    """(H, W, 3) uint8 picture of the figure as drawn now."""
+    fig.canvas.draw()
+    return np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+
+
 def _limits(trajectory: list[dict]) -> tuple[np.ndarray, np.ndarray]:
     points = [t["robot"][0:2] for t in trajectory] + [trajectory[0]["robot"][5:7]]
     for t in trajectory:
@@ -85,8 +100,7 @@ def render_frame(trajectory: list[dict], cfg: SimConfig | None = None, index: in
     try:
         low, high = _limits(trajectory)
         _draw(ax, trajectory, index % len(trajectory), low, high)
-        fig.canvas.draw()
-        return np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+        return _grab(fig)
     finally:
         plt.close(fig)
 
@@ -129,8 +143,7 @@ def plot_trajectory(trajectory: list[dict], path: str | Path, title: str = "") -
     fig, ax = plt.subplots(figsize=(7, 7), dpi=100)
     try:
         _draw_paths(ax, trajectory, title)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path)
+        save_figure(fig, path, tight=False)
     finally:
         plt.close(fig)
     return path
@@ -158,9 +171,7 @@ def plot_side_by_side(panels: dict[str, list[dict]], path: str | Path) -> Path:
         limits = _shared_limits(panels)
         for ax, (title, trajectory) in zip(axes, panels.items(), strict=True):
             _draw_paths(ax, trajectory, title, limits)
-        fig.tight_layout()
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path)
+        save_figure(fig, path)
     finally:
         plt.close(fig)
     return path
@@ -179,8 +190,7 @@ def animate_side_by_side(panels: dict[str, list[dict]], path: str | Path, fps: i
                 _draw(ax, trajectory, min(index, len(trajectory) - 1), low, high)
                 ax.set_title(f"{title}  t = {trajectory[min(index, len(trajectory) - 1)]['time']:.1f} s",
                              fontsize=9)
-            fig.canvas.draw()
-            frames.append(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy())
+            frames.append(_grab(fig))
     finally:
         plt.close(fig)
     _write_frames(frames, path, fps)
@@ -219,8 +229,7 @@ def save_animation(trajectory: list[dict], path: str | Path, fps: int = 4) -> Pa
         frames = []
         for index in range(len(trajectory)):
             _draw(ax, trajectory, index, low, high)
-            fig.canvas.draw()
-            frames.append(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy())
+            frames.append(_grab(fig))
     finally:
         plt.close(fig)
     _write_frames(frames, path, fps)

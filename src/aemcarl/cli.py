@@ -399,7 +399,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_compare)
 
     p = sub.add_parser("train", help="train a learned policy (imitation + RL), resumable")
-    p.add_argument("--policy", required=True, help="cadrl, lstm_rl, sarl, lm_sarl or aemcarl")
+    p.add_argument("--policy", required=True,
+                   help="learned policy (cadrl, sarl, rgl_linear, aemcarl, ...; an unknown name lists all)")
     p.add_argument("--gru-steps", default=None, help="aemcarl: 1, 2, 3 or adaptive (default adaptive)")
     p.add_argument("--reward", default=None, help="vanilla or adaptive (default: the policy's own)")
     for flag, text in (("beta", "weight of p_collision (2.0)"), ("sigma-xy", "position std (2.0)"),

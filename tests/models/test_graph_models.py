@@ -7,20 +7,24 @@ from aemcarl.models.angular import AngularGridValue, angular_grid
 from aemcarl.models.graph import GCNValue, RGLValue
 
 
-def crowd(batch=3, humans=5, seed=0):
+def crowd(batch=3, humans=5, seed=0, columns=13, robot_dim=6):
     torch.manual_seed(seed)
-    rows = torch.randn(batch, humans, 13)
-    rows[:, :, :6] = rows[:, :1, :6]  # one robot per state
+    rows = torch.randn(batch, humans, columns)
+    rows[:, :, :robot_dim] = rows[:, :1, :robot_dim]  # one robot per state
     return rows
 
 
-@pytest.mark.parametrize("model_cls", [RGLValue, GCNValue, AngularGridValue])
+def world_rgl():
+    return RGLValue(robot_dim=9, human_dim=5)
+
+
+@pytest.mark.parametrize("model_cls", [RGLValue, GCNValue, AngularGridValue, world_rgl])
 def test_values_ignore_the_order_of_humans_and_padding(model_cls):
     model = model_cls().eval()
-    rows = crowd()
+    rows = crowd(columns=14, robot_dim=9) if model_cls is world_rgl else crowd()  # world frame: 9 robot + 5 human
     perm = torch.tensor([3, 0, 4, 1, 2])
     torch.testing.assert_close(model(rows), model(rows[:, perm]), atol=1e-5, rtol=1e-5)
-    padded = torch.cat([rows, torch.randn(3, 2, 13)], dim=1)
+    padded = torch.cat([rows, torch.randn(3, 2, rows.shape[-1])], dim=1)
     mask = torch.tensor([[False] * 5 + [True] * 2] * 3)
     torch.testing.assert_close(model(padded, mask), model(rows), atol=1e-5, rtol=1e-5)
     assert model(rows).shape == (3,)

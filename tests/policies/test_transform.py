@@ -2,7 +2,8 @@ import math
 
 import torch
 
-from aemcarl.policies.transform import local_maps, robot_centric
+from aemcarl.policies.transform import local_maps, robot_centric, world_frame
+from aemcarl.policies.value_planner import FeatureSpec, features
 
 
 def test_robot_centric_matches_hand_computed_values():
@@ -33,3 +34,15 @@ def test_local_map_cells_and_velocities():
     assert maps[0, 2].abs().sum() == 0  # nobody near human 2
     masked = local_maps(humans, torch.tensor([[False, True, False]])).reshape(1, 3, 16, 3)
     assert masked[0, 0].abs().sum() == 0
+
+
+def test_world_frame_rows_are_the_raw_states_side_by_side():
+    robot = torch.tensor([[1.0, 1.0, 0.5, 0.2, 0.3, 1.0, 5.0, 1.0, 0.0]])
+    humans = torch.tensor([[[3.0, 2.0, -1.0, 0.0, 0.4], [0.0, 0.0, 0.0, 0.0, 0.3]]])
+    rows = world_frame(robot, humans)
+    assert rows.shape == (1, 2, 14)
+    torch.testing.assert_close(rows[0, 1], torch.cat([robot[0], humans[0, 1]]))
+    mask = torch.tensor([[False, True]])
+    got, got_mask = features(robot, humans, mask, FeatureSpec(frame="world"))
+    torch.testing.assert_close(got, rows)
+    assert got_mask is mask

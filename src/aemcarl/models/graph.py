@@ -1,7 +1,8 @@
 """Graph value networks: RGL (relational graph learning) and G-GCNRL (attention-weighted graph convolution).
 
 Both read the shared robot-centric rows `(B, N, 13)` (robot part first, see
-`aemcarl.policies.transform`) instead of RGL's world-frame states, and put the robot at node 0.
+`aemcarl.policies.transform`) and put the robot at node 0. `RGLValue(robot_dim=9, human_dim=5)`
+reads RGL's own world-frame rows instead (policy `rgl_linear_world`), to compare the two inputs.
 
 References: Chen et al., "Relational Graph Learning for Crowd Navigation" (IROS 2020); Liu et al.,
 "Robot Navigation in Crowds via Deep Reinforcement Learning with Modeling of Spatial and Temporal
@@ -20,10 +21,14 @@ from aemcarl.models.common import mlp
 from aemcarl.policies.transform import HUMAN_DIM, ROBOT_DIM
 
 
-def graph_nodes(rows: torch.Tensor, mask: torch.Tensor | None) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-    """Robot features (B, 6), human features (B, N, 7) and a node mask (B, N + 1), robot node never padded."""
-    robot = rows[:, 0, :ROBOT_DIM]
-    humans = rows[..., ROBOT_DIM : ROBOT_DIM + HUMAN_DIM]
+def graph_nodes(rows: torch.Tensor, mask: torch.Tensor | None, robot_dim: int = ROBOT_DIM,
+                human_dim: int = HUMAN_DIM) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Robot features (B, robot_dim), human features (B, N, human_dim) and a node mask (B, N + 1).
+
+    The robot node is never padded.
+    """
+    robot = rows[:, 0, :robot_dim]
+    humans = rows[..., robot_dim : robot_dim + human_dim]
     if mask is None:
         mask = torch.zeros(rows.shape[:2], dtype=torch.bool, device=rows.device)
     return robot, humans, torch.cat([torch.zeros_like(mask[:, :1]), mask], dim=1)
@@ -42,17 +47,19 @@ class RelationalGraph(nn.Module):
         rows (B, N, 13), mask (B, N) -> node features (B, N + 1, width), robot node first.
     """
 
-    def __init__(self, embed_dims: Sequence[int] = (64, 32), layers: int = 2) -> None:
+    def __init__(self, embed_dims: Sequence[int] = (64, 32), layers: int = 2, robot_dim: int = ROBOT_DIM,
+                 human_dim: int = HUMAN_DIM) -> None:
         super().__init__()
         width = embed_dims[-1]
-        self.robot_embed = mlp(ROBOT_DIM, embed_dims, last_relu=True)
-        self.human_embed = mlp(HUMAN_DIM, embed_dims, last_relu=True)
+        self.dims = (robot_dim, human_dim)
+        self.robot_embed = mlp(robot_dim, embed_dims, last_relu=True)
+        self.human_embed = mlp(human_dim, embed_dims, last_relu=True)
         self.similarity = nn.Linear(width, width, bias=False)
         self.convolutions = nn.ModuleList(nn.Linear(width, width, bias=False) for _ in range(layers))
         self.last_relation: torch.Tensor | None = None
 
     def forward(self, rows: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:  # noqa: D102
-        robot, humans, node_mask = graph_nodes(rows, mask)
+        robot, humans, node_mask = graph_nodes(rows, mask, *self.dims)
         x = torch.cat([self.robot_embed(robot)[:, None], self.human_embed(humans)], dim=1)
         adjacency = masked_adjacency(self.similarity(x) @ x.transpose(1, 2), node_mask)
         self.last_relation = adjacency.detach()
@@ -65,7 +72,7 @@ class RelationalGraph(nn.Module):
 class RGLValue(nn.Module):
     """RGL's graph model and value head.
 
-    Nodes: robot 6 -> (64, 32), humans 7 -> (64, 32). Relation: embedded Gaussian
+    Nodes: robot 6 -> (64, 32), humans 7 -> (64, 32) (world frame: 9 and 5, as in RGL). Relation: embedded Gaussian
     A = softmax(X W X^T). Two graph convolutions with skips, H_{l+1} = ReLU(A H_l W_l) + H_l. The
     value is an MLP (100, 100, 1) on the robot node.
 
@@ -74,9 +81,10 @@ class RGLValue(nn.Module):
     """
 
     def __init__(self, embed_dims: Sequence[int] = (64, 32), layers: int = 2,
-                 value_dims: Sequence[int] = (100, 100, 1)) -> None:
+                 value_dims: Sequence[int] = (100, 100, 1), robot_dim: int = ROBOT_DIM,
+                 human_dim: int = HUMAN_DIM) -> None:
         super().__init__()
-        self.graph = RelationalGraph(embed_dims, layers)
+        self.graph = RelationalGraph(embed_dims, layers, robot_dim, human_dim)
         self.value = mlp(embed_dims[-1], value_dims)
 
     @property

@@ -13,7 +13,7 @@ from aemcarl.models.aemcarl import AEMCARLValue, FixedSteps
 from aemcarl.models.angular import AngularGridValue
 from aemcarl.models.crowdnav import CADRL, LSTMRL, SARL
 from aemcarl.models.graph import GCNValue, ModelPredictiveRGL, RGLValue
-from aemcarl.policies.transform import JOINT_DIM
+from aemcarl.policies.transform import JOINT_DIM, WORLD_HUMAN_DIM, WORLD_ROBOT_DIM
 from aemcarl.policies.value_planner import FeatureSpec, ValuePolicy
 from aemcarl.sim.config import RewardConfig, SimConfig
 
@@ -49,6 +49,10 @@ LEARNED: dict[str, LearnedPolicySpec] = {
         lookahead="constant_velocity",
     ),
     "rgl_linear": LearnedPolicySpec("rgl_linear", RGLValue, lookahead="constant_velocity"),
+    "rgl_linear_world": LearnedPolicySpec(  # RGL's world-frame input, to compare with the robot-centric rows
+        "rgl_linear_world", lambda: RGLValue(robot_dim=WORLD_ROBOT_DIM, human_dim=WORLD_HUMAN_DIM),
+        FeatureSpec(frame="world"), lookahead="constant_velocity",
+    ),
     "mp_rgl_onestep": LearnedPolicySpec("mp_rgl_onestep", ModelPredictiveRGL, lookahead="learned", planning_depth=1),
     "mp_rgl_multistep": LearnedPolicySpec(
         "mp_rgl_multistep", ModelPredictiveRGL, lookahead="learned", planning_depth=2, planning_width=2,

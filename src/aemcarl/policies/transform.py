@@ -12,6 +12,9 @@ import torch
 ROBOT_DIM = 6
 HUMAN_DIM = 7
 JOINT_DIM = ROBOT_DIM + HUMAN_DIM
+WORLD_ROBOT_DIM = 9
+WORLD_HUMAN_DIM = 5
+"""World-frame rows (RGL's own input): robot full state (9) then human observable state (5)."""
 
 
 def robot_centric(robot: torch.Tensor, humans: torch.Tensor, unicycle: bool = False) -> torch.Tensor:
@@ -40,6 +43,14 @@ def robot_centric(robot: torch.Tensor, humans: torch.Tensor, unicycle: bool = Fa
         [px1, py1, vx1, vy1, radius1, distance, robot[..., None, 4] + radius1], dim=-1
     )
     return torch.cat([robot_part[..., None, :].expand(*human_part.shape[:-1], ROBOT_DIM), human_part], dim=-1)
+
+
+def world_frame(robot: torch.Tensor, humans: torch.Tensor) -> torch.Tensor:
+    """(..., N, 14) rows [robot full state (9) | human observable state (5)], untransformed.
+
+    RGL's input; kept to show the robot-centric rows are no worse (README "Baselines").
+    """
+    return torch.cat([robot[..., None, :].expand(*humans.shape[:-1], WORLD_ROBOT_DIM), humans], dim=-1)
 
 
 def local_maps(humans: torch.Tensor, mask: torch.Tensor, cell_num: int = 4, cell_size: float = 1.0) -> torch.Tensor:

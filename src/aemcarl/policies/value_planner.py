@@ -16,7 +16,7 @@ from torch import nn
 
 from aemcarl.errors import unknown_name
 from aemcarl.policies.base import state_from_observation
-from aemcarl.policies.transform import local_maps, robot_centric
+from aemcarl.policies.transform import local_maps, robot_centric, world_frame
 from aemcarl.sim.actions import action_table
 from aemcarl.sim.config import SimConfig
 from aemcarl.sim.rewards import make_reward
@@ -35,16 +35,24 @@ class FeatureSpec:
     """Append each human's 4 x 4 x 3 local map (LM-SARL)."""
     sort_by_distance: bool = False
     """Order humans farthest first, padding last (LSTM-RL)."""
+    frame: str = "robot"
+    """"robot": the shared robot-centric rows; "world": untransformed states (RGL's own input)."""
 
     def __post_init__(self) -> None:
         if self.local_map and self.sort_by_distance:
             raise ValueError("local maps and distance sorting together are not supported")
+        if self.frame not in ("robot", "world"):
+            raise ValueError(f"unknown frame {self.frame!r}: expected 'robot' or 'world'")
+        if self.frame == "world" and (self.local_map or self.sort_by_distance):
+            raise ValueError("world-frame rows support neither local maps nor distance sorting")
 
 
 def features(
     robot: torch.Tensor, humans: torch.Tensor, mask: torch.Tensor, spec: FeatureSpec, unicycle: bool = False,
 ) -> tuple[torch.Tensor, torch.Tensor]:
     """Rows (..., N, D) and mask (..., N) for robot full states (..., 9) and humans (..., N, 5)."""
+    if spec.frame == "world":
+        return world_frame(robot, humans), mask
     rows = robot_centric(robot, humans, unicycle)
     if spec.local_map:
         maps = local_maps(humans, mask)
@@ -119,7 +127,7 @@ class ValuePolicy:
             np.concatenate([look.humans.pos, look.humans.vel, state.human_radius[..., None]], axis=-1)
         )
         mask = torch.as_tensor(look.humans.mask, device=self.device)
-        plain = FeatureSpec(sort_by_distance=self.spec.sort_by_distance)
+        plain = FeatureSpec(sort_by_distance=self.spec.sort_by_distance, frame=self.spec.frame)
         rows, mask_k = features(
             self.as_tensor(robot), humans[:, None].expand(batch, k, *humans.shape[1:]),
             mask[:, None].expand(batch, k, mask.shape[-1]), plain, self.unicycle,

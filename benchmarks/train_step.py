@@ -1,0 +1,84 @@
+"""Time of one RL gradient step (batch 100, Adam) and of one batched exploration forward, one thread.
+
+    python benchmarks/train_step.py --policy aemcarl sarl --humans 5 [--json]
+
+The two dominate a training's wall clock (see a run manifest's `timers`): the gradient steps
+(`train_batches` per episode) and the value network over every candidate of `num_envs` envs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+import torch
+from torch import nn
+
+from aemcarl.policies.registry import build_value_policy
+from aemcarl.sim import CrowdSim, make_config, sample_episode
+
+
+def _median_ms(fn, repeats: int) -> float:  # noqa: ANN001
+    for _ in range(5):
+        fn()
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return float(np.median(times) * 1000)
+
+
+def measure(policy_name: str, humans: int, batch: int, candidates: int, repeats: int) -> dict:
+    """Median ms of a gradient step on `batch` states and of an eval forward on `candidates` states."""
+    cfg = make_config("paper", human_num=humans)
+    policy = build_value_policy(policy_name, cfg)
+    model = policy.model
+    count = max(batch, candidates)
+    sim = CrowdSim(cfg, batch_size=count)
+    sim.reset([sample_episode(cfg, "train", case)[1] for case in range(count)])
+    all_rows, all_mask = policy.state_rows(sim.state)  # the policy's own features of real start states
+    rows, mask = all_rows[:batch], all_mask[:batch]
+    values = torch.randn(batch, generator=torch.Generator().manual_seed(0))
+    optimizer = torch.optim.Adam(model.parameters(), lr=1e-3)
+
+    def step() -> None:
+        loss = nn.functional.mse_loss(model(rows, mask), values)
+        optimizer.zero_grad()
+        loss.backward()
+        optimizer.step()
+
+    model.train()
+    step_ms = _median_ms(step, repeats)
+    many, many_mask = all_rows[:candidates], all_mask[:candidates]
+    model.eval()
+    with torch.no_grad():
+        forward_ms = _median_ms(lambda: model(many, many_mask), repeats)
+    return {"policy": policy_name, "humans": humans, "batch": batch, "step_ms": step_ms,
+            "candidates": candidates, "forward_ms": forward_ms}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--policy", nargs="+", default=["aemcarl", "sarl"])
+    parser.add_argument("--humans", type=int, default=5)
+    parser.add_argument("--batch", type=int, default=100)
+    parser.add_argument("--candidates", type=int, default=16 * 81, help="num_envs x 81 actions")
+    parser.add_argument("--repeats", type=int, default=50)
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    rows = [measure(p, args.humans, args.batch, args.candidates, args.repeats) for p in args.policy]
+    if args.json:
+        print(json.dumps(rows))
+        return
+    print(f"| policy | humans | gradient step ms (batch {args.batch}) | forward ms ({args.candidates} states) |")
+    print("|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['policy']} | {r['humans']} | {r['step_ms']:.2f} | {r['forward_ms']:.2f} |")
+
+
+if __name__ == "__main__":
+    main()

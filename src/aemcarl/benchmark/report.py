@@ -19,7 +19,8 @@ METRICS = ("success_rate", "collision_rate", "timeout_rate", "nav_time", "discou
 """Summary metrics, in table order (defined in aemcarl.evaluate.metrics and docs/metrics.md)."""
 
 LABELS = {"orca": "ORCA", "rvo": "RVO", "linear": "Linear", "lm_sarl_linear": "LM-SARL-Linear",
-          "rgl_linear": "RGL-Linear", "mp_rgl_onestep": "MP-RGL-Onestep", "mp_rgl_multistep": "MP-RGL-Multistep",
+          "rgl_linear": "RGL-Linear", "rgl_linear_world": "RGL-Linear (world frame)",
+          "mp_rgl_onestep": "MP-RGL-Onestep", "mp_rgl_multistep": "MP-RGL-Multistep",
           "g_gcnrl": "G-GCNRL", "sodarl": "SODARL", "cadrl": "CADRL", "lstm_rl": "LSTM-RL", "sarl": "SARL",
           "lm_sarl": "LM-SARL", "aemcarl": "AEMCARL", "aemcarl_vanilla": "AEMCARL (vanilla reward)",
           "aemcarl_gru1": "AEMCARL (1 GRU step)", "aemcarl_gru2": "AEMCARL (2 GRU steps)",

@@ -48,7 +48,7 @@ def robot_centric(robot: torch.Tensor, humans: torch.Tensor, unicycle: bool = Fa
 def world_frame(robot: torch.Tensor, humans: torch.Tensor) -> torch.Tensor:
     """(..., N, 14) rows [robot full state (9) | human observable state (5)], untransformed.
 
-    RGL's input; kept to show the robot-centric rows are no worse (README "Baselines").
+    RGL's input; kept to show the robot-centric rows are no worse (policy `rgl_linear_world`).
     """
     return torch.cat([robot[..., None, :].expand(*humans.shape[:-1], WORLD_ROBOT_DIM), humans], dim=-1)
 

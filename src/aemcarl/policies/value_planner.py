@@ -8,7 +8,7 @@ robot-centric rows, and one network forward scores every candidate of every env.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import torch
@@ -127,7 +127,7 @@ class ValuePolicy:
             np.concatenate([look.humans.pos, look.humans.vel, state.human_radius[..., None]], axis=-1)
         )
         mask = torch.as_tensor(look.humans.mask, device=self.device)
-        plain = FeatureSpec(sort_by_distance=self.spec.sort_by_distance, frame=self.spec.frame)
+        plain = replace(self.spec, local_map=False)  # the maps are appended below, once per env
         rows, mask_k = features(
             self.as_tensor(robot), humans[:, None].expand(batch, k, *humans.shape[1:]),
             mask[:, None].expand(batch, k, mask.shape[-1]), plain, self.unicycle,

@@ -1,9 +1,14 @@
 import math
 
+import pytest
 import torch
 from torch import nn
 
+from aemcarl.cli import main
 from aemcarl.models.aemcarl import HEM, AdaptiveHalting, AEMCARLValue, FixedSteps, GatedMLPCell
+from aemcarl.policies.registry import build_value_policy
+from aemcarl.sim import make_config
+from aemcarl.train.checkpoint import CheckpointMismatch, load_weights, save_weights
 
 
 class ScriptedHalt(nn.Module):
@@ -118,3 +123,19 @@ def test_robot_query_shortcut_equals_the_full_encoder():
             y = model.hem(torch.cat([torch.zeros(5, 1, 13), rows], 1))
             full = model.tfm(y, src_key_padding_mask=padding)[:, 0]
             torch.testing.assert_close(model._robot_feature(y, padding), full, atol=1e-5, rtol=1e-5)
+
+
+def test_a_checkpoint_of_another_model_is_refused(tmp_path, capsys):
+    """Same shapes are not enough: an adaptive AEMCARL checkpoint is not a fixed-depth one, nor SARL's."""
+    cfg = make_config("paper")
+    adaptive = build_value_policy("aemcarl", cfg)
+    save_weights(adaptive.model, tmp_path / "aemcarl.pt", {"policy": "aemcarl"})
+    fixed = build_value_policy("aemcarl_gru2", cfg)
+    with pytest.raises(CheckpointMismatch, match="holds a 'aemcarl' model, not 'aemcarl_gru2'"):
+        load_weights(fixed.model, tmp_path / "aemcarl.pt", "aemcarl_gru2")
+    sarl = build_value_policy("sarl", cfg)
+    save_weights(sarl.model, tmp_path / "sarl.pt", {"policy": "sarl"})
+    code = main(["evaluate", "--policy", "aemcarl", "--preset", "paper", "--checkpoint", str(tmp_path / "sarl.pt"),
+                 "--cases", "1"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "'sarl'" in err[0] and "'aemcarl'" in err[0]

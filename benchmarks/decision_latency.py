@@ -2,7 +2,8 @@
 
     python benchmarks/decision_latency.py --policy sarl --humans 5 [--json] [--checkpoint PATH]
 
-CrowdNav's SARL `predict()` on this machine (DESIGN §8): 57 ms at 5 humans, 270 ms at 20.
+CrowdNav's SARL `predict()`, measured once on a 2-core machine of this project (a dated figure, not a
+same-run ratio): 57 ms at 5 humans, 270 ms at 20.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ def main() -> None:
     cfg = make_config(args.preset, human_num=args.humans)
     try:
         policy, _ = load_policy(args.policy, cfg, args.checkpoint)
-    except Exception:  # noqa: BLE001 - timing does not need trained weights
+    except Exception:  # timing does not need trained weights
         policy = build_value_policy(args.policy, cfg)
         policy.model.eval()
     sim = CrowdSim(cfg)

@@ -2,8 +2,8 @@
 
     python benchmarks/env_throughput.py [--json] [--seconds 3]
 
-CrowdNav on the same 2-core machine (DESIGN §8): 6,700 steps/s at 5 humans, 1,560 at 10,
-84 at 20, and ~200 ms per reset at 20 humans.
+CrowdNav, measured once on a 2-core machine of this project (dated figures, not same-run ratios):
+6,700 steps/s at 5 humans, 1,560 at 10, 84 at 20, and ~200 ms per reset at 20 humans.
 """
 
 from __future__ import annotations

@@ -20,7 +20,7 @@ from aemcarl.policies.registry import build_value_policy
 from aemcarl.sim import CrowdSim, make_config, sample_episode
 
 
-def _median_ms(fn, repeats: int) -> float:  # noqa: ANN001
+def _median_ms(fn, repeats: int) -> float:
     for _ in range(5):
         fn()
     times = []

@@ -12,13 +12,18 @@ import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from aemcarl.errors import AemcarlError, ConfigError
-from aemcarl.evaluate.runner import EVAL_BATCH
-from aemcarl.sim.config import PRESETS, SCENARIOS, SimConfig, make_config
+from aemcarl.io import save_json
+from aemcarl.sim.config import PRESETS, SCENARIOS, SimConfig, human_policies, make_config
+from aemcarl.sim.driver import DEFAULT_BATCH as EVAL_BATCH
 from aemcarl.sim.scenarios import CASE_FIELDS, case_seed
+
+if TYPE_CHECKING:
+    from aemcarl.policies.base import Policy
 
 
 def _sim_arguments(parser: argparse.ArgumentParser) -> None:
@@ -28,7 +33,7 @@ def _sim_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--humans", type=int, default=None, help="number of humans (default: the preset's, 5)")
     g.add_argument("--visible", action="store_true", help="humans see the robot (default: invisible robot)")
     g.add_argument("--kinematics", default=None, help="holonomic or unicycle (default holonomic)")
-    g.add_argument("--human-policy", default=None, help="orca, social_force or linear (default orca)")
+    g.add_argument("--human-policy", default=None, help=f"{', '.join(human_policies())} (default orca)")
     g.add_argument("--randomize-attributes", action="store_true", help="humans' radius/v_pref drawn at random")
     g.add_argument("--recording", default=None, help="replay scenario: eth_univ, ucy_zara01 or an obsmat.txt path")
 
@@ -58,7 +63,10 @@ def config_from_args(args: argparse.Namespace) -> SimConfig:
     return make_config(args.preset, **overrides)
 
 
-def _describe(cfg: SimConfig, lookahead: str | None = None, policy: object = None) -> dict:
+def _describe(cfg: SimConfig, policy: Policy | None = None) -> dict:
+    """The protocol a result was measured under; for a value policy its lookahead and planning reward."""
+    from aemcarl.policies.value_planner import ValuePolicy
+
     protocol = {
         "time_step": cfg.time_step, "time_limit": cfg.time_limit, "outcome_order": cfg.outcome_order,
         "scenario": cfg.scenario, "human_num": cfg.human_num, "human_policy": cfg.human_policy,
@@ -66,11 +74,10 @@ def _describe(cfg: SimConfig, lookahead: str | None = None, policy: object = Non
     }
     if cfg.recording:
         protocol["recording"] = cfg.recording
-    if lookahead:
-        protocol["lookahead"] = lookahead
-    planning = getattr(policy, "cfg", None)
-    if planning is not None and planning.reward.kind != cfg.reward.kind:
-        protocol["planning_reward"] = planning.reward.kind
+    if isinstance(policy, ValuePolicy):
+        protocol["lookahead"] = policy.lookahead_model
+        if policy.cfg.reward.kind != cfg.reward.kind:
+            protocol["planning_reward"] = policy.cfg.reward.kind
     return protocol
 
 
@@ -97,14 +104,13 @@ def cmd_cases(args: argparse.Namespace) -> int:
     return 0
 
 
-def _make_policy(args: argparse.Namespace, cfg: SimConfig):  # noqa: ANN202
+def _make_policy(args: argparse.Namespace, cfg: SimConfig) -> tuple[Policy, dict]:
     import torch
 
     from aemcarl.policies.loading import load_policy
 
     torch.set_num_threads(1)
-    policy, manifest = load_policy(args.policy, cfg, getattr(args, "checkpoint", None), args.safety_space)
-    return policy, manifest
+    return load_policy(args.policy, cfg, args.checkpoint, args.safety_space)
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
@@ -133,7 +139,6 @@ def _record_in_manifest(args: argparse.Namespace, cfg: SimConfig, policy: object
     """Write this evaluation into the checkpoint's manifest (test_metrics_by_humans; test_metrics at 5 humans)."""
     from aemcarl.policies.loading import shipped_checkpoint
     from aemcarl.policies.registry import SCRIPTED
-    from aemcarl.train.checkpoint import save_json
 
     if args.policy in SCRIPTED:
         raise ConfigError(f"--record needs a learned policy with a checkpoint, not {args.policy!r}")
@@ -143,7 +148,7 @@ def _record_in_manifest(args: argparse.Namespace, cfg: SimConfig, policy: object
     manifest_path = path.with_suffix(".json")
     entry = {k: v for k, v in summary.items() if not k.endswith("_ci")}
     entry.update({"cases": args.cases, "phase": args.phase,
-                  "protocol": _describe(cfg, getattr(policy, "lookahead_model", None), policy),
+                  "protocol": _describe(cfg, policy),
                   "command": "aemcarl " + " ".join(sys.argv[1:])})
     with open(manifest_path.with_suffix(".lock"), "w") as lock:  # several evaluations may record at once
         fcntl.flock(lock, fcntl.LOCK_EX)
@@ -178,8 +183,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     if args.record:
         _record_in_manifest(args, cfg, policy, summary)
     if args.json:
-        lookahead = getattr(policy, "lookahead_model", None)
-        out = {"policy": args.policy, "phase": args.phase, "protocol": _describe(cfg, lookahead, policy),
+        out = {"policy": args.policy, "phase": args.phase, "protocol": _describe(cfg, policy),
                "checkpoint": manifest.get("commit") and {k: manifest.get(k) for k in ("command", "commit")}, **summary,
                "seconds": elapsed, "episodes": [r.to_dict() for r in records]}
         print(json.dumps(out, default=float))
@@ -187,7 +191,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     if sys.stderr.isatty():
         print(file=sys.stderr)
     print(f"policy {args.policy} on {args.cases} {args.phase} cases; "
-          f"protocol {_describe(cfg, getattr(policy, 'lookahead_model', None), policy)}")
+          f"protocol {_describe(cfg, policy)}")
     print(f"success   {_fmt_ci(summary, 'success_rate')}")
     print(f"collision {_fmt_ci(summary, 'collision_rate')}")
     print(f"timeout   {_fmt_ci(summary, 'timeout_rate')}")
@@ -265,7 +269,6 @@ def cmd_train(args: argparse.Namespace) -> int:
         from aemcarl.evaluate.metrics import summarize
         from aemcarl.evaluate.runner import run_episodes
         from aemcarl.policies.loading import load_policy
-        from aemcarl.train.checkpoint import save_json
 
         test_cfg = dataclasses.replace(trainer.sim_cfg, reward=make_config(config.sim_preset).reward)
         learned, manifest = load_policy(policy, test_cfg, out / "best.pt")
@@ -287,7 +290,6 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     from aemcarl.benchmark import load_suite, play, write_report, write_results_page
     from aemcarl.benchmark.report import headline, summarize_cells
     from aemcarl.benchmark.suite import suite_settings
-    from aemcarl.train.checkpoint import save_json
 
     suite = load_suite(args.suite)
     out = Path(args.out or f"results/{suite.name}")

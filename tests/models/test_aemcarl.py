@@ -5,10 +5,10 @@ import torch
 from torch import nn
 
 from aemcarl.cli import main
+from aemcarl.io import CheckpointMismatch, load_weights, save_weights
 from aemcarl.models.aemcarl import HEM, AdaptiveHalting, AEMCARLValue, FixedSteps, GatedMLPCell
 from aemcarl.policies.registry import build_value_policy
 from aemcarl.sim import make_config
-from aemcarl.train.checkpoint import CheckpointMismatch, load_weights, save_weights
 
 
 class ScriptedHalt(nn.Module):

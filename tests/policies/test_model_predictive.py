@@ -1,20 +1,21 @@
 import numpy as np
 import pytest
 import torch
-from torch import nn
 
+from aemcarl.models import HumanPredicting
 from aemcarl.models.graph import ModelPredictiveRGL
 from aemcarl.policies.model_predictive import ModelPredictivePolicy
 from aemcarl.sim import CrowdSim, make_config
 from aemcarl.sim.scenarios import Case
 
 
-class Toy(nn.Module):
+class Toy(HumanPredicting):
     """V = a hand-set function of the robot's row; the predictor keeps humans' velocities."""
 
-    def __init__(self):
-        super().__init__()
-        self.predictor = lambda rows, mask, dt: torch.cat([rows[..., 6:8] + rows[..., 8:10] * dt, rows[..., 8:10]], -1)
+    last_attention = None
+
+    def predict(self, rows, mask, dt):
+        return torch.cat([rows[..., 6:8] + rows[..., 8:10] * dt, rows[..., 8:10]], -1)
 
     def forward(self, rows, mask=None):
         robot = rows[:, 0]

@@ -1,13 +1,13 @@
 import numpy as np
 import torch
-from torch import nn
 
+from aemcarl.models import ValueNetwork
 from aemcarl.policies.registry import build_value_policy
 from aemcarl.policies.value_planner import ValuePolicy
 from aemcarl.sim import CrowdSim, make_config, sample_episode
 
 
-class GoalDistanceValue(nn.Module):
+class GoalDistanceValue(ValueNetwork):
     """V = -distance to goal: the planner must pick the action that gets closest."""
 
     def forward(self, rows, mask=None):

@@ -1,4 +1,4 @@
-"""The ORCA robot on CrowdNav's 500 test cases gives exactly CrowdNav's result (DESIGN §2)."""
+"""The ORCA robot on CrowdNav's 500 test cases gives exactly CrowdNav's result (see docs/protocol.md)."""
 
 import numpy as np
 

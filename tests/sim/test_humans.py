@@ -77,6 +77,6 @@ def test_padded_humans_do_not_move_or_collide():
     assert s.human_mask.tolist() == [[False, True, True]]
     sim = CrowdSim(SimConfig(human_num=1))
     sim.reset([case])
-    sim._grow_slots(3)
+    sim.state = sim.state.with_slots(3)
     result = sim.step(np.array([[0.0, 1.0]]))
     assert np.isfinite(result.d_min[0]) and np.all(sim.state.human_vel[0, 1:] == 0)

@@ -1,6 +1,8 @@
 import numpy as np
+import pytest
 
-from aemcarl.sim import CrowdSim, SimConfig, sample_episode
+from aemcarl.sim import CrowdSim, RewardConfig, SimConfig, make_config, sample_episode
+from aemcarl.sim.rewards import make_reward
 
 
 def test_lookahead_equals_stepping_each_candidate():
@@ -40,3 +42,58 @@ def test_ground_truth_lookahead_is_shared_with_the_step():
     look = sim.lookahead(sim.actions)
     sim.step(sim.actions[[3]])
     np.testing.assert_array_equal(sim.state.human_pos, look.humans.pos)
+
+
+def _crowded(cfg, batch=3, steps=6):
+    sim = CrowdSim(cfg, batch_size=batch)
+    sim.reset([sample_episode(cfg, "test", k)[1] for k in range(batch)])
+    for _ in range(steps):
+        sim.step(np.tile([[0.0, 0.7]], (batch, 1)))
+    return sim
+
+
+@pytest.mark.parametrize("reward", ["vanilla", "adaptive"])
+def test_a_step_after_a_lookahead_reuses_the_chosen_candidate_bit_for_bit(reward):
+    cfg = make_config("paper", human_num=10, reward={"kind": reward})
+    rng = np.random.default_rng(0)
+    looked, fresh = _crowded(cfg), _crowded(cfg)
+    for _ in range(15):
+        look = looked.lookahead(looked.actions)
+        chosen = rng.integers(0, len(looked.actions), looked.batch_size)
+        a, b = looked.step(looked.actions[chosen]), fresh.step(fresh.actions[chosen])
+        for x, y in zip(a, b, strict=True):
+            np.testing.assert_array_equal(x, y)
+        np.testing.assert_array_equal(a.reward, look.reward[np.arange(3), chosen])
+        np.testing.assert_array_equal(looked.state.robot_rows(), fresh.state.robot_rows())
+        np.testing.assert_array_equal(looked.state.human_rows(), fresh.state.human_rows())
+
+
+def test_lookahead_with_a_planning_reward_and_its_next_states():
+    cfg = make_config("paper", human_num=5)
+    sim = _crowded(cfg, batch=2)
+    adaptive = RewardConfig(kind="adaptive")
+    look = sim.lookahead(sim.actions, reward=adaptive)
+    expected = make_reward(make_config("paper", human_num=5, reward={"kind": "adaptive"}))(sim.state, look.outcome)
+    np.testing.assert_array_equal(look.reward, expected)
+    k = np.array([5, 40])
+    child = look.next_state(sim.state, np.arange(2), k, cfg.time_step)
+    np.testing.assert_array_equal(child.robot_rows(), look.robot[np.arange(2), k])
+    np.testing.assert_array_equal(child.human_rows(), look.human_rows)
+    sim.step(sim.actions[k])  # the step the lookahead predicted: same robot and humans
+    np.testing.assert_array_equal(sim.state.robot_rows(), child.robot_rows())
+    np.testing.assert_array_equal(sim.state.human_rows(), child.human_rows())
+    np.testing.assert_array_equal(sim.state.time, child.time)
+
+
+def test_assigning_a_state_drops_the_lookahead():
+    cfg = SimConfig()
+    sim = _crowded(cfg, batch=1, steps=2)
+    saved = sim.state.copy()
+    sim.lookahead(sim.actions)
+    sim.step(sim.actions[[7]])
+    sim.state = saved.copy()  # back in time: nothing cached from the later state may be reused
+    again = CrowdSim(cfg)
+    again.reset([sample_episode(cfg, "test", 0)[1]])
+    again.state = saved.copy()
+    for x, y in zip(sim.step(sim.actions[[12]]), again.step(again.actions[[12]]), strict=True):
+        np.testing.assert_array_equal(x, y)

@@ -4,9 +4,9 @@ import pytest
 import torch
 
 from aemcarl.errors import CheckpointMismatch, ConfigError
+from aemcarl.io import load_weights, save_weights
 from aemcarl.policies.registry import build_value_policy
 from aemcarl.sim import make_config
-from aemcarl.train.checkpoint import load_weights, save_weights
 from aemcarl.train.config import ImitationConfig, RLConfig, TrainConfig
 from aemcarl.train.memory import ReplayMemory
 from aemcarl.train.trainer import Trainer, discounted_returns

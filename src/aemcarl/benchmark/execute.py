@@ -24,6 +24,8 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wai
 from dataclasses import dataclass
 from pathlib import Path
 
+from tqdm import tqdm
+
 from aemcarl.benchmark.suite import Cell, Suite
 from aemcarl.errors import ConfigError, DependencyNotInstalled
 from aemcarl.evaluate.metrics import EpisodeRecord
@@ -261,11 +263,9 @@ def play(suite: Suite, out: Path, workers: int = 1, use_ray: bool = False, ray_a
     return log, time.perf_counter() - started
 
 
-def _bar(total: int, name: str, show: bool):  # noqa: ANN202
+def _bar(total: int, name: str, show: bool) -> tqdm | None:
     if not show or total == 0:
         return None
-    from tqdm import tqdm
-
     return tqdm(total=total, desc=f"benchmark {name}", unit="ep", file=sys.stderr, mininterval=1.0)
 
 

@@ -6,7 +6,7 @@ seeds: both call the same simulator functions, one with B = 1.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable
 from typing import Any
 
 import numpy as np
@@ -15,8 +15,8 @@ from gymnasium import spaces
 from aemcarl.envs.crowd_env import human_slots, observation_space, observations_of
 from aemcarl.errors import ConfigError
 from aemcarl.sim.config import SimConfig, make_config
-from aemcarl.sim.dynamics import OUTCOME_NAMES, Event
-from aemcarl.sim.simulator import CrowdSim, sample_seeded
+from aemcarl.sim.driver import EpisodeDriver
+from aemcarl.sim.dynamics import event_name, terminated_truncated
 
 
 class BatchedCrowdEnv:
@@ -36,33 +36,23 @@ class BatchedCrowdEnv:
         self.num_envs = num_envs
         self.phase = phase
         self.action_type = action_type
-        self.sim = CrowdSim(self.cfg, batch_size=num_envs)
+        self._driver = EpisodeDriver(self.cfg, ((seed, seed) for seed in seeds), num_envs, phase)
+        self.sim = self._driver.sim
         self.slots = human_slots(self.cfg)
         self.single_observation_space = observation_space(self.cfg)
         self.single_action_space = spaces.Discrete(len(self.sim.actions))
-        self._seeds: Iterator[int] = iter(seeds)
         self.episode_seeds = np.full(num_envs, -1)
         self.active = np.ones(num_envs, dtype=bool)
 
-    def _next_seed(self) -> int | None:
-        return next(self._seeds, None)
-
-    def _start(self, indices: list[int]) -> None:
-        cases, targets = [], []
-        for b in indices:
-            seed = self._next_seed()
-            if seed is None:  # seeds exhausted: the env idles (its steps are ignored)
-                self.active[b] = False
-                continue
-            self.episode_seeds[b] = seed
-            cases.append(sample_seeded(self.cfg, seed, self.phase))
-            targets.append(b)
-        if cases:
-            self.sim.reset(cases, targets)
+    def _start(self, envs: list[int]) -> None:
+        """Start the next seeds in `envs`; an env left without one idles (its steps are ignored)."""
+        started = self._driver.start(envs)
+        self.active[envs] = False
+        self.active[started] = True
+        self.episode_seeds[started] = [self._driver.playing[b][1] for b in started]
 
     def reset(self) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
         """Start every env on the next seeds."""
-        self.active[:] = True
         self._start(list(range(self.num_envs)))
         if not self.active.any():
             raise ConfigError("no seeds to play")
@@ -72,25 +62,23 @@ class BatchedCrowdEnv:
         """Stacked observations (robot (B, 9), humans (B, N, 5), human_mask (B, N))."""
         return observations_of(self.sim.state, self.slots)
 
-    def step(self, actions: np.ndarray):
+    def step(self, actions: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray, np.ndarray, dict]:
         """Step all envs with discrete indices (B,) or raw actions (B, 2)."""
         actions = np.asarray(actions)
         command = self.sim.actions[actions.astype(int)] if self.action_type == "discrete" else actions
-        result = self.sim.step(command.reshape(self.num_envs, 2))
-        event = result.event
-        terminated = (event == Event.SUCCESS) | (event == Event.COLLISION)
-        truncated = event == Event.TIMEOUT
+        result, ended = self._driver.step(command.reshape(self.num_envs, 2))
+        terminated, truncated = terminated_truncated(result.event)
         info: dict[str, Any] = {
-            "event": np.array([OUTCOME_NAMES.get(Event(e), Event(e).name.lower()) for e in event]),
+            "event": np.array([event_name(e) for e in result.event]),
             "d_min": result.d_min,
             "time": self.sim.state.time.copy(),
             "seed": self.episode_seeds.copy(),
             "active": self.active.copy(),
         }
-        done = np.flatnonzero((terminated | truncated) & self.active)
-        if done.size:
+        if ended:
+            done = np.array(ended)
             final = self.observations()
             info["final_observation"] = {k: v[done] for k, v in final.items()}
             info["final_index"] = done
-            self._start(done.tolist())
+            self._start(ended)
         return self.observations(), result.reward, terminated, truncated, info

@@ -10,7 +10,7 @@ from gymnasium import spaces
 
 from aemcarl.errors import ConfigError, unknown_name
 from aemcarl.sim.config import SimConfig, make_config
-from aemcarl.sim.dynamics import OUTCOME_NAMES, Event
+from aemcarl.sim.dynamics import event_name, terminated_truncated
 from aemcarl.sim.scenarios import PHASE_OFFSETS, case_seed
 from aemcarl.sim.simulator import CrowdSim, sample_seeded
 from aemcarl.sim.state import CrowdState
@@ -162,18 +162,16 @@ class CrowdNavEnv(gym.Env):
         else:
             command = np.asarray(action, dtype=np.float64).reshape(1, 2)
         result = self.sim.step(command)
-        event = Event(int(result.event[0]))
         self.trajectory.append(self.sim.state.snapshot(0))
         info = {
-            "event": OUTCOME_NAMES.get(event, event.name.lower()),
+            "event": event_name(result.event[0]),
             "d_min": float(result.d_min[0]),
             "time": float(self.sim.state.time[0]),
             "human_overlaps": int(result.human_overlaps[0]),
             "humans": human_full_states(self.sim.state, 0),
         }
-        terminated = event in (Event.SUCCESS, Event.COLLISION)
-        truncated = event == Event.TIMEOUT
-        return self._observation(), float(result.reward[0]), terminated, truncated, info
+        terminated, truncated = terminated_truncated(result.event[0])
+        return self._observation(), float(result.reward[0]), bool(terminated), bool(truncated), info
 
     def render(self):  # noqa: D102
         if self.render_mode != "rgb_array":

@@ -1,4 +1,4 @@
-"""Episode metrics (DESIGN §6), each defined once here, with 95% confidence intervals.
+"""Episode metrics, each defined once here, with 95% confidence intervals.
 
 Definitions (an episode is a list of steps; d_min_t is the smallest robot-human clearance,
 boundary to boundary, during step t):
@@ -21,6 +21,7 @@ normal interval over episodes.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -55,6 +56,13 @@ class EpisodeRecord:
         if not math.isfinite(data["min_separation"]):
             data["min_separation"] = None
         return data
+
+
+def discounted_return(rewards: Sequence[float], dt: float, v_pref: float, gamma: float = 0.9) -> float:
+    """sum_t gamma^(t dt v_pref) r_t of one episode (CrowdNav's discounting per second at v_pref)."""
+    rewards = np.asarray(rewards, dtype=np.float64)
+    discount = gamma ** (np.arange(len(rewards)) * dt * v_pref)
+    return float((discount * rewards).sum())
 
 
 def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, float]:

@@ -21,8 +21,9 @@ from collections.abc import Sequence
 import torch
 from torch import nn
 
+from aemcarl.models.base import AttentionNetwork
 from aemcarl.models.common import mlp
-from aemcarl.policies.transform import JOINT_DIM, ROBOT_DIM
+from aemcarl.models.rows import JOINT_DIM, ROBOT_DIM
 
 
 def robot_token(rows: torch.Tensor) -> torch.Tensor:
@@ -162,7 +163,7 @@ class HEM(nn.Module):
         return (weighted / steps[:, None].to(weighted.dtype)).reshape(*shape, -1)
 
 
-class AEMCARLValue(nn.Module):
+class AEMCARLValue(AttentionNetwork):
     """AEMCARL value network: V(s) from robot-centric rows, robot token first.
 
     Args:
@@ -194,6 +195,13 @@ class AEMCARLValue(nn.Module):
     def last_steps(self) -> torch.Tensor | None:
         """(B, N + 1) GRU steps per token of the last call, robot token first."""
         return self.hem.last_steps
+
+    def insight(self, attention: bool = False) -> dict[str, torch.Tensor]:
+        """`token_steps` (B, N + 1) always; `human_weights` (B, N) when `attention` is asked for."""
+        out = super().insight(attention)
+        if self.last_steps is not None:
+            out["token_steps"] = self.last_steps
+        return out
 
     def forward(self, rows: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:  # noqa: D102
         tokens = torch.cat([robot_token(rows), rows], dim=1)

@@ -14,8 +14,9 @@ from collections.abc import Sequence
 import torch
 from torch import nn
 
+from aemcarl.models.base import ValueNetwork
 from aemcarl.models.common import mlp
-from aemcarl.policies.transform import ROBOT_DIM
+from aemcarl.models.rows import ROBOT_DIM
 
 RANGE_EDGES = (0.0, 1.0, 2.0, 3.0, 4.5, 6.0, 8.0)
 """Range bins (m, robot centre to human centre); humans beyond the last edge are not drawn."""
@@ -47,7 +48,7 @@ def angular_grid(rows: torch.Tensor, mask: torch.Tensor | None, sectors: int = 1
     return grid.reshape(batch, 3, sectors, bins)
 
 
-class AngularGridValue(nn.Module):
+class AngularGridValue(ValueNetwork):
     """V(s) = MLP([CNN(angular grid), robot features]).
 
     CNN: two 3 x 3 convolutions (16 channels, ReLU; circular along the sectors), flattened to 64.

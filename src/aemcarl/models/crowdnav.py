@@ -16,11 +16,12 @@ from collections.abc import Sequence
 import torch
 from torch import nn
 
+from aemcarl.models.base import AttentionNetwork, ValueNetwork
 from aemcarl.models.common import masked_mean, masked_softmax, mlp
-from aemcarl.policies.transform import JOINT_DIM, ROBOT_DIM
+from aemcarl.models.rows import JOINT_DIM, ROBOT_DIM
 
 
-class CADRL(nn.Module):
+class CADRL(ValueNetwork):
     """Pairwise value V(robot, one human); with a crowd, the minimum over humans (CrowdNav's CADRL).
 
     Args:
@@ -43,7 +44,7 @@ class CADRL(nn.Module):
         return torch.where(torch.isinf(value), self.value(state[:, 0]).squeeze(-1), value)
 
 
-class LSTMRL(nn.Module):
+class LSTMRL(ValueNetwork):
     """An LSTM reads the humans farthest first; its last hidden state and the robot feed an MLP.
 
     Shape:
@@ -66,7 +67,7 @@ class LSTMRL(nn.Module):
         return self.value(torch.cat([robot, h[-1]], dim=-1)).squeeze(-1)
 
 
-class SARL(nn.Module):
+class SARL(AttentionNetwork):
     """Socially attentive RL: pairwise embeddings pooled by attention (with the crowd's mean as context).
 
     LM-SARL is the same network fed rows that carry each human's local map (`input_dim` 13 + 48).
@@ -85,6 +86,10 @@ class SARL(nn.Module):
         self.attention = mlp(embed_dims[-1] * 2, attention_dims)
         self.value = mlp(pair_dims[-1] + ROBOT_DIM, value_dims)
         self.last_attention: torch.Tensor | None = None
+
+    def insight(self, attention: bool = False) -> dict[str, torch.Tensor]:
+        """`human_weights` (B, N): the attention weights of the last call."""
+        return {"human_weights": self.last_attention} if attention and self.last_attention is not None else {}
 
     def forward(self, state: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:  # noqa: D102
         robot = state[:, 0, :ROBOT_DIM]

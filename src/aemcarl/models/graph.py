@@ -17,8 +17,9 @@ from collections.abc import Sequence
 import torch
 from torch import nn
 
+from aemcarl.models.base import AttentionNetwork, HumanPredicting
 from aemcarl.models.common import mlp
-from aemcarl.policies.transform import HUMAN_DIM, ROBOT_DIM
+from aemcarl.models.rows import HUMAN_DIM, ROBOT_DIM
 
 
 def graph_nodes(rows: torch.Tensor, mask: torch.Tensor | None, robot_dim: int = ROBOT_DIM,
@@ -69,7 +70,7 @@ class RelationalGraph(nn.Module):
         return h
 
 
-class RGLValue(nn.Module):
+class RGLValue(AttentionNetwork):
     """RGL's graph model and value head.
 
     Nodes: robot 6 -> (64, 32), humans 7 -> (64, 32) (world frame: 9 and 5, as in RGL). Relation: embedded Gaussian
@@ -97,7 +98,7 @@ class RGLValue(nn.Module):
         return self.value(self.graph(rows, mask)[:, 0]).squeeze(-1)
 
 
-class GCNValue(nn.Module):
+class GCNValue(AttentionNetwork):
     """G-GCNRL: graph convolution over an attention-weighted adjacency, value at the robot node.
 
     The adjacency is a learned pairwise attention, a_ij = softmax_j(MLP([x_i, x_j])), over
@@ -155,7 +156,7 @@ class HumanPredictor(nn.Module):
         return torch.cat([position, velocity], dim=-1)
 
 
-class ModelPredictiveRGL(nn.Module):
+class ModelPredictiveRGL(HumanPredicting):
     """MP-RGL: an RGL value network and a learned human predictor, trained together.
 
     `forward` is the value (what the planner and the TD loss use); `predictor` gives the humans'
@@ -175,9 +176,13 @@ class ModelPredictiveRGL(nn.Module):
     def forward(self, rows: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:  # noqa: D102
         return self.value_net(rows, mask)
 
+    def predict(self, rows: torch.Tensor, mask: torch.Tensor, time_step: float) -> torch.Tensor:
+        """Humans' next (px, py, vx, vy) in the robot frame, (B, N, 4)."""
+        return self.predictor(rows, mask, time_step)
+
     def prediction_loss(self, rows: torch.Tensor, mask: torch.Tensor, targets: torch.Tensor,
                         time_step: float) -> torch.Tensor:
         """MSE of the predicted next (px, py, vx, vy) against the true ones, over real humans."""
-        error = (self.predictor(rows, mask, time_step) - targets) ** 2
+        error = (self.predict(rows, mask, time_step) - targets) ** 2
         keep = (~mask).to(error.dtype)[..., None]
         return (error * keep).sum() / keep.sum().clamp(min=1) / error.shape[-1]

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Protocol
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
@@ -22,6 +22,18 @@ class Policy(Protocol):
     def act(self, observation: dict) -> np.ndarray:
         """(2,) action for one plain observation (robot full state, humans' observable states)."""
         ...
+
+
+@runtime_checkable
+class ExplainedPolicy(Policy, Protocol):
+    """A policy that tells what its network looked at for the actions it just chose.
+
+    After `act_batch`, `last_insight` maps names to per-env arrays (leading dim B): `human_weights`
+    (B, N) when `record_attention` is on, `token_steps` (B, N + 1) for AEMCARL.
+    """
+
+    record_attention: bool
+    last_insight: dict[str, np.ndarray]
 
 
 def state_from_observation(observation: dict) -> CrowdState:

@@ -6,10 +6,11 @@ from importlib import resources
 from pathlib import Path
 
 from aemcarl.errors import ConfigError, unknown_name
+from aemcarl.io import load_weights, read_manifest
 from aemcarl.policies.base import Policy
 from aemcarl.policies.orca import LinearPolicy, OrcaPolicy
 from aemcarl.policies.registry import LEARNED, POLICY_NAMES, build_value_policy
-from aemcarl.sim.config import SimConfig
+from aemcarl.sim.config import RewardConfig, SimConfig
 
 
 def shipped_checkpoint(name: str) -> Path:
@@ -21,8 +22,6 @@ def load_policy(
     name: str, cfg: SimConfig, checkpoint: str | Path | None = None, safety_space: float = 0.0, device: str = "cpu",
 ) -> tuple[Policy, dict]:
     """The policy `name` for `cfg` and the manifest of its weights ({} for scripted policies)."""
-    from aemcarl.train.checkpoint import load_weights
-
     if name == "orca":
         return OrcaPolicy(cfg.time_step, safety_space, cfg.kinematics, cfg.orca_backend), {}
     if name == "linear":
@@ -38,17 +37,10 @@ def load_policy(
         raise ConfigError(
             f"no shipped checkpoint for {name!r}: train one (aemcarl train --policy {name}) and pass --checkpoint"
         )
-    from aemcarl.sim.config import RewardConfig
-
-    manifest = {}
-    manifest_path = path.with_suffix(".json")
-    if manifest_path.is_file():
-        import json
-
-        manifest = json.loads(manifest_path.read_text())
+    manifest = read_manifest(path)
     trained_reward = manifest.get("sim", {}).get("reward")
     reward = RewardConfig(**trained_reward) if trained_reward else None
     policy = build_value_policy(name, cfg, device=device, reward=reward)
-    manifest = load_weights(policy.model, path, name) or manifest
+    load_weights(policy.model, path, name)
     policy.model.eval()  # no dropout or batch statistics at test time
     return policy, manifest

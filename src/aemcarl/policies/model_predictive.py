@@ -13,6 +13,8 @@ lookahead (the shared one-step core) and one network forward over all its candid
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import torch
 
@@ -28,12 +30,12 @@ from aemcarl.sim.state import CrowdState
 class ModelPredictivePolicy(ValuePolicy):
     """A `ValuePolicy` whose model has a `predictor`; plans `depth` steps deep, `width` wide."""
 
-    def __init__(self, *args, depth: int = 1, width: int = 2, **kwargs) -> None:  # noqa: ANN002, ANN003
+    def __init__(self, *args: Any, depth: int = 1, width: int = 2, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         if depth < 1 or width < 1:
             raise ConfigError(f"planning depth and width must be >= 1, got {depth!r} and {width!r}")
-        if not hasattr(self.model, "predictor"):
-            raise ConfigError(f"{self.name}: model-predictive planning needs a model with a predictor")
+        if not self.model.predicts_humans:
+            raise ConfigError(f"{self.name}: model-predictive planning needs a network that predicts humans")
         self.depth, self.width = depth, width
         self.lookahead_model = "learned"
 
@@ -42,14 +44,18 @@ class ModelPredictivePolicy(ValuePolicy):
     def predict_humans(self, state: CrowdState) -> HumanStep:
         """The humans' next states (world frame) by the learned predictor."""
         rows, mask = self.state_rows(state)
-        local = self.model.predictor(rows, mask, self.cfg.time_step)
+        local = self.model.predict(rows, mask, self.cfg.time_step)
         world = from_robot_frame(self.as_tensor(state.robot_rows()), local).cpu().numpy().astype(np.float64)
         world = np.where(state.human_mask[..., None], np.concatenate([state.human_pos, state.human_vel], -1), world)
         return HumanStep(world[..., 0:2], world[..., 2:4], state.human_mask.copy())
 
     def predicted_lookahead(self, state: CrowdState) -> Lookahead:
-        """Every candidate's outcome and reward, with the predicted humans."""
+        """Every candidate's outcome and reward, with the predicted humans (no simulator behind `state`)."""
         return lookahead(state, self.actions, self.cfg, self.reward_fn, self.predict_humans(state))
+
+    def look_ahead(self, sim: CrowdSim) -> Lookahead:
+        """The simulator's lookahead with the predicted humans instead of its own (they are not queried)."""
+        return sim.lookahead(self.actions, reward=self.cfg.reward, humans=self.predict_humans(sim.state))
 
     # ------------------------------------------------------------------ search
     @torch.no_grad()
@@ -57,24 +63,14 @@ class ModelPredictivePolicy(ValuePolicy):
                ) -> tuple[Lookahead, np.ndarray, np.ndarray, np.ndarray]:
         """Lookahead, one-step Q (B, K), V(s'_a) (B, K) and the discount (B,) of every candidate."""
         look = look if look is not None else self.predicted_lookahead(state)
-        rows, mask = self.next_rows(state, look)
-        batch, k = rows.shape[:2]
-        values = self.model(rows.reshape(batch * k, *rows.shape[2:]), mask.reshape(batch * k, -1))
-        values = values.reshape(batch, k).cpu().numpy()
+        values = self.candidate_values(look)
         discount = self.gamma ** (self.cfg.time_step * state.robot_v_pref)
-        return look, self.reward_fn(state, look.outcome) + discount[:, None] * values, values, discount
+        return look, look.reward + discount[:, None] * values, values, discount
 
     def _children(self, state: CrowdState, look: Lookahead, top: np.ndarray) -> CrowdState:
         """(B * w) states after each env's top actions, with the predicted humans."""
-        b = np.repeat(np.arange(state.batch_size), top.shape[1])
-        k = top.reshape(-1)
-        motion = look.outcome.motion
-        child = state.select(b)
-        child.robot_pos, child.robot_vel = motion.pos[b, k].copy(), motion.vel[b, k].copy()
-        child.robot_theta = np.array(motion.theta[b, k])
-        child.human_pos, child.human_vel = look.humans.pos[b].copy(), look.humans.vel[b].copy()
-        child.time = state.time[b] + self.cfg.time_step
-        return child
+        env = np.repeat(np.arange(state.batch_size), top.shape[1])
+        return look.next_state(state, env, top.reshape(-1), self.cfg.time_step)
 
     def _top(self, q: np.ndarray) -> np.ndarray:
         return np.argsort(-q, axis=1, kind="stable")[:, : min(self.width, q.shape[1])]
@@ -109,7 +105,7 @@ class ModelPredictivePolicy(ValuePolicy):
     # ------------------------------------------------------------------ acting
     def act_indices(self, sim: CrowdSim) -> np.ndarray:
         """(B,) action indices, planned with the predictor (the simulator's humans are not queried)."""
-        return self.choose(sim.state, self.predicted_lookahead(sim.state))
+        return self.choose(sim.state, self.look_ahead(sim))
 
     def act(self, observation: dict) -> np.ndarray:
         """(2,) action for a plain observation."""

@@ -13,11 +13,9 @@ from aemcarl.models.aemcarl import AEMCARLValue, FixedSteps
 from aemcarl.models.angular import AngularGridValue
 from aemcarl.models.crowdnav import CADRL, LSTMRL, SARL
 from aemcarl.models.graph import GCNValue, ModelPredictiveRGL, RGLValue
-from aemcarl.policies.transform import JOINT_DIM, WORLD_HUMAN_DIM, WORLD_ROBOT_DIM
+from aemcarl.models.rows import JOINT_DIM, LOCAL_MAP_DIM, WORLD_HUMAN_DIM, WORLD_ROBOT_DIM
 from aemcarl.policies.value_planner import FeatureSpec, ValuePolicy
 from aemcarl.sim.config import RewardConfig, SimConfig
-
-LOCAL_MAP_DIM = 4 * 4 * 3
 
 
 @dataclass(frozen=True)

@@ -1,20 +1,14 @@
 """The one robot-centric transform (CrowdNav's `rotate`) and LM-SARL's local maps, batched in torch.
 
-Frame: origin at the robot, x-axis from the robot to its goal. Each human gives a 13-dim row
-[d_goal, v_pref, theta, radius, vx, vy | px1, py1, vx1, vy1, radius1, d_robot_human, radius_sum];
-the first 6 (`ROBOT_DIM`) describe the robot, theta is 0 for holonomic robots.
+Frame: origin at the robot, x-axis from the robot to its goal. The row layout it writes is
+defined beside the networks that read it, in `aemcarl.models.rows`.
 """
 
 from __future__ import annotations
 
 import torch
 
-ROBOT_DIM = 6
-HUMAN_DIM = 7
-JOINT_DIM = ROBOT_DIM + HUMAN_DIM
-WORLD_ROBOT_DIM = 9
-WORLD_HUMAN_DIM = 5
-"""World-frame rows (RGL's own input): robot full state (9) then human observable state (5)."""
+from aemcarl.models.rows import ROBOT_DIM, WORLD_ROBOT_DIM
 
 
 def robot_centric(robot: torch.Tensor, humans: torch.Tensor, unicycle: bool = False) -> torch.Tensor:

@@ -1,9 +1,9 @@
 """The one value-based planner: argmax_a r(s, a) + gamma^(dt v_pref) V(s'_a), all candidates at once.
 
-Every learned CrowdNav-style policy (CADRL, LSTM-RL, SARL, LM-SARL, and later AEMCARL and the RGL
-family) is a value network plus a `ValuePolicy`: the simulator's lookahead gives each of the 81
-candidate actions' reward and the robot's and humans' next states, `features` turns them into
-robot-centric rows, and one network forward scores every candidate of every env.
+Every learned policy (CADRL, LSTM-RL, SARL, LM-SARL, AEMCARL, the RGL family, G-GCNRL, SODARL) is
+a value network plus a `ValuePolicy`: the simulator's lookahead gives each of the 81 candidate
+actions' reward (the planner's own reward) and the robot's and humans' next states, `features`
+turns them into rows, and one network forward scores every candidate of every env.
 """
 
 from __future__ import annotations
@@ -12,9 +12,10 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import torch
-from torch import nn
 
-from aemcarl.errors import unknown_name
+from aemcarl.errors import ConfigError, unknown_name
+from aemcarl.models.base import ValueNetwork
+from aemcarl.models.rows import DISTANCE_COLUMN
 from aemcarl.policies.base import state_from_observation
 from aemcarl.policies.transform import local_maps, robot_centric, world_frame
 from aemcarl.sim.actions import action_table
@@ -23,8 +24,7 @@ from aemcarl.sim.rewards import make_reward
 from aemcarl.sim.simulator import LOOKAHEAD_MODELS, CrowdSim, Lookahead, lookahead
 from aemcarl.sim.state import CrowdState
 
-DISTANCE_COLUMN = 11
-"""Column of d_robot_human in the robot-centric row."""
+FRAMES = ("robot", "world")
 
 
 @dataclass(frozen=True)
@@ -40,11 +40,11 @@ class FeatureSpec:
 
     def __post_init__(self) -> None:
         if self.local_map and self.sort_by_distance:
-            raise ValueError("local maps and distance sorting together are not supported")
-        if self.frame not in ("robot", "world"):
-            raise ValueError(f"unknown frame {self.frame!r}: expected 'robot' or 'world'")
+            raise ConfigError("local maps and distance sorting together are not supported")
+        if self.frame not in FRAMES:
+            raise unknown_name("row frame", self.frame, FRAMES)
         if self.frame == "world" and (self.local_map or self.sort_by_distance):
-            raise ValueError("world-frame rows support neither local maps nor distance sorting")
+            raise ConfigError("world-frame rows support neither local maps nor distance sorting")
 
 
 def features(
@@ -81,7 +81,7 @@ class ValuePolicy:
     """
 
     def __init__(
-        self, name: str, model: nn.Module, cfg: SimConfig, spec: FeatureSpec = FeatureSpec(),  # noqa: B008
+        self, name: str, model: ValueNetwork, cfg: SimConfig, spec: FeatureSpec = FeatureSpec(),  # noqa: B008
         lookahead_model: str = "ground_truth", gamma: float = 0.9, device: str = "cpu",
     ) -> None:
         if lookahead_model not in LOOKAHEAD_MODELS:
@@ -113,23 +113,14 @@ class ValuePolicy:
         return features(self.as_tensor(state.robot_rows()), self.as_tensor(state.human_rows()), mask, self.spec,
                         self.unicycle)
 
-    def next_rows(self, state: CrowdState, look: Lookahead) -> tuple[torch.Tensor, torch.Tensor]:
+    def next_rows(self, look: Lookahead) -> tuple[torch.Tensor, torch.Tensor]:
         """Rows (B, K, N, D) and mask (B, K, N) of every candidate's next state."""
-        motion = look.outcome.motion
-        batch, k = motion.pos.shape[:2]
-        robot = np.empty((batch, k, 9))
-        robot[..., 0:2], robot[..., 2:4] = motion.pos, motion.vel
-        robot[..., 4] = state.robot_radius[:, None]
-        robot[..., 5:7] = state.robot_goal[:, None, :]
-        robot[..., 7] = state.robot_v_pref[:, None]
-        robot[..., 8] = motion.theta
-        humans = self.as_tensor(
-            np.concatenate([look.humans.pos, look.humans.vel, state.human_radius[..., None]], axis=-1)
-        )
+        batch, k = look.robot.shape[:2]
+        humans = self.as_tensor(look.human_rows)
         mask = torch.as_tensor(look.humans.mask, device=self.device)
         plain = replace(self.spec, local_map=False)  # the maps are appended below, once per env
         rows, mask_k = features(
-            self.as_tensor(robot), humans[:, None].expand(batch, k, *humans.shape[1:]),
+            self.as_tensor(look.robot), humans[:, None].expand(batch, k, *humans.shape[1:]),
             mask[:, None].expand(batch, k, mask.shape[-1]), plain, self.unicycle,
         )
         if self.spec.local_map:  # the maps depend on the humans only: once per env, shared by all candidates
@@ -138,15 +129,22 @@ class ValuePolicy:
         return rows, mask_k
 
     # ---------------------------------------------------------------- planning
+    def look_ahead(self, sim: CrowdSim) -> Lookahead:
+        """The lookahead this policy plans with: its human model and its own reward (AEMCARL: adaptive)."""
+        return sim.lookahead(self.actions, self.lookahead_model, reward=self.cfg.reward)
+
     @torch.no_grad()
-    def q_values(self, state: CrowdState, look: Lookahead) -> np.ndarray:
-        """(B, K) r(s, a) + gamma^(dt v_pref) V(s'_a)."""
-        rows, mask = self.next_rows(state, look)
+    def candidate_values(self, look: Lookahead) -> np.ndarray:
+        """(B, K) V(s'_a) of every candidate's next state, in one forward."""
+        rows, mask = self.next_rows(look)
         batch, k = rows.shape[:2]
         values = self.model(rows.reshape(batch * k, *rows.shape[2:]), mask.reshape(batch * k, -1))
+        return values.reshape(batch, k).cpu().numpy()
+
+    def q_values(self, state: CrowdState, look: Lookahead) -> np.ndarray:
+        """(B, K) r(s, a) + gamma^(dt v_pref) V(s'_a), r being the lookahead's reward (`look_ahead`: the policy's)."""
         discount = self.gamma ** (self.cfg.time_step * state.robot_v_pref)
-        reward = self.reward_fn(state, look.outcome)  # the policy's own reward (AEMCARL: adaptive)
-        return reward + discount[:, None] * values.reshape(batch, k).cpu().numpy()
+        return look.reward + discount[:, None] * self.candidate_values(look)
 
     def choose(self, state: CrowdState, look: Lookahead) -> np.ndarray:
         """(B,) greedy action indices, or uniform ones with probability `epsilon` (scalar or (B,))."""
@@ -160,17 +158,15 @@ class ValuePolicy:
 
     def _remember_insight(self, chosen: np.ndarray, candidates: int) -> None:
         """Keep what the network saw for the chosen candidates: attention over humans, GRU steps per token."""
-        self.last_insight = {}
         flat = torch.as_tensor(np.arange(len(chosen)) * candidates + chosen)
-        wanted = (("human_weights", "last_attention"),) if self.record_attention else ()
-        for key, attr in (*wanted, ("token_steps", "last_steps")):
-            value = getattr(self.model, attr, None)
-            if isinstance(value, torch.Tensor) and value.shape[0] == len(chosen) * candidates:
-                self.last_insight[key] = value[flat].cpu().numpy()
+        rows = len(chosen) * candidates  # a deeper forward (tree search) came last: its insight is not the root's
+        self.last_insight = {key: value[flat].cpu().numpy()
+                             for key, value in self.model.insight(self.record_attention).items()
+                             if value.shape[0] == rows}
 
     def act_indices(self, sim: CrowdSim) -> np.ndarray:
         """(B,) action indices for every env of `sim`, using its lookahead."""
-        return self.choose(sim.state, sim.lookahead(self.actions, self.lookahead_model))
+        return self.choose(sim.state, self.look_ahead(sim))
 
     def act_batch(self, sim: CrowdSim) -> np.ndarray:
         """(B, 2) actions for every env of `sim`."""

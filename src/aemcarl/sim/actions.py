@@ -1,4 +1,4 @@
-"""The discrete action space (DESIGN §2): stop plus speeds x headings, CrowdNav's ordering."""
+"""The discrete action space: stop plus speeds x headings, CrowdNav's ordering."""
 
 from __future__ import annotations
 

@@ -25,7 +25,6 @@ import numpy as np
 
 from aemcarl.sim.config import SimConfig
 from aemcarl.sim.dynamics import Event, StepOutcome
-from aemcarl.sim.rewards import register_reward
 from aemcarl.sim.state import CrowdState
 
 QUADRATURE_NODES = 32
@@ -35,7 +34,7 @@ _SIN_T, _COS_T_W = np.sin(_T), np.cos(_T) * _W
 
 
 @numba.njit(cache=True)
-def _mass(center, radius, human_pos, human_vel, human_mask, sigma_xy, sigma_theta, dt_obstacle, sin_t, cos_t_w):  # noqa: ANN001, ANN202
+def _mass(center, radius, human_pos, human_vel, human_mask, sigma_xy, sigma_theta, dt_obstacle, sin_t, cos_t_w):
     batch, k_count, n = center.shape[0], center.shape[1], human_pos.shape[1]
     out = np.zeros((batch, k_count))
     two_var = 2 * sigma_xy * sigma_xy
@@ -106,5 +105,3 @@ class AdaptiveReward:
         return np.select([outcome.event == Event.SUCCESS, outcome.event == Event.COLLISION],
                          [r.success_reward, r.collision_penalty], default=shaped)
 
-
-register_reward("adaptive", AdaptiveReward)

@@ -1,4 +1,4 @@
-"""Typed simulator configuration and its presets (DESIGN §2).
+"""Typed simulator configuration and its presets (see docs/protocol.md).
 
 `crowdnav` reproduces CrowdNav's default `env.config` exactly, quirks included; `paper` is the
 AEMCARL paper's setting (dt 0.2 s, 20 s limit). Every field can be overridden with
@@ -13,11 +13,9 @@ from dataclasses import dataclass, field
 from aemcarl.errors import ConfigError, unknown_name
 
 SCENARIOS = ("circle_crossing", "square_crossing", "mixed", "replay")
-HUMAN_POLICIES = ("orca", "social_force", "linear")
 ORCA_BACKENDS = ("numba", "rvo2")
 KINEMATICS = ("holonomic", "unicycle")
 OUTCOME_ORDERS = ("timeout_first", "collision_first")
-REWARDS = ("vanilla", "adaptive")
 
 
 @dataclass(frozen=True)
@@ -25,7 +23,7 @@ class RewardConfig:
     """Reward of one step; `vanilla` is CrowdNav's, `adaptive` the AEMCARL paper's (Eq. 9-10)."""
 
     kind: str = "vanilla"
-    """`vanilla` or `adaptive`."""
+    """A registered reward: `vanilla`, `adaptive` or one added with `aemcarl.sim.rewards.register_reward`."""
     success_reward: float = 1.0
     """Reward on reaching the goal."""
     collision_penalty: float = -0.25
@@ -46,8 +44,9 @@ class RewardConfig:
     """Adaptive reward: support radius of a human's distribution is v_human * dt_obstacle."""
 
     def __post_init__(self) -> None:
-        if self.kind not in REWARDS:
-            raise unknown_name("reward", self.kind, REWARDS)
+        from aemcarl.sim.rewards import REWARDS  # the registry itself: plugins are valid here too
+
+        REWARDS.check(self.kind)
         for name in ("discomfort_dist", "sigma_xy", "sigma_theta", "dt_agent", "dt_obstacle"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"reward.{name} must be > 0, got {getattr(self, name)!r}")
@@ -80,7 +79,7 @@ class SimConfig:
     human_v_pref: float = 1.0
     """Human preferred speed (m/s) when attributes are not randomized."""
     human_policy: str = "orca"
-    """How humans move: orca, social_force or linear (replay scenarios replay the recording)."""
+    """How humans move: orca, social_force, linear or a registered model (replay scenarios replay the recording)."""
     orca_backend: str = "numba"
     """ORCA implementation: `numba` (compiled, all envs in one call) or `rvo2` (the RVO2 library via pyrvo)."""
     robot_radius: float = 0.3
@@ -105,8 +104,9 @@ class SimConfig:
             raise unknown_name("scenario", self.scenario, SCENARIOS)
         if self.train_scenario not in SCENARIOS:
             raise unknown_name("train scenario", self.train_scenario, SCENARIOS)
-        if self.human_policy not in HUMAN_POLICIES:
-            raise unknown_name("human policy", self.human_policy, HUMAN_POLICIES)
+        from aemcarl.sim.humans.base import HUMAN_MODELS
+
+        HUMAN_MODELS.check(self.human_policy, human_policies())
         if self.orca_backend not in ORCA_BACKENDS:
             raise unknown_name("ORCA backend", self.orca_backend, ORCA_BACKENDS)
         if self.kinematics not in KINEMATICS:
@@ -131,6 +131,13 @@ class SimConfig:
     def max_steps(self) -> int:
         """Upper bound on steps per episode (the timeout step included)."""
         return int(self.time_limit / self.time_step) + 2
+
+
+def human_policies() -> tuple[str, ...]:
+    """Valid `human_policy` values: every registered human model but `replay` (the replay scenario's)."""
+    from aemcarl.sim.humans.base import HUMAN_MODELS
+
+    return tuple(name for name in HUMAN_MODELS.names() if name != "replay")
 
 
 PRESETS: dict[str, SimConfig] = {

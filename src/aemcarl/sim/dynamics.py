@@ -27,13 +27,27 @@ class Event(IntEnum):
     COLLISION = 3
     TIMEOUT = 4
 
-    @property
-    def terminal(self) -> bool:
-        """Whether the event ends the episode."""
-        return self >= Event.SUCCESS
 
 
 OUTCOME_NAMES = {Event.SUCCESS: "success", Event.COLLISION: "collision", Event.TIMEOUT: "timeout"}
+"""The outcome of an episode, by the event that ended it."""
+
+
+def is_terminal(event: np.ndarray | int) -> np.ndarray:
+    """Whether events end the episode (success, collision, timeout); elementwise."""
+    return np.asarray(event) >= Event.SUCCESS
+
+
+def terminated_truncated(event: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Gymnasium's flags: terminated on success or collision, truncated on timeout."""
+    event = np.asarray(event)
+    return (event == Event.SUCCESS) | (event == Event.COLLISION), event == Event.TIMEOUT
+
+
+def event_name(event: int) -> str:
+    """`success`, `collision`, `timeout`, `danger` or `nothing`."""
+    event = Event(int(event))
+    return OUTCOME_NAMES.get(event, event.name.lower())
 
 
 class RobotMotion(NamedTuple):

@@ -11,10 +11,10 @@ import numpy as np
 
 
 @numba.njit(cache=True)
-def step_outcome(  # noqa: ANN201, PLR0913
+def step_outcome(
     robot_pos, robot_theta, robot_goal, robot_radius, human_pos, human_vel, human_radius, human_mask,
     time, actions, unicycle, dt, timeout_at, discomfort, timeout_first,
-):  # noqa: ANN001
+):
     """Robot motion, swept clearance minimum, collision, goal and event of (B, K) candidate actions."""
     batch, k_count = actions.shape[0], actions.shape[1]
     n = human_pos.shape[1]
@@ -78,7 +78,7 @@ def step_outcome(  # noqa: ANN201, PLR0913
 
 
 @numba.njit(cache=True)
-def overlap_counts(human_pos, human_radius, human_mask):  # noqa: ANN001, ANN201
+def overlap_counts(human_pos, human_radius, human_mask):
     """(B,) overlapping pairs of present humans."""
     batch, n = human_mask.shape
     out = np.zeros(batch, dtype=np.int64)

@@ -1,7 +1,7 @@
 """Step rewards as plugins: a reward maps a (batched) step outcome to a (B, K) array.
 
-`vanilla` is CrowdNav's reward. The AEMCARL paper's adaptive collision-probability reward plugs in
-through `register_reward` with the same signature.
+`vanilla` is CrowdNav's reward; `adaptive` (`aemcarl.sim.adaptive_reward`) the AEMCARL paper's
+collision-probability reward. A reward of your own plugs in through `register_reward`.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from typing import Protocol
 
 import numpy as np
 
-from aemcarl.errors import unknown_name
+from aemcarl.registry import Registry
 from aemcarl.sim.config import RewardConfig, SimConfig
 from aemcarl.sim.dynamics import Event, StepOutcome
 from aemcarl.sim.state import CrowdState
@@ -43,18 +43,18 @@ class VanillaReward:
         return np.where(outcome.event == Event.DANGER, danger, by_event)
 
 
-REWARDS: dict[str, Callable[[SimConfig], Reward]] = {"vanilla": VanillaReward}
+REWARDS: Registry[Reward] = Registry("reward", {
+    "vanilla": "aemcarl.sim.rewards:VanillaReward",
+    "adaptive": "aemcarl.sim.adaptive_reward:AdaptiveReward",
+})
+"""Reward factories `SimConfig -> Reward` by name; `RewardConfig.kind` must be one of them."""
 
 
 def register_reward(name: str, factory: Callable[[SimConfig], Reward]) -> None:
-    """Add a reward plugin under `name`."""
-    REWARDS[name] = factory
+    """Add a reward plugin under `name` (a taken name is an error)."""
+    REWARDS.register(name, factory)
 
 
 def make_reward(cfg: SimConfig) -> Reward:
     """The reward named by `cfg.reward.kind`."""
-    from aemcarl.sim import adaptive_reward  # noqa: F401  (registers "adaptive")
-
-    if cfg.reward.kind not in REWARDS:
-        raise unknown_name("reward", cfg.reward.kind, REWARDS)
-    return REWARDS[cfg.reward.kind](cfg)
+    return REWARDS.factory(cfg.reward.kind)(cfg)

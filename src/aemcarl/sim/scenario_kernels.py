@@ -20,7 +20,7 @@ NEED_ATTRIBUTES, NEED_SIDE, NEED_START, NEED_GOAL = 0.0, 1.0, 2.0, 3.0
 
 
 @numba.njit(cache=True, inline="always")
-def _clear(px, py, r, agents, count, disc, use_pos, use_goal):  # noqa: ANN001, ANN202
+def _clear(px, py, r, agents, count, disc, use_pos, use_goal):
     for j in range(count):
         limit = r + agents[j, 4] + disc
         if use_pos:
@@ -35,9 +35,9 @@ def _clear(px, py, r, agents, count, disc, use_pos, use_goal):  # noqa: ANN001, 
 
 
 @numba.njit(cache=True)
-def place_humans(  # noqa: ANN201, PLR0913, C901
+def place_humans(
     u, kinds, agents, progress, randomize, radius0, v_pref0, circle_radius, square_width, disc,
-):  # noqa: ANN001
+):
     """Place humans of `kinds` into `agents` rows 1.. (row 0: the robot), reading the chunk `u`.
 
     `progress` (7,) carries the state between chunks; returns how many draws of `u` were consumed.

@@ -1,4 +1,4 @@
-"""Seeded initial states, drawn exactly as CrowdNav draws them (DESIGN §2).
+"""Seeded initial states, drawn exactly as CrowdNav draws them (see docs/protocol.md).
 
 Each case draws from its own `np.random.RandomState(seed)`, which yields the same legacy MT19937
 stream as CrowdNav's `np.random.seed(seed)` + `np.random.random()`, so case k here is case k

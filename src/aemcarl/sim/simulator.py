@@ -1,24 +1,25 @@
 """`CrowdSim`: B crowd-navigation episodes stepped together (B = 1 for a single env).
 
 It owns the state, the human model and the reward; it knows nothing of Gymnasium, torch or
-drawing. The env, the batched env, the evaluation loop and the lookahead planner all use it.
+drawing. The env, the batched env, the episode driver and the lookahead planner all use it.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from typing import NamedTuple
 
 import numpy as np
 
 from aemcarl.errors import ConfigError, unknown_name
 from aemcarl.sim.actions import action_table
-from aemcarl.sim.config import SimConfig
-from aemcarl.sim.dynamics import Event, StepOutcome, evaluate_step, human_overlaps
-from aemcarl.sim.humans import HumanStep, make_human_model
+from aemcarl.sim.config import RewardConfig, SimConfig
+from aemcarl.sim.dynamics import RobotMotion, StepOutcome, evaluate_step, human_overlaps
+from aemcarl.sim.humans import HumanStep, TrackedHumanModel, make_human_model
 from aemcarl.sim.recordings import sample_replay_case
 from aemcarl.sim.rewards import Reward, make_reward
 from aemcarl.sim.scenarios import Case, case_seed, sample_case
-from aemcarl.sim.state import CrowdState
+from aemcarl.sim.state import CrowdState, stack_robot_rows
 
 LOOKAHEAD_MODELS = ("ground_truth", "constant_velocity")
 
@@ -33,11 +34,29 @@ class StepResult(NamedTuple):
 
 
 class Lookahead(NamedTuple):
-    """One-step lookahead of K candidate actions in each of B envs."""
+    """Everything a planner needs about K candidate actions in each of B envs, computed once.
+
+    `reward` is the reward the planner asked for (its own, e.g. AEMCARL's adaptive one), `robot`
+    the robot's full state after each candidate, `human_rows` the humans' next observable states
+    (shared by all K candidates).
+    """
 
     outcome: StepOutcome  # fields (B, K)
     reward: np.ndarray  # (B, K)
     humans: HumanStep  # humans' next states (B, N, ...), shared by all K candidates
+    robot: np.ndarray  # (B, K, 9) robot full states after each candidate, `ROBOT_FIELDS` order
+    human_rows: np.ndarray  # (B, N, 5) humans' next observable states, `HUMAN_FIELDS` order
+
+    def next_state(self, state: CrowdState, env: np.ndarray, candidate: np.ndarray, time_step: float) -> CrowdState:
+        """(M,) states after candidate `candidate[m]` in env `env[m]` of `state`, the humans as looked ahead."""
+        motion = self.outcome.motion
+        child = state.select(env)
+        child.robot_pos, child.robot_vel = motion.pos[env, candidate].copy(), motion.vel[env, candidate].copy()
+        child.robot_theta = np.array(motion.theta[env, candidate])
+        child.human_pos, child.human_vel = self.humans.pos[env].copy(), self.humans.vel[env].copy()
+        child.human_mask = self.humans.mask[env].copy()
+        child.time = state.time[env] + time_step
+        return child
 
 
 def sample_episode(cfg: SimConfig, phase: str, case: int, human_num: int | None = None) -> tuple[int, Case]:
@@ -70,8 +89,22 @@ def lookahead(
     if actions.ndim == 2:
         actions = np.broadcast_to(actions, (state.batch_size, *actions.shape))
     outcome = evaluate_step(state, actions, cfg)
-    reward = reward_fn(state, outcome)
-    return Lookahead(outcome, reward, humans if humans is not None else constant_velocity(state, cfg.time_step))
+    humans = humans if humans is not None else constant_velocity(state, cfg.time_step)
+    motion = outcome.motion
+    robot = stack_robot_rows(motion.pos, motion.vel, state.robot_radius[:, None], state.robot_goal[:, None, :],
+                             state.robot_v_pref[:, None], motion.theta)
+    human_rows = np.concatenate([humans.pos, humans.vel, state.human_radius[..., None]], axis=-1)
+    return Lookahead(outcome, reward_fn(state, outcome), humans, robot, human_rows)
+
+
+def _select(outcome: StepOutcome, chosen: np.ndarray) -> StepOutcome:
+    """The (B, 1) outcome of candidate `chosen[b]` in each env b."""
+    rows = np.arange(len(chosen))[:, None]
+    k = chosen[:, None]
+    motion = outcome.motion
+    return StepOutcome(outcome.event[rows, k], outcome.d_min[rows, k], outcome.collision[rows, k],
+                       outcome.reached_goal[rows, k],
+                       RobotMotion(motion.pos[rows, k], motion.vel[rows, k], motion.theta[rows, k]))
 
 
 class CrowdSim:
@@ -85,10 +118,29 @@ class CrowdSim:
         uses_replay = "replay" in (cfg.scenario, cfg.train_scenario)
         self.human_model = make_human_model("replay" if uses_replay else cfg.human_policy, cfg)
         self.reward_fn = make_reward(cfg)
+        self._rewards: dict[RewardConfig, Reward] = {cfg.reward: self.reward_fn}
         self.actions = action_table(cfg.kinematics, cfg.robot_v_pref, cfg.speed_samples, cfg.rotation_samples)
-        self.state: CrowdState | None = None
+        self._state: CrowdState | None = None
         self.cases: list[Case | None] = [None] * batch_size
         self._human_step: HumanStep | None = None
+        self._looked: tuple[np.ndarray, Lookahead, bool] | None = None
+
+    @property
+    def state(self) -> CrowdState | None:
+        """The current state of all B envs (None before the first reset)."""
+        return self._state
+
+    @state.setter
+    def state(self, state: CrowdState) -> None:
+        """Replace the state; what was computed from the old one (human step, lookahead) is dropped."""
+        self._state = state
+        self._human_step = None
+        self._looked = None
+
+    @property
+    def tracks_envs(self) -> bool:
+        """Whether the human model keeps per-env state (replay): envs cannot then be dropped mid-run."""
+        return isinstance(self.human_model, TrackedHumanModel)
 
     # ----------------------------------------------------------------- resets
     def reset(self, cases: list[Case], indices: list[int] | np.ndarray | None = None) -> None:
@@ -98,30 +150,30 @@ class CrowdSim:
             raise ConfigError(f"{len(cases)} cases for {len(indices)} envs")
         needed = max(len(c.humans) for c in cases)
         if self.state is None:
-            fresh = CrowdState.from_cases([cases[0]] * self.batch_size, human_slots=needed)
-            self.state = fresh
+            self.state = CrowdState.from_cases([cases[0]] * self.batch_size, human_slots=needed)
         elif needed > self.state.human_num:
-            self._grow_slots(needed)
+            self.state = self.state.with_slots(needed)
         new = CrowdState.from_cases(cases, human_slots=self.state.human_num)
         self.state.assign(np.asarray(indices), new)
+        tracked = self.tracks_envs
         for index, case in zip(indices, cases, strict=True):
             self.cases[index] = case
-            if hasattr(self.human_model, "reset"):
+            if tracked:
                 self.human_model.reset(index, case)
                 pos, vel, mask = self.human_model.state_at(index, 0.0, self.state.human_num)
                 self.state.human_pos[index], self.state.human_vel[index] = pos, vel
                 self.state.human_mask[index] = mask
         self._human_step = None
+        self._looked = None
 
-    def _grow_slots(self, slots: int) -> None:
-        s = self.state
-        extra = slots - s.human_num
-        pad = {"human_pos": 0.0, "human_vel": 0.0, "human_goal": 0.0, "human_radius": 0.3,
-               "human_v_pref": 1.0, "human_mask": True}
-        for name, value in pad.items():
-            array = getattr(s, name)
-            shape = (array.shape[0], extra, *array.shape[2:])
-            setattr(s, name, np.concatenate([array, np.full(shape, value, dtype=array.dtype)], axis=1))
+    def subset(self, keep: np.ndarray) -> CrowdSim:
+        """A simulator of the envs `keep` only (same states and cases); not for `tracks_envs` models."""
+        if self.tracks_envs:
+            raise ConfigError("envs of a replay simulator cannot be dropped mid-run")
+        smaller = CrowdSim(self.cfg, batch_size=len(keep))
+        smaller.state = self.state.select(keep)
+        smaller.cases = [self.cases[b] for b in keep]
+        return smaller
 
     # -------------------------------------------------------------- stepping
     def human_step(self) -> HumanStep:
@@ -130,22 +182,56 @@ class CrowdSim:
             self._human_step = self.human_model.step(self.state)
         return self._human_step
 
-    def lookahead(self, actions: np.ndarray, human_model: str = "ground_truth") -> Lookahead:
+    def reward_for(self, reward: RewardConfig | None = None) -> Reward:
+        """The reward function of `reward` under this simulator's dynamics (default: its own reward)."""
+        if reward is None:
+            return self.reward_fn
+        if reward not in self._rewards:
+            self._rewards[reward] = make_reward(dataclasses.replace(self.cfg, reward=reward))
+        return self._rewards[reward]
+
+    def lookahead(self, actions: np.ndarray, human_model: str = "ground_truth", reward: RewardConfig | None = None,
+                  humans: HumanStep | None = None) -> Lookahead:
         """Outcome and reward of candidate actions (K, 2) or (B, K, 2) in every env, without stepping.
 
         `ground_truth` propagates the humans with the simulator's own model (CrowdNav's query_env);
-        `constant_velocity` assumes they keep their current velocity.
+        `constant_velocity` assumes they keep their current velocity; `humans` overrides both
+        (a planner's own prediction). `reward` is the planner's reward (default: the simulator's).
+        The next `step` reuses the outcome of the candidate each env then takes.
         """
         if human_model not in LOOKAHEAD_MODELS:
             raise unknown_name("lookahead human model", human_model, LOOKAHEAD_MODELS)
-        humans = self.human_step() if human_model == "ground_truth" else None
-        return lookahead(self.state, actions, self.cfg, self.reward_fn, humans)
+        if humans is None and human_model == "ground_truth":
+            humans = self.human_step()
+        reward_fn = self.reward_for(reward)
+        look = lookahead(self.state, actions, self.cfg, reward_fn, humans)
+        candidates = np.broadcast_to(actions, (self.batch_size, *actions.shape[-2:]))
+        self._looked = (candidates, look, reward_fn is self.reward_fn)
+        return look
+
+    def _looked_outcome(self, actions: np.ndarray) -> tuple[StepOutcome, np.ndarray | None] | None:
+        """The (B, 1) outcome of `actions` in the last lookahead (and its reward if the simulator's), if all match."""
+        if self._looked is None:
+            return None
+        candidates, look, own_reward = self._looked
+        same = (candidates == actions[:, None, :]).all(-1)  # (B, K)
+        if not same.any(1).all():
+            return None
+        chosen = same.argmax(1)
+        reward = look.reward[np.arange(len(chosen)), chosen] if own_reward else None
+        return _select(look.outcome, chosen), reward
 
     def step(self, actions: np.ndarray) -> StepResult:
         """Execute one action (B, 2) per env: velocities (holonomic) or (speed, turn) (unicycle)."""
         s = self.state
-        outcome = evaluate_step(s, actions[:, None, :], self.cfg)
-        reward = self.reward_fn(s, outcome)[:, 0]
+        actions = np.asarray(actions, dtype=np.float64)
+        looked = self._looked_outcome(actions)
+        if looked is None:
+            outcome, reward = evaluate_step(s, actions[:, None, :], self.cfg), None
+        else:
+            outcome, reward = looked
+        if reward is None:
+            reward = self.reward_fn(s, outcome)[:, 0]
         overlaps = human_overlaps(s)
         humans = self.human_step()
         motion = outcome.motion
@@ -155,13 +241,9 @@ class CrowdSim:
         s.human_pos, s.human_vel, s.human_mask = humans.pos.copy(), humans.vel.copy(), humans.mask.copy()
         s.time = s.time + self.cfg.time_step
         self._human_step = None
+        self._looked = None
         return StepResult(reward, outcome.event[:, 0], outcome.d_min[:, 0], overlaps)
 
     def discrete_actions(self, indices: np.ndarray) -> np.ndarray:
         """(B, 2) actions of discrete action indices (B,)."""
         return self.actions[np.asarray(indices)]
-
-
-def is_terminal(event: np.ndarray) -> np.ndarray:
-    """Whether events end the episode (success, collision, timeout)."""
-    return np.asarray(event) >= Event.SUCCESS

@@ -13,6 +13,18 @@ ROBOT_FIELDS = ("px", "py", "vx", "vy", "radius", "gx", "gy", "v_pref", "theta")
 """Robot full state, as in the observation's `robot` row."""
 HUMAN_FIELDS = ("px", "py", "vx", "vy", "radius")
 """Human observable state, as in the observation's `humans` rows."""
+PADDING = {"human_pos": 0.0, "human_vel": 0.0, "human_goal": 0.0, "human_radius": 0.3, "human_v_pref": 0.0,
+           "human_mask": True}
+"""What an empty human slot holds: masked, at rest at the origin, with a harmless radius (no model moves it)."""
+
+
+def stack_robot_rows(pos: np.ndarray, vel: np.ndarray, radius: np.ndarray, goal: np.ndarray, v_pref: np.ndarray,
+                     theta: np.ndarray) -> np.ndarray:
+    """Robot full states (..., 9) in `ROBOT_FIELDS` order; every argument broadcasts to the leading dims of `pos`."""
+    rows = np.empty((*pos.shape[:-1], len(ROBOT_FIELDS)))
+    rows[..., 0:2], rows[..., 2:4], rows[..., 4] = pos, vel, radius
+    rows[..., 5:7], rows[..., 7], rows[..., 8] = goal, v_pref, theta
+    return rows
 
 
 @dataclass
@@ -53,7 +65,7 @@ class CrowdState:
         slots = max(len(c.humans) for c in cases) if human_slots is None else human_slots
         batch = len(cases)
         humans = np.zeros((batch, slots, 6))
-        humans[..., 4] = 0.3  # padding gets a harmless radius
+        humans[..., 4], humans[..., 5] = PADDING["human_radius"], PADDING["human_v_pref"]
         mask = np.ones((batch, slots), dtype=bool)
         for b, case in enumerate(cases):
             n = len(case.humans)
@@ -75,6 +87,16 @@ class CrowdState:
             human_mask=mask,
             time=np.zeros(batch),
         )
+
+    def with_slots(self, slots: int) -> CrowdState:
+        """A copy with `slots` (>= `human_num`) human slots, the new ones empty (`PADDING`)."""
+        extra = slots - self.human_num
+        grown = {}
+        for name, value in PADDING.items():
+            array = getattr(self, name)
+            pad = np.full((array.shape[0], extra, *array.shape[2:]), value, dtype=array.dtype)
+            grown[name] = np.concatenate([array, pad], axis=1)
+        return dataclasses.replace(self, **grown)
 
     def select(self, index: np.ndarray | slice | int) -> CrowdState:
         """The sub-batch at `index` (a copy for fancy indices, a view for slices)."""
@@ -101,10 +123,8 @@ class CrowdState:
 
     def robot_rows(self) -> np.ndarray:
         """(B, 9) robot full states in `ROBOT_FIELDS` order."""
-        return np.concatenate(
-            [self.robot_pos, self.robot_vel, self.robot_radius[:, None], self.robot_goal,
-             self.robot_v_pref[:, None], self.robot_theta[:, None]], axis=1,
-        )
+        return stack_robot_rows(self.robot_pos, self.robot_vel, self.robot_radius, self.robot_goal,
+                                self.robot_v_pref, self.robot_theta)
 
     def human_rows(self) -> np.ndarray:
         """(B, N, 5) human observable states in `HUMAN_FIELDS` order."""

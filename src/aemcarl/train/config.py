@@ -1,4 +1,4 @@
-"""Typed training configuration and its presets (DESIGN §3)."""
+"""Typed training configuration and its presets: CrowdNav's schedule, changes listed in `aemcarl.train.trainer`."""
 
 from __future__ import annotations
 
@@ -77,7 +77,7 @@ class TrainConfig:
     """A whole training run: which policy, in which simulator, with which schedule."""
 
     policy: str = "sarl"
-    """Learned policy name (cadrl, lstm_rl, sarl, lm_sarl)."""
+    """Learned policy name: any key of `aemcarl.policies.registry.LEARNED` (sarl, aemcarl, rgl_linear, ...)."""
     sim_preset: str = "crowdnav"
     """Simulator preset; see `aemcarl.sim.config.PRESETS`."""
     sim_overrides: dict = field(default_factory=dict)

@@ -6,6 +6,8 @@ from typing import NamedTuple
 
 import torch
 
+from aemcarl.errors import ConfigError
+
 
 class Batch(NamedTuple):
     """A minibatch of states and value targets (and next human states, for learned predictors)."""
@@ -37,7 +39,8 @@ class ReplayMemory:
         rows, mask, values = rows.cpu(), mask.cpu(), values.cpu()
         count, humans = rows.shape[0], rows.shape[1]
         if humans > self.rows.shape[1]:
-            raise ValueError(f"memory holds {self.rows.shape[1]} humans per state, got {humans}")
+            raise ConfigError(f"the replay memory holds {self.rows.shape[1]} humans per state, got a state with "
+                              f"{humans}: train with a crowd no larger than the one the memory was built for")
         index = (self.cursor + torch.arange(count)) % self.capacity
         self.rows[index] = 0
         self.rows[index, :humans] = rows
@@ -46,14 +49,14 @@ class ReplayMemory:
         self.values[index] = values
         if self.human_targets is not None:
             if human_targets is None:
-                raise ValueError("this memory stores the humans' next states: push them too")
+                raise ConfigError("this replay memory stores the humans' next states: push them with the rows")
             self.human_targets[index] = 0
             self.human_targets[index, :humans] = human_targets.cpu()
         self.cursor = int((self.cursor + count) % self.capacity)
         self.size = min(self.size + count, self.capacity)
 
     def sample(self, batch_size: int, generator: torch.Generator | None = None) -> Batch:
-        """A uniform minibatch (with replacement across calls, without within one)."""
+        """A uniform minibatch, drawn with replacement (an index can appear twice in one batch)."""
         index = torch.randint(0, self.size, (batch_size,), generator=generator)
         targets = self.human_targets[index] if self.human_targets is not None else None
         return Batch(self.rows[index], self.mask[index], self.values[index], targets)

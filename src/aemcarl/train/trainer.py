@@ -19,24 +19,29 @@ import csv
 import json
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import torch
 from torch import nn
+from tqdm import tqdm
 
 from aemcarl import __version__
 from aemcarl.errors import ConfigError
-from aemcarl.evaluate.runner import EVAL_BATCH
+from aemcarl.evaluate.metrics import summarize
+from aemcarl.evaluate.runner import EVAL_BATCH, run_episodes
+from aemcarl.io import git_commit, machine, save_json, save_torch, save_weights
 from aemcarl.policies.orca import OrcaPolicy
 from aemcarl.policies.registry import build_value_policy, learned_spec, planning_config
 from aemcarl.policies.value_planner import ValuePolicy
 from aemcarl.sim.config import SimConfig, make_config
 from aemcarl.sim.scenarios import PHASE_OFFSETS
-from aemcarl.train.checkpoint import git_commit, machine, save_json, save_torch, save_weights
+from aemcarl.sim.simulator import CrowdSim, sample_seeded
+from aemcarl.sim.state import CrowdState
 from aemcarl.train.config import TrainConfig
-from aemcarl.train.explore import Episode, explore
+from aemcarl.train.explore import Actor, Episode, explore
 from aemcarl.train.memory import ReplayMemory
 
 LOG_FIELDS = ("time", "phase", "epoch", "episode", "epsilon", "loss", "success_rate", "collision_rate",
@@ -149,13 +154,15 @@ class Trainer:
         self.target = copy.deepcopy(self.model)
         dim = self.policy.state_rows(self._probe_state())[0].shape[-1]
         humans = self.sim_cfg.human_num if self.train_humans is None else self.train_humans
-        self.predicts = hasattr(self.model, "prediction_loss")  # MP-RGL: its predictor trains alongside
+        self.predicts = self.model.predicts_humans  # MP-RGL: its predictor trains alongside
         self.memory = ReplayMemory(config.rl.capacity, max(humans, 1), dim, with_human_targets=self.predicts)
         self.optimizer = self._optimizer(config.optim.name, config.optim.learning_rate)
         self.generator = torch.Generator().manual_seed(config.seed)
         self.progress = Progress()
         self.timers = Timers()
         self._base_seconds = 0.0
+        self._started: float | None = None
+        self._writer = None
         self.discount = config.gamma ** (self.sim_cfg.time_step * self.sim_cfg.robot_v_pref)
         if resume and self.run.checkpoint.exists():
             self._load_checkpoint()
@@ -164,9 +171,7 @@ class Trainer:
         started = json.loads(self.run.config_path.read_text())
         self.commit, self.command = started["commit"], started["command"]  # what the run started from
 
-    def _probe_state(self):  # noqa: ANN202
-        from aemcarl.sim.simulator import CrowdSim, sample_seeded
-
+    def _probe_state(self) -> CrowdState:
         sim = CrowdSim(self.sim_cfg)
         sim.reset([sample_seeded(self.sim_cfg, 0, "val", self.train_humans)])
         return sim.state
@@ -179,7 +184,7 @@ class Trainer:
     # ------------------------------------------------------------ checkpoints
     def _elapsed(self) -> float:
         """Training seconds so far, earlier sessions of a resumed run included."""
-        started = getattr(self, "_started", None)
+        started = self._started
         return self._base_seconds + (time.perf_counter() - started if started is not None else 0.0)
 
     def _save_checkpoint(self) -> None:
@@ -241,8 +246,8 @@ class Trainer:
         targets = torch.stack(episode.human_targets) if self.predicts else None
         self.memory.push(rows, masks, values, targets)
 
-    def _timed_actor(self, epsilons):  # noqa: ANN001, ANN202
-        def act(sim, index):  # noqa: ANN001, ANN202
+    def _timed_actor(self, epsilons: Callable[[np.ndarray], np.ndarray]) -> Actor:
+        def act(sim: CrowdSim, index: np.ndarray) -> np.ndarray:
             start = time.perf_counter()
             self.policy.epsilon = epsilons(index)
             self.model.eval()  # decisions without dropout noise; gradient steps train with it
@@ -253,23 +258,19 @@ class Trainer:
         return act
 
     def validate(self, cases: int | None = None) -> dict:
-        """Greedy episodes on the val cases: success rate and mean discounted return."""
+        """Greedy episodes on the val cases, played as `evaluate` plays them: outcome rates, mean discounted return."""
         start = time.perf_counter()
         self.model.eval()
         self.policy.epsilon = 0.0
         cases = self.config.rl.val_cases if cases is None else cases
-        outcomes, returns = [], []
-        items = [(k, PHASE_OFFSETS["val"] + k) for k in range(cases)]
-        def greedy(sim, _index):  # noqa: ANN001, ANN202
-            return self.policy.act_batch(sim)
         humans = self.config.rl.val_humans if self.config.rl.val_humans is not None else self.train_humans
-        for ep in explore(self.sim_cfg, greedy, self.policy, items, EVAL_BATCH, "val", humans, record=False):
-            outcomes.append(ep.outcome)
-            returns.append(sum(r * self.discount**t for t, r in enumerate(ep.rewards)))
+        records, _ = run_episodes(self.policy, self.sim_cfg, "val", range(cases), EVAL_BATCH, self.config.gamma,
+                                  human_num=humans)
+        summary = summarize(records)
         self.model.train()
         self.timers.validation += time.perf_counter() - start
-        rates = {f"{o}_rate": outcomes.count(o) / cases for o in ("success", "collision", "timeout")}
-        return {**rates, "discounted_return": float(np.mean(returns))}
+        keys = ("success_rate", "collision_rate", "timeout_rate", "discounted_return")
+        return {key: float(summary[key]) for key in keys}
 
     # ------------------------------------------------------------------- phases
     def imitation(self) -> None:
@@ -377,11 +378,9 @@ class Trainer:
             "timers": self.timers.as_dict(), "test_metrics": test_metrics or {},
         }
 
-    def _bar(self, total: int, initial: int):  # noqa: ANN202
+    def _bar(self, total: int, initial: int) -> tqdm | None:
         if not self.show_progress:
             return None
-        from tqdm import tqdm
-
         return tqdm(total=total, initial=initial, desc=f"{self.config.policy} RL", unit="ep", file=sys.stderr,
                     mininterval=2.0)
 
@@ -403,12 +402,9 @@ class Trainer:
         """Run (or finish) the whole schedule; returns the progress summary."""
         self._base_seconds = self.progress.seconds
         self._started = time.perf_counter()
-        try:
-            from torch.utils.tensorboard import SummaryWriter
+        from torch.utils.tensorboard import SummaryWriter
 
-            self._writer = SummaryWriter(str(self.run.path / "tb"))
-        except ImportError:  # pragma: no cover - tensorboard is a dependency
-            self._writer = None
+        self._writer = SummaryWriter(str(self.run.path / "tb"))
         if self.progress.phase == "il":
             self.imitation()
         if self.progress.phase == "rl":

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import NamedTuple, Protocol
+from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
-from aemcarl.errors import ConfigError, unknown_name
+from aemcarl.registry import Registry
 from aemcarl.sim.config import SimConfig
+from aemcarl.sim.scenarios import Case
 from aemcarl.sim.state import CrowdState
 
 
@@ -28,6 +29,22 @@ class HumanModel(Protocol):
         ...
 
 
+@runtime_checkable
+class TrackedHumanModel(HumanModel, Protocol):
+    """A human model that keeps per-env state (replayed tracks): each env is started with its case.
+
+    Envs of a simulator using one cannot be dropped or reordered mid-run.
+    """
+
+    def reset(self, index: int, case: Case) -> None:
+        """Start env `index` on `case`."""
+        ...
+
+    def state_at(self, index: int, t: float, slots: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Positions (slots, 2), velocities (slots, 2) and padding mask (slots,) of env `index` at time t."""
+        ...
+
+
 def integrate(state: CrowdState, velocities: np.ndarray, dt: float) -> HumanStep:
     """P' = p + v dt for velocity-based models; padded humans stay where they are."""
     velocities = np.where(state.human_mask[..., None], 0.0, velocities)
@@ -41,26 +58,24 @@ def goal_direction(state: CrowdState) -> np.ndarray:
     return np.where((speed > 1)[..., None], offset / np.maximum(speed, 1e-300)[..., None], offset)
 
 
-HUMAN_MODELS: dict[str, Callable[[SimConfig], HumanModel]] = {}
+HUMAN_MODELS: Registry[HumanModel] = Registry("human model", {
+    "orca": "aemcarl.sim.humans.orca:OrcaHumans",
+    "social_force": "aemcarl.sim.humans.social_force:SocialForceHumans",
+    "linear": "aemcarl.sim.humans.linear:LinearHumans",
+    "replay": "aemcarl.sim.humans.replay:ReplayHumans",
+})
+"""Human models by name; `replay` is chosen by the replay scenario, the others by `SimConfig.human_policy`."""
 
 
-def register(name: str) -> Callable:
-    """Class decorator adding a model factory to the registry (duplicate names are an error)."""
+def register(name: str) -> Callable[[Callable[[SimConfig], HumanModel]], Callable[[SimConfig], HumanModel]]:
+    """Class decorator adding a human model factory `SimConfig -> HumanModel` (a taken name is an error)."""
 
-    def wrap(factory: Callable) -> Callable:
-        if name in HUMAN_MODELS:
-            raise ConfigError(f"human model {name!r} is already registered")
-        HUMAN_MODELS[name] = factory
-        return factory
+    def wrap(factory: Callable[[SimConfig], HumanModel]) -> Callable[[SimConfig], HumanModel]:
+        return HUMAN_MODELS.register(name, factory)
 
     return wrap
 
 
 def make_human_model(name: str, cfg: SimConfig) -> HumanModel:
     """Build the human model `name` for `cfg`."""
-    # Imported here so the registry fills itself on first use.
-    from aemcarl.sim.humans import linear, orca, replay, social_force  # noqa: F401
-
-    if name not in HUMAN_MODELS:
-        raise unknown_name("human model", name, HUMAN_MODELS)
-    return HUMAN_MODELS[name](cfg)
+    return HUMAN_MODELS.factory(name)(cfg)

@@ -5,11 +5,10 @@ from __future__ import annotations
 import numpy as np
 
 from aemcarl.sim.config import SimConfig
-from aemcarl.sim.humans.base import HumanStep, integrate, register
+from aemcarl.sim.humans.base import HumanStep, integrate
 from aemcarl.sim.state import CrowdState
 
 
-@register("linear")
 class LinearHumans:
     """Non-reactive humans walking a straight line; they ignore the robot and each other."""
 

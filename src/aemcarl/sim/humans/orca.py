@@ -12,13 +12,13 @@ import numpy as np
 
 from aemcarl.errors import DependencyNotInstalled
 from aemcarl.sim.config import SimConfig
-from aemcarl.sim.humans.base import HumanStep, integrate, register
+from aemcarl.sim.humans.base import HumanStep, integrate
 from aemcarl.sim.state import CrowdState
 
 PYRVO_HINT = 'pip install --no-deps "pyrvo==0.4.3"'
 
 
-def _import_pyrvo():  # noqa: ANN202
+def _import_pyrvo():
     try:
         import pyrvo
     except ImportError as exc:  # pragma: no cover - depends on the install
@@ -120,7 +120,6 @@ class OrcaBackend:
         return np.where(solve[..., None], out, 0.0)
 
 
-@register("orca")
 class OrcaHumans:
     """Humans steering to their goals with ORCA; others' preferred velocities are unknown (zero)."""
 

@@ -21,12 +21,12 @@ EPS = np.float32(1e-5)
 
 
 @numba.njit(cache=True, inline="always")
-def _det(ax, ay, bx, by):  # noqa: ANN001, ANN202
+def _det(ax, ay, bx, by):
     return ax * by - ay * bx
 
 
 @numba.njit(cache=True)
-def _lp1(lines, line_no, radius, opt_x, opt_y, direction_opt, result):  # noqa: ANN001, ANN202
+def _lp1(lines, line_no, radius, opt_x, opt_y, direction_opt, result):
     dx, dy, px, py = lines[line_no, 0], lines[line_no, 1], lines[line_no, 2], lines[line_no, 3]
     dot = px * dx + py * dy
     disc = dot * dot + radius * radius - (px * px + py * py)
@@ -71,7 +71,7 @@ def _lp1(lines, line_no, radius, opt_x, opt_y, direction_opt, result):  # noqa: 
 
 
 @numba.njit(cache=True)
-def _lp2(lines, n_lines, radius, opt_x, opt_y, direction_opt, result):  # noqa: ANN001, ANN202
+def _lp2(lines, n_lines, radius, opt_x, opt_y, direction_opt, result):
     if direction_opt:
         result[0] = opt_x * radius
         result[1] = opt_y * radius
@@ -93,7 +93,7 @@ def _lp2(lines, n_lines, radius, opt_x, opt_y, direction_opt, result):  # noqa: 
 
 
 @numba.njit(cache=True)
-def _lp3(lines, n_lines, begin, radius, result):  # noqa: ANN001, ANN202
+def _lp3(lines, n_lines, begin, radius, result):
     distance = F0
     proj = np.empty((n_lines, 4), dtype=np.float32)
     temp = np.empty(2, dtype=np.float32)
@@ -127,10 +127,10 @@ def _lp3(lines, n_lines, begin, radius, result):  # noqa: ANN001, ANN202
 
 
 @numba.njit(cache=True)
-def _solve_world(  # noqa: ANN202, PLR0913
+def _solve_world(
     pos, vel, radius, max_speed, pref, group_start, solve, time_step, neighbor_dist, max_neighbors,
     time_horizon,
-):  # noqa: ANN001
+):
     """New velocities (M, 2) float32 of agents `solve`d; agents of group g are rows group_start[g]..[g+1]-1."""
     m = pos.shape[0]
     out = np.zeros((m, 2), dtype=np.float32)
@@ -218,9 +218,9 @@ def _solve_world(  # noqa: ANN202, PLR0913
 
 
 @numba.njit(cache=True)
-def orca_velocities(  # noqa: ANN201, PLR0913
+def orca_velocities(
     pos, vel, radius, max_speed, pref, present, solve, time_step, neighbor_dist, max_neighbors, time_horizon,
-):  # noqa: ANN001
+):
     """(B, A, 2) new velocities of agents `solve`d in B separate worlds of `present` agents.
 
     Inputs are float64 (B, A[, 2]) arrays, rounded to float32 on entry exactly as RVO2's
@@ -267,7 +267,7 @@ def orca_velocities(  # noqa: ANN201, PLR0913
 
 
 @numba.njit(cache=True, inline="always")
-def _toward(ox, oy):  # noqa: ANN001, ANN202
+def _toward(ox, oy):
     """CrowdNav's ORCA preferred velocity: the goal offset, normalised only beyond 1 m."""
     speed = np.sqrt(ox * ox + oy * oy)
     if speed > 1:
@@ -276,10 +276,10 @@ def _toward(ox, oy):  # noqa: ANN001, ANN202
 
 
 @numba.njit(cache=True)
-def human_world(  # noqa: ANN201, PLR0913
+def human_world(
     human_pos, human_vel, human_goal, human_radius, human_v_pref, human_mask, robot_pos, robot_vel,
     robot_radius, robot_visible,
-):  # noqa: ANN001
+):
     """ORCA worlds of the humans (B, N [+ 1 visible robot]): pos, vel, radius, max speed, pref, present, solve."""
     batch, n = human_mask.shape
     agents = n + 1 if robot_visible else n
@@ -307,10 +307,10 @@ def human_world(  # noqa: ANN201, PLR0913
 
 
 @numba.njit(cache=True)
-def robot_world(  # noqa: ANN201, PLR0913
+def robot_world(
     robot_pos, robot_vel, robot_goal, robot_radius, robot_v_pref, human_pos, human_vel, human_radius, human_mask,
     safety_space,
-):  # noqa: ANN001
+):
     """ORCA worlds of the robot (agent 0) among the observed humans, whose goals it does not know."""
     batch, n = human_mask.shape
     pos = np.zeros((batch, n + 1, 2))

@@ -6,13 +6,12 @@ import numpy as np
 
 from aemcarl.errors import ConfigError
 from aemcarl.sim.config import SimConfig
-from aemcarl.sim.humans.base import HumanStep, register
+from aemcarl.sim.humans.base import HumanStep
 from aemcarl.sim.recordings import load_recording
 from aemcarl.sim.scenarios import Case
 from aemcarl.sim.state import CrowdState
 
 
-@register("replay")
 class ReplayHumans:
     """Pedestrians of `cfg.recording`, entering and leaving the scene as recorded."""
 

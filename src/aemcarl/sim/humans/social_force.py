@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from aemcarl.sim.config import SimConfig
-from aemcarl.sim.humans.base import HumanStep, goal_direction, integrate, register
+from aemcarl.sim.humans.base import HumanStep, goal_direction, integrate
 from aemcarl.sim.state import CrowdState
 
 
@@ -76,7 +76,6 @@ def social_force_acceleration(
     return np.where(absent[..., None], 0.0, drive + repulsion)
 
 
-@register("social_force")
 class SocialForceHumans:
     """Humans driven by social forces; the visible robot repels them like another pedestrian."""
 

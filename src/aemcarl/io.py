@@ -1,6 +1,7 @@
-"""Checkpoints: written atomically, loaded with a clear error when they belong to another model.
+"""Files aemcarl writes and reads: atomic writes, JSON, checkpoints with their manifests.
 
-A shipped checkpoint is `<name>.pt` (tensors only: `torch.load(weights_only=True)` works) plus
+Every layer above the simulator saves through here, so a kill never leaves half a file. A
+shipped checkpoint is `<name>.pt` (tensors only: `torch.load(weights_only=True)` works) plus
 `<name>.json`, its manifest: policy, simulator config, training config, command, commit,
 train_seconds, machine, test_metrics.
 """
@@ -12,15 +13,17 @@ import os
 import platform
 import subprocess
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
-
-import torch
-from torch import nn
+from typing import TYPE_CHECKING
 
 from aemcarl.errors import CheckpointMismatch, ConfigError
 
+if TYPE_CHECKING:  # torch is imported where it is used: JSON helpers need no torch
+    from torch import nn
 
-def atomic_write(path: Path, write) -> None:  # noqa: ANN001
+
+def atomic_write(path: Path, write: Callable[[str], object]) -> None:
     """Write via a temporary file in the same folder and rename: a kill never leaves half a file."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -37,6 +40,8 @@ def atomic_write(path: Path, write) -> None:  # noqa: ANN001
 
 def save_torch(obj: object, path: Path) -> None:
     """torch.save, atomically."""
+    import torch
+
     atomic_write(path, lambda tmp: torch.save(obj, tmp))
 
 
@@ -52,7 +57,7 @@ def save_json(obj: object, path: Path) -> None:
 
 def git_commit() -> str:
     """The current git commit of the source tree, with `-dirty` when it has uncommitted changes."""
-    root = Path(__file__).resolve().parents[3]
+    root = Path(__file__).resolve().parents[2]
     try:
         commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True,
                                 check=True).stdout.strip()
@@ -65,6 +70,8 @@ def git_commit() -> str:
 
 def machine() -> str:
     """A one-line description of this machine."""
+    import torch
+
     system = f"{platform.system()} {platform.release()}"
     return f"{platform.machine()} {os.cpu_count()} cores, {system}, torch {torch.__version__}"
 
@@ -75,14 +82,31 @@ def save_weights(model: nn.Module, path: Path, manifest: dict) -> None:
     save_json(manifest, Path(path).with_suffix(".json"))
 
 
-def load_weights(model: nn.Module, path: Path, policy: str) -> dict:
-    """Load `path` into `model` after checking it was trained for `policy`; returns its manifest."""
+def read_manifest(checkpoint: Path) -> dict:
+    """The manifest beside `checkpoint` (same stem, `.json`), or {} when it has none."""
+    manifest_path = Path(checkpoint).with_suffix(".json")
+    if not manifest_path.is_file():
+        return {}
+    try:
+        manifest = json.loads(manifest_path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        kind = exc.__class__.__name__
+        raise CheckpointMismatch(f"manifest {str(manifest_path)!r} is not valid JSON ({kind})") from None
+    if not isinstance(manifest, dict):
+        raise CheckpointMismatch(f"manifest {str(manifest_path)!r} is not a JSON object")
+    return manifest
+
+
+def load_weights(model: nn.Module, path: Path, policy: str) -> None:
+    """Load `path` into `model` after checking it was trained for `policy`."""
+    import torch
+
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"checkpoint {str(path)!r} not found")
     try:
         blob = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as exc:  # noqa: BLE001 - any unreadable file is the same user error
+    except Exception as exc:  # any unreadable file is the same user error
         kind = exc.__class__.__name__
         raise CheckpointMismatch(f"checkpoint {str(path)!r} is not an aemcarl checkpoint ({kind})") from None
     if not isinstance(blob, dict) or "state_dict" not in blob:
@@ -106,5 +130,3 @@ def load_weights(model: nn.Module, path: Path, policy: str) -> dict:
                 f"the model expects {tuple(tensor.shape)}"
             )
     model.load_state_dict(theirs)
-    manifest_path = path.with_suffix(".json")
-    return json.loads(manifest_path.read_text()) if manifest_path.is_file() else {}

@@ -1,0 +1,99 @@
+"""The one batched episode driver: seeded cases scheduled over a `CrowdSim` with auto-reset.
+
+The vector env, evaluation, training exploration and validation all play their episodes through
+it. Items are `(key, seed)` pairs; env b plays the next item as soon as its episode ends, so every
+env plays exactly the episodes a single env would play with the same seeds, whatever the batch.
+
+    driver = EpisodeDriver(cfg, [(k, case_seed("test", k)) for k in range(500)], batch_size=4)
+    driver.start()
+    while driver.running:
+        result, ended = driver.step(policy.act_batch(driver.sim))
+        ...                           # read the final states of the `ended` envs here
+        driver.restart(ended)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Hashable, Iterable, Sequence
+
+import numpy as np
+
+from aemcarl.sim.config import SimConfig
+from aemcarl.sim.dynamics import is_terminal
+from aemcarl.sim.simulator import CrowdSim, StepResult, sample_seeded
+
+DEFAULT_BATCH = 4
+"""Episodes played together by default when evaluating. One decision already scores 81 candidates in
+one forward; more envs per batch only spill the activations out of the CPU caches (measured here:
+batch 4 is ~35% faster than 32 for SARL and AEMCARL at 20 humans)."""
+
+Item = tuple[Hashable, int]
+"""What an env plays: a key of the caller's (case number, episode index) and the episode's seed."""
+
+
+class EpisodeDriver:
+    """Plays `items` in order on `batch_size` envs, restarting each finished env with the next item.
+
+    Args:
+        cfg: the simulator config of every episode.
+        items: `(key, seed)` pairs, consumed lazily (an endless iterator is fine).
+        batch_size: envs stepped together.
+        phase: the scenario phase the seeds are drawn for (`test` uses `cfg.scenario`, others `train_scenario`).
+        human_num: crowd size of the cases (default `cfg.human_num`).
+
+    """
+
+    def __init__(self, cfg: SimConfig, items: Iterable[Item], batch_size: int, phase: str = "test",
+                 human_num: int | None = None) -> None:
+        self.cfg, self.phase, self.human_num = cfg, phase, human_num
+        self.sim = CrowdSim(cfg, batch_size=batch_size)
+        self._items = iter(items)
+        self.playing: list[Item | None] = [None] * batch_size
+        """The item each env plays, None for an idle env (no item left)."""
+
+    @property
+    def running(self) -> bool:
+        """Whether any env still plays an episode."""
+        return any(item is not None for item in self.playing)
+
+    def start(self, envs: Sequence[int] | None = None) -> list[int]:
+        """Start the next items in `envs` (default: all); envs left without one go idle. Returns the envs started."""
+        envs = range(self.sim.batch_size) if envs is None else envs
+        cases, started = [], []
+        for b in envs:
+            item = next(self._items, None)
+            self.playing[b] = item
+            if item is None:
+                continue
+            cases.append(sample_seeded(self.cfg, item[1], self.phase, self.human_num))
+            started.append(int(b))
+        if cases:
+            self.sim.reset(cases, started)
+        return started
+
+    def restart(self, envs: Sequence[int]) -> list[int]:
+        """Start the next items in envs whose episode ended (same as `start`)."""
+        return self.start(envs)
+
+    def step(self, actions: np.ndarray) -> tuple[StepResult, list[int]]:
+        """Step every env with actions (B, 2); returns the result and the playing envs whose episode ended.
+
+        The ended envs keep their final state until `restart`.
+        """
+        result = self.sim.step(actions)
+        ended = [b for b in np.flatnonzero(is_terminal(result.event)).tolist() if self.playing[b] is not None]
+        return result, ended
+
+    def drop_idle(self) -> np.ndarray | None:
+        """Shrink to the envs still playing once at least half are idle; returns the kept env indices, or None.
+
+        Only when the human model keeps no per-env state; every env's trajectory stays the same
+        (each runs the same functions), and the last long episodes no longer drag finished envs along.
+        """
+        idle = sum(item is None for item in self.playing)
+        if self.sim.tracks_envs or not 0 < idle < len(self.playing) or 2 * idle < len(self.playing):
+            return None
+        keep = np.array([b for b, item in enumerate(self.playing) if item is not None])
+        self.sim = self.sim.subset(keep)
+        self.playing = [self.playing[b] for b in keep]
+        return keep

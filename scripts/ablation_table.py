@@ -3,8 +3,8 @@
 Every number comes from a manifest's `test_metrics_by_humans`, written by
 `aemcarl evaluate --policy P --preset paper --humans N --cases 500 --record` (scripts/ship_checkpoint.sh).
 
-Usage: python scripts/ablation_table.py [--readme]
-  prints the table; with --readme rewrites it between the README's ablation markers and redraws
+Usage: python scripts/ablation_table.py [--docs]
+  prints the table; with --docs rewrites it between the ablation markers in docs/checkpoints.md and redraws
   docs/figures/ablation_success.png and docs/figures/ablation_gru_usage.png.
 """
 
@@ -56,18 +56,18 @@ def table(summary: list[dict]) -> str:
 
 
 def main() -> None:
-    """Print the table, or with --readme put it between the README's markers and redraw the figures."""
+    """Print the table, or with --docs put it between the markers in docs/checkpoints.md and redraw the figures."""
     summary = rows()
-    if "--readme" not in sys.argv[1:]:
+    if "--docs" not in sys.argv[1:]:
         print(table(summary))
         return
-    readme = REPO / "README.md"
-    text = readme.read_text()
+    page = REPO / "docs" / "checkpoints.md"
+    text = page.read_text()
     if BEGIN not in text or END not in text:
-        sys.exit(f"README.md lacks the markers {BEGIN!r} ... {END!r}")
+        sys.exit(f"docs/checkpoints.md lacks the markers {BEGIN!r} ... {END!r}")
     head, rest = text.split(BEGIN, 1)
     _, tail = rest.split(END, 1)
-    readme.write_text(f"{head}{BEGIN}\n{table(summary)}\n{END}{tail}")
+    page.write_text(f"{head}{BEGIN}\n{table(summary)}\n{END}{tail}")
     plot_versus_humans(summary, "success_rate", "success rate", FIGURES / "ablation_success.png")
     plot_gru_usage([r for r in summary if r["policy"] in ("aemcarl", "aemcarl_vanilla")],
                    FIGURES / "ablation_gru_usage.png")

@@ -1,6 +1,8 @@
-"""Print the Markdown table of the shipped checkpoints' recorded test metrics (README "Results").
+"""Print the Markdown tables of the shipped checkpoints' recorded test metrics.
 
-Usage: python scripts/checkpoint_table.py [--readme]   (--readme: rewrite the table in README.md in place)
+Usage: python scripts/checkpoint_table.py [--docs] [--readme]
+  prints the full table (every checkpoint and crowd size) and the README's headline table;
+  --docs rewrites the full one in docs/checkpoints.md, --readme the headline one in README.md.
 """
 
 from __future__ import annotations
@@ -12,6 +14,10 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 ROOT = REPO / "src" / "aemcarl" / "checkpoints"
 BEGIN, END = "<!-- checkpoint table: python scripts/checkpoint_table.py -->", "<!-- end checkpoint table -->"
+HEADLINE_BEGIN = "<!-- headline table: python scripts/checkpoint_table.py --readme -->"
+HEADLINE_END = "<!-- end headline table -->"
+HEADLINE = ("aemcarl", "sarl", "lm_sarl", "rgl_linear", "mp_rgl_multistep", "g_gcnrl", "aemcarl_vanilla")
+"""The policies of the README's table (the rest are on docs/checkpoints.md)."""
 
 
 def table() -> str:
@@ -29,18 +35,36 @@ def table() -> str:
     return "\n".join(lines)
 
 
+def headline() -> str:
+    """Success rate at 5 / 10 / 15 / 20 humans (500 test cases each) of the `HEADLINE` policies."""
+    lines = ["| policy | trained under preset | lookahead | 5 | 10 | 15 | 20 humans |", "|---|---|---|---|---|---|---|"]
+    for name in HEADLINE:
+        m = json.loads((ROOT / name / f"{name}.json").read_text())
+        by = m.get("test_metrics_by_humans", {})
+        cells = [f"{by[h]['success_rate']:.3f}" if h in by else "-" for h in ("5", "10", "15", "20")]
+        preset = m.get("train", {}).get("sim_preset", "?")
+        lines.append(f"| {name} | {preset} | {m.get('lookahead', '?')} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _rewrite(page: Path, begin: str, end: str, body: str) -> None:
+    text = page.read_text()
+    if begin not in text or end not in text:
+        sys.exit(f"{page.relative_to(REPO)} lacks the markers {begin!r} ... {end!r}")
+    head, rest = text.split(begin, 1)
+    _, tail = rest.split(end, 1)
+    page.write_text(f"{head}{begin}\n{body}\n{end}{tail}")
+
+
 def main() -> None:
-    """Print the table, or with --readme put it between the README's markers."""
-    if "--readme" not in sys.argv[1:]:
-        print(table())
-        return
-    readme = REPO / "README.md"
-    text = readme.read_text()
-    if BEGIN not in text or END not in text:
-        sys.exit(f"README.md lacks the markers {BEGIN!r} ... {END!r}")
-    head, rest = text.split(BEGIN, 1)
-    _, tail = rest.split(END, 1)
-    readme.write_text(f"{head}{BEGIN}\n{table()}\n{END}{tail}")
+    """Print the tables, or put them between their markers (--docs, --readme)."""
+    flags = sys.argv[1:]
+    if not flags:
+        print(table(), headline(), sep="\n\n")
+    if "--docs" in flags:
+        _rewrite(REPO / "docs" / "checkpoints.md", BEGIN, END, table())
+    if "--readme" in flags:
+        _rewrite(REPO / "README.md", HEADLINE_BEGIN, HEADLINE_END, headline())
 
 
 if __name__ == "__main__":

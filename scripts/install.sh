@@ -9,6 +9,7 @@ python -m pip install --quiet --upgrade pip
 python -m pip install --quiet "torch==2.13.0"
 # pyrvo's wheel declares ir-sim (~340 MB of packages pyrvo never imports); install the bindings alone.
 python -m pip install --quiet --no-deps "pyrvo==0.4.3"
-# dev: pytest + ruff; ray: the optional Ray backend of `aemcarl benchmark --ray` (its test runs in CI).
-python -m pip install --quiet -e ".[${AEMCARL_EXTRAS:-dev,ray}]"
+# dev: pytest + ruff; docs: mkdocs-material + mkdocstrings; ray: the optional Ray backend of
+# `aemcarl benchmark --ray` (its test runs in CI).
+python -m pip install --quiet -e ".[${AEMCARL_EXTRAS:-dev,docs,ray}]"
 python -c "import aemcarl, pyrvo, torch, numba; print('aemcarl', aemcarl.__version__, '| torch', torch.__version__)"

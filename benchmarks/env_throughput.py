@@ -16,6 +16,7 @@ import numpy as np
 
 from aemcarl.policies import OrcaPolicy
 from aemcarl.sim import CrowdSim, make_config, sample_episode
+from aemcarl.sim.dynamics import is_terminal
 
 CROWDNAV_STEPS_PER_S = {5: 6700, 10: 1560, 20: 84}
 
@@ -31,7 +32,7 @@ def steps_per_second(humans: int, batch: int, seconds: float) -> float:
     while time.perf_counter() - start < seconds:
         result = sim.step(policy.act_batch(sim))
         steps += batch
-        done = np.flatnonzero(result.event >= 2)
+        done = np.flatnonzero(is_terminal(result.event))
         if done.size:
             sim.reset([sample_episode(cfg, "train", case + i)[1] for i in range(done.size)], done)
             case += done.size

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from aemcarl.benchmark.report import label, plot_gru_usage, plot_versus_humans
 from aemcarl.evaluate.metrics import wilson_interval
+from aemcarl.io import rewrite_section
 
 REPO = Path(__file__).resolve().parents[1]
 ROOT = REPO / "src" / "aemcarl" / "checkpoints"
@@ -61,13 +62,7 @@ def main() -> None:
     if "--docs" not in sys.argv[1:]:
         print(table(summary))
         return
-    page = REPO / "docs" / "checkpoints.md"
-    text = page.read_text()
-    if BEGIN not in text or END not in text:
-        sys.exit(f"docs/checkpoints.md lacks the markers {BEGIN!r} ... {END!r}")
-    head, rest = text.split(BEGIN, 1)
-    _, tail = rest.split(END, 1)
-    page.write_text(f"{head}{BEGIN}\n{table(summary)}\n{END}{tail}")
+    rewrite_section(REPO / "docs" / "checkpoints.md", BEGIN, END, table(summary))
     plot_versus_humans(summary, "success_rate", "success rate", FIGURES / "ablation_success.png")
     plot_gru_usage([r for r in summary if r["policy"] in ("aemcarl", "aemcarl_vanilla")],
                    FIGURES / "ablation_gru_usage.png")

@@ -11,6 +11,8 @@ import json
 import sys
 from pathlib import Path
 
+from aemcarl.io import rewrite_section
+
 REPO = Path(__file__).resolve().parents[1]
 ROOT = REPO / "src" / "aemcarl" / "checkpoints"
 BEGIN, END = "<!-- checkpoint table: python scripts/checkpoint_table.py -->", "<!-- end checkpoint table -->"
@@ -47,24 +49,15 @@ def headline() -> str:
     return "\n".join(lines)
 
 
-def _rewrite(page: Path, begin: str, end: str, body: str) -> None:
-    text = page.read_text()
-    if begin not in text or end not in text:
-        sys.exit(f"{page.relative_to(REPO)} lacks the markers {begin!r} ... {end!r}")
-    head, rest = text.split(begin, 1)
-    _, tail = rest.split(end, 1)
-    page.write_text(f"{head}{begin}\n{body}\n{end}{tail}")
-
-
 def main() -> None:
     """Print the tables, or put them between their markers (--docs, --readme)."""
     flags = sys.argv[1:]
     if not flags:
         print(table(), headline(), sep="\n\n")
     if "--docs" in flags:
-        _rewrite(REPO / "docs" / "checkpoints.md", BEGIN, END, table())
+        rewrite_section(REPO / "docs" / "checkpoints.md", BEGIN, END, table())
     if "--readme" in flags:
-        _rewrite(REPO / "README.md", HEADLINE_BEGIN, HEADLINE_END, headline())
+        rewrite_section(REPO / "README.md", HEADLINE_BEGIN, HEADLINE_END, headline())
 
 
 if __name__ == "__main__":

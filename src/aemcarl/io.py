@@ -55,6 +55,21 @@ def save_json(obj: object, path: Path) -> None:
     atomic_write(path, write)
 
 
+def rewrite_section(path: Path, begin: str, end: str, body: str) -> None:
+    """Replace the text between the marker lines `begin` and `end` of a text file (generated tables in docs)."""
+    path = Path(path)
+    text = path.read_text()
+    if begin not in text or end not in text:
+        raise ConfigError(f"{str(path)!r} lacks the markers {begin!r} ... {end!r}")
+    head, rest = text.split(begin, 1)
+    _, tail = rest.split(end, 1)
+
+    def write(tmp: str) -> None:
+        Path(tmp).write_text(f"{head}{begin}\n{body}\n{end}{tail}")
+
+    atomic_write(path, write)
+
+
 def git_commit() -> str:
     """The current git commit of the source tree, with `-dirty` when it has uncommitted changes."""
     root = Path(__file__).resolve().parents[2]

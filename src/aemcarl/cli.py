@@ -6,13 +6,14 @@ User mistakes (`AemcarlError`) print one line on stderr and exit with code 2.
 from __future__ import annotations
 
 import argparse
+import difflib
 import json
 import math
 import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NoReturn
 
 import numpy as np
 
@@ -26,11 +27,92 @@ if TYPE_CHECKING:
     from aemcarl.policies.base import Policy
 
 
+class Parser(argparse.ArgumentParser):
+    """argparse with one-line errors: `aemcarl: error: ...` and exit code 2, never a usage dump."""
+
+    def error(self, message: str) -> NoReturn:
+        """Print the mistake on one line, pointing at --help (and at the closest flag for a misspelled one)."""
+        if message.startswith("unrecognized arguments:"):
+            unknown = message.split(":", 1)[1].split()[0]
+            hint = difflib.get_close_matches(unknown.split("=")[0], sorted(_all_flags(self)), n=1)
+            if hint:
+                message += f"; did you mean {hint[0]}?"
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _all_flags(parser: argparse.ArgumentParser) -> set[str]:
+    """Every option string of `parser` and of its subcommands."""
+    flags = set()
+    for action in parser._actions:
+        flags.update(s for s in action.option_strings if s.startswith("--"))
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                flags |= _all_flags(sub)
+    return flags
+
+
+def _integer(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+
+
+def positive_int(text: str) -> int:
+    """An integer >= 1."""
+    value = _integer(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}")
+    return value
+
+
+def count_int(text: str) -> int:
+    """An integer >= 0."""
+    value = _integer(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}")
+    return value
+
+
+def _real(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """A finite number > 0."""
+    value = _real(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a number > 0, got {text!r}")
+    return value
+
+
+def non_negative_float(text: str) -> float:
+    """A finite number >= 0."""
+    value = _real(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be a number >= 0, got {text!r}")
+    return value
+
+
+def open_unit_float(text: str) -> float:
+    """A number strictly between 0 and 1."""
+    value = _real(text)
+    if not 0 < value < 1:
+        raise argparse.ArgumentTypeError(f"must be a number in (0, 1), got {text!r}")
+    return value
+
+
 def _sim_arguments(parser: argparse.ArgumentParser) -> None:
     g = parser.add_argument_group("simulation")
     g.add_argument("--preset", default="crowdnav", help=f"config preset: {', '.join(PRESETS)} (default crowdnav)")
     g.add_argument("--scenario", default=None, help=f"scenario: {', '.join(SCENARIOS)} (default: the preset's)")
-    g.add_argument("--humans", type=int, default=None, help="number of humans (default: the preset's, 5)")
+    g.add_argument("--humans", type=count_int, default=None, help="number of humans (default: the preset's, 5)")
     g.add_argument("--visible", action="store_true", help="humans see the robot (default: invisible robot)")
     g.add_argument("--kinematics", default=None, help="holonomic or unicycle (default holonomic)")
     g.add_argument("--human-policy", default=None, help=f"{', '.join(human_policies())} (default orca)")
@@ -86,8 +168,6 @@ def cmd_cases(args: argparse.Namespace) -> int:
     from aemcarl.sim.simulator import sample_seeded
 
     cfg = config_from_args(args)
-    if args.count < 0:
-        raise ConfigError(f"--count must be >= 0, got {args.count!r}")
     case_seed(args.phase, args.start)  # both ends in range, or a one-line error naming the bad case
     case_seed(args.phase, args.start + max(args.count, 1) - 1)
     entries = []
@@ -115,10 +195,13 @@ def _make_policy(args: argparse.Namespace, cfg: SimConfig) -> tuple[Policy, dict
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     """Run and optionally render one episode."""
-    from aemcarl.envs.render import save_render
+    from aemcarl.envs.render import check_render_path, save_render
     from aemcarl.evaluate.runner import run_episodes
 
     cfg = config_from_args(args)
+    for path in args.render or []:  # before the episode: a bad name must not cost a whole run
+        check_render_path(path)
+    case_seed(args.phase, args.case)
     policy, _ = _make_policy(args, cfg)
     records, trajectories = run_episodes(policy, cfg, args.phase, [args.case], batch_size=1, keep_trajectories=True)
     rec = records[0]
@@ -165,8 +248,6 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     from aemcarl.evaluate.runner import run_episodes
 
     cfg = config_from_args(args)
-    if args.cases < 1:
-        raise ConfigError(f"--cases must be >= 1, got {args.cases!r}")
     case_seed(args.phase, args.cases - 1)
     policy, manifest = _make_policy(args, cfg)
     started = time.perf_counter()
@@ -345,14 +426,14 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
-    parser = argparse.ArgumentParser(prog="aemcarl", description=__doc__.splitlines()[0])
+    parser = Parser(prog="aemcarl", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("cases", help="print the initial states of seeded cases")
     _sim_arguments(p)
     p.add_argument("--phase", default="test", help="val, test or train (default test)")
-    p.add_argument("--count", type=int, default=10, help="number of cases (default 10)")
-    p.add_argument("--start", type=int, default=0, help="first case number (default 0)")
+    p.add_argument("--count", type=count_int, default=10, help="number of cases (default 10)")
+    p.add_argument("--start", type=count_int, default=0, help="first case number (default 0)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_cases)
 
@@ -365,14 +446,14 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--policy", default="orca",
                        help="robot policy: orca, rvo, linear or a learned one (aemcarl, sarl, ...) (default orca)")
         p.add_argument("--checkpoint", default=None, help="weights of a learned policy (default: the shipped ones)")
-        p.add_argument("--safety-space", type=float, default=0.0, help="ORCA robot's extra radius (m)")
+        p.add_argument("--safety-space", type=non_negative_float, default=0.0, help="ORCA robot's extra radius (m)")
         p.add_argument("--phase", default="test", help="val, test or train (default test)")
         if name == "simulate":
-            p.add_argument("--case", type=int, default=0, help="case number (default 0)")
+            p.add_argument("--case", type=count_int, default=0, help="case number (default 0)")
             p.add_argument("--render", action="append", help="write a .png, .gif or .mp4 (repeatable)")
         else:
-            p.add_argument("--cases", type=int, default=500, help="number of cases from 0 (default 500)")
-            p.add_argument("--batch", type=int, default=EVAL_BATCH,
+            p.add_argument("--cases", type=positive_int, default=500, help="number of cases from 0 (default 500)")
+            p.add_argument("--batch", type=positive_int, default=EVAL_BATCH,
                            help=f"episodes simulated together (default {EVAL_BATCH})")
             p.add_argument("--json", action="store_true", help="print one JSON object")
             p.add_argument("--record", action="store_true", help="write the result into the checkpoint's manifest")
@@ -381,11 +462,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("benchmark", help="run a benchmark suite: tables, figures, videos (resumable)")
     p.add_argument("--suite", default="quick", help="paper, realcrowd, quick or a suite .toml file (default quick)")
     p.add_argument("--out", default=None, help="results folder (default results/SUITE)")
-    p.add_argument("--workers", type=int, default=1, help="worker processes (or Ray CPUs) (default 1)")
+    p.add_argument("--workers", type=positive_int, default=1, help="worker processes (or Ray CPUs) (default 1)")
     p.add_argument("--ray", action="store_true", help="run the episodes as tasks on a local Ray instance")
     p.add_argument("--ray-address", default=None, help="run on the Ray cluster at ADDRESS (implies --ray)")
-    p.add_argument("--chunk", type=int, default=250, help="cases per task (default 250)")
-    p.add_argument("--batch", type=int, default=EVAL_BATCH,
+    p.add_argument("--chunk", type=positive_int, default=250, help="cases per task (default 250)")
+    p.add_argument("--batch", type=positive_int, default=EVAL_BATCH,
                    help=f"episodes simulated together in a task (default {EVAL_BATCH})")
     p.add_argument("--results-page", default=None, help="also write a Markdown results page (e.g. docs/results.md)")
     p.add_argument("--no-render", action="store_true", help="skip the trajectory plots and GIFs")
@@ -395,7 +476,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("compare", help="difference of two benchmark results per method and metric")
     p.add_argument("a", help="results folder A")
     p.add_argument("b", help="results folder B")
-    p.add_argument("--alpha", type=float, default=0.05, help="significance level (default 0.05)")
+    p.add_argument("--alpha", type=open_unit_float, default=0.05, help="significance level (default 0.05)")
     p.add_argument("--significant", action="store_true", help="only the significant differences")
     p.add_argument("--json", action="store_true", help="print JSON rows")
     p.set_defaults(func=cmd_compare)
@@ -408,25 +489,28 @@ def build_parser() -> argparse.ArgumentParser:
     for flag, text in (("beta", "weight of p_collision (2.0)"), ("sigma-xy", "position std (2.0)"),
                        ("sigma-theta", "heading std (2.0)"), ("dt-agent", "robot look-ahead s (0.4)"),
                        ("dt-obstacle", "human look-ahead s (0.5)")):
-        p.add_argument(f"--{flag}", type=float, default=None, help=f"adaptive reward: {text}")
+        kind = non_negative_float if flag == "beta" else positive_float
+        p.add_argument(f"--{flag}", type=kind, default=None, help=f"adaptive reward: {text}")
     p.add_argument("--preset", default="crowdnav", help="crowdnav or paper (default crowdnav)")
     p.add_argument("--out", default=None, help="run directory (default runs/POLICY)")
     p.add_argument("--resume", action="store_true", help="continue the run in --out")
-    p.add_argument("--humans", type=int, default=None, help="humans during training (default 5)")
+    p.add_argument("--humans", type=count_int, default=None, help="humans during training (default 5)")
     p.add_argument("--visible", action="store_true", help="train with a visible robot")
-    p.add_argument("--il-episodes", type=int, default=None, help="ORCA demonstrations (default 3000)")
-    p.add_argument("--il-epochs", type=int, default=None, help="imitation epochs (default 50)")
-    p.add_argument("--episodes", type=int, default=None, help="RL episodes (default 10000)")
-    p.add_argument("--train-batches", type=int, default=None, help="gradient steps per episode (default 25)")
-    p.add_argument("--num-envs", type=int, default=None, help="episodes explored at once (default 16)")
-    p.add_argument("--val-interval", type=int, default=None, help="episodes between validations (default 1000)")
-    p.add_argument("--val-cases", type=int, default=None, help="validation cases (default 100)")
-    p.add_argument("--val-humans", type=int, default=None, help="humans in validation (default: as in training)")
+    p.add_argument("--il-episodes", type=count_int, default=None, help="ORCA demonstrations (default 3000)")
+    p.add_argument("--il-epochs", type=count_int, default=None, help="imitation epochs (default 50)")
+    p.add_argument("--episodes", type=count_int, default=None, help="RL episodes (default 10000)")
+    p.add_argument("--train-batches", type=count_int, default=None, help="gradient steps per episode (default 25)")
+    p.add_argument("--num-envs", type=positive_int, default=None, help="episodes explored at once (default 16)")
+    p.add_argument("--val-interval", type=positive_int, default=None,
+                   help="episodes between validations (default 1000)")
+    p.add_argument("--val-cases", type=positive_int, default=None, help="validation cases (default 100)")
+    p.add_argument("--val-humans", type=count_int, default=None,
+                   help="humans in validation (default: as in training)")
     p.add_argument("--optimizer", default=None, help="adam or sgd (default adam)")
-    p.add_argument("--lr", type=float, default=None, help="RL learning rate (default 0.001)")
-    p.add_argument("--seed", type=int, default=0, help="torch / exploration seed (default 0)")
+    p.add_argument("--lr", type=positive_float, default=None, help="RL learning rate (default 0.001)")
+    p.add_argument("--seed", type=count_int, default=0, help="torch / exploration seed (default 0)")
     p.add_argument("--device", default="cpu", help="cpu or cuda (default cpu)")
-    p.add_argument("--test-cases", type=int, default=500, help="test cases run on the best checkpoint (0: none)")
+    p.add_argument("--test-cases", type=count_int, default=500, help="test cases run on the best checkpoint (0: none)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_train)
     return parser

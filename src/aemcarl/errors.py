@@ -29,9 +29,10 @@ class DependencyNotInstalled(AemcarlError, ImportError):
     """An optional dependency needed for the requested feature is missing."""
 
 
-def unknown_name(kind: str, value: object, allowed: Iterable[str]) -> ConfigError:
-    """Build the error for a name outside a fixed set, with a "did you mean" hint."""
+def unknown_name(kind: str, value: object, allowed: Iterable[str], where: str | None = None) -> ConfigError:
+    """Build the error for a name outside a fixed set, with a "did you mean" hint (`where`: e.g. "suite 'x'")."""
     allowed = sorted(allowed)
     hint = difflib.get_close_matches(str(value), allowed, n=1)
     suggestion = f"; did you mean {hint[0]!r}?" if hint else ""
-    return ConfigError(f"unknown {kind} {value!r}: expected one of {', '.join(allowed)}{suggestion}")
+    prefix = f"{where}: " if where else ""
+    return ConfigError(f"{prefix}unknown {kind} {value!r}: expected one of {', '.join(allowed)}{suggestion}")

@@ -121,9 +121,10 @@ def load_weights(model: nn.Module, path: Path, policy: str) -> None:
         raise ConfigError(f"checkpoint {str(path)!r} not found")
     try:
         blob = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as exc:  # any unreadable file is the same user error
-        kind = exc.__class__.__name__
-        raise CheckpointMismatch(f"checkpoint {str(path)!r} is not an aemcarl checkpoint ({kind})") from None
+    except Exception as exc:  # any unreadable file (junk, truncated, pickled code) is the same user error
+        reason = str(exc).splitlines()[0][:120] if str(exc) else exc.__class__.__name__
+        raise CheckpointMismatch(f"checkpoint {str(path)!r} is not a readable aemcarl checkpoint (torch.load: "
+                                 f"{reason}); pass a best.pt or checkpoint of `aemcarl train`") from None
     if not isinstance(blob, dict) or "state_dict" not in blob:
         raise CheckpointMismatch(f"checkpoint {str(path)!r} is not an aemcarl checkpoint (no state_dict)")
     if blob.get("policy") != policy:
@@ -144,4 +145,8 @@ def load_weights(model: nn.Module, path: Path, policy: str) -> None:
                 f"checkpoint {str(path)!r}: {key} has shape {tuple(theirs[key].shape)}, "
                 f"the model expects {tuple(tensor.shape)}"
             )
+    for key, tensor in theirs.items():
+        if tensor.is_floating_point() and not bool(torch.isfinite(tensor).all()):
+            raise CheckpointMismatch(f"checkpoint {str(path)!r}: {key} holds non-finite weights (NaN or inf); "
+                                     "the run that wrote it diverged: use an earlier checkpoint")
     model.load_state_dict(theirs)

@@ -111,3 +111,39 @@ def test_case_seed_ranges():
         case_seed("test", 500)
     with pytest.raises(ConfigError, match="unknown phase 'tset'.*did you mean 'test'"):
         case_seed("tset", 0)
+
+
+def test_placement_past_its_draw_bound_is_a_one_line_error_naming_what_to_change():
+    from aemcarl.errors import ScenarioError
+    from aemcarl.sim import make_config
+    from aemcarl.sim.scenarios import case_seed, sample_case
+
+    cfg = make_config("crowdnav", human_num=15, placement_draws=1000)  # train case 444 needs 12,117 draws
+    with pytest.raises(ScenarioError, match=r"could not place 15 humans \(seed 2444, \d+ placed\) within "
+                                            r"placement_draws=1,000 draws.*larger circle \(circle_radius, now 4 m\)"):
+        sample_case(case_seed("train", 444), cfg)
+    assert len(sample_case(case_seed("train", 444), make_config("crowdnav", human_num=15)).humans) == 15
+
+
+def test_a_slow_placement_warns_once(monkeypatch):
+    from aemcarl.sim import make_config, scenarios
+
+    monkeypatch.setattr(scenarios, "SLOW_PLACEMENT_DRAWS", 100)
+    with pytest.warns(scenarios.SlowPlacementWarning, match="placing 15 humans for seed 2444") as caught:
+        scenarios.sample_case(2444, make_config("crowdnav", human_num=15))
+    assert len(caught) == 1
+
+
+def test_large_crowds_widen_the_circle_and_small_ones_keep_crowdnavs():
+    from aemcarl.sim import make_config
+    from aemcarl.sim.scenarios import crossing_radius, sample_case
+
+    cfg = make_config("crowdnav", human_num=30)
+    assert crossing_radius(cfg, 20) == 4.0 and crossing_radius(cfg, 30) == 7.5
+    case = sample_case(1000, cfg)
+    assert len(case.humans) == 30 and case.robot[1] == -7.5 and case.robot[3] == 7.5
+    radii = np.hypot(case.humans[:, 0], case.humans[:, 1])
+    assert np.all(np.abs(radii - 7.5) <= 0.75)  # on the widened circle, +-0.5 m noise per axis
+    kept = make_config("crowdnav", human_num=30, widen_circle=False, placement_draws=2_000_000)
+    with pytest.raises(Exception, match="could not place 30 humans"):
+        sample_case(1000, kept)

@@ -37,6 +37,7 @@ from aemcarl.sim.config import PRESETS, SCENARIOS, SimConfig, make_config
 from aemcarl.sim.scenarios import case_seed
 
 SHIPPED_SUITES = ("paper", "realcrowd", "quick")
+_KIND_NAMES = {int: "an integer (or a list of them)", bool: "true or false (or a list)", str: "a string (or a list)"}
 
 
 @dataclass(frozen=True)
@@ -98,11 +99,19 @@ class Suite:
     render: RenderSpec = field(default_factory=RenderSpec)
 
     def __post_init__(self) -> None:
+        where = f"suite {self.name!r}"
+        for key, kind, values in (("cases", int, [self.cases]), ("first_case", int, [self.first_case]),
+                                  ("humans", int, self.humans), ("visible", bool, self.visible),
+                                  ("scenarios", str, self.scenarios), ("recordings", str, self.recordings),
+                                  ("phase", str, [self.phase]), ("preset", str, [self.preset])):
+            for value in values:
+                if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
+                    raise ConfigError(f"{where}: {key} must be {_KIND_NAMES[kind]}, got {value!r}")
         if self.preset not in PRESETS:
-            raise unknown_name(f"suite {self.name!r}: preset", self.preset, PRESETS)
+            raise unknown_name("preset", self.preset, PRESETS, where=f"suite {self.name!r}")
         for scenario in self.scenarios:
             if scenario not in SCENARIOS:
-                raise unknown_name(f"suite {self.name!r}: scenario", scenario, SCENARIOS)
+                raise unknown_name("scenario", scenario, SCENARIOS, where=f"suite {self.name!r}")
         if "replay" in self.scenarios and not self.recordings:
             raise ConfigError(f"suite {self.name!r}: scenario 'replay' needs recordings = [...]")
         if self.cases < 1:
@@ -115,7 +124,7 @@ class Suite:
             from aemcarl.policies.registry import POLICY_NAMES
 
             if name not in POLICY_NAMES:
-                raise unknown_name(f"suite {self.name!r}: policy", name, POLICY_NAMES)
+                raise unknown_name("policy", name, POLICY_NAMES, where=f"suite {self.name!r}")
 
     def policy_names(self) -> tuple[str, ...]:
         """The suite's policies; "available" means ORCA, RVO and every policy with a shipped checkpoint."""
@@ -194,12 +203,12 @@ def suite_from_dict(data: dict, default_name: str = "suite") -> Suite:
     allowed = {f.name for f in dataclasses.fields(Suite)}
     for key in data:
         if key not in allowed:
-            raise unknown_name(f"suite {data['name']!r}: key", key, allowed)
+            raise unknown_name("key", key, allowed, where=f"suite {data['name']!r}")
     render = dict(data.pop("render", {}))
     render_keys = {f.name for f in dataclasses.fields(RenderSpec)}
     for key in render:
         if key not in render_keys:
-            raise unknown_name(f"suite {data['name']!r}: key render.", key, render_keys)
+            raise unknown_name("key in [render]", key, render_keys, where=f"suite {data['name']!r}")
     if "cases" in render:
         render["cases"] = tuple(render["cases"])
     for key in ("scenarios", "recordings", "humans", "visible"):

@@ -236,11 +236,19 @@ def save_animation(trajectory: list[dict], path: str | Path, fps: int = 4) -> Pa
     return path
 
 
-def save_render(trajectory: list[dict], path: str | Path) -> Path:
-    """Write a PNG plot or a GIF/MP4 animation, chosen by the file suffix."""
+def check_render_path(path: str | Path) -> None:
+    """Raise the one-line error for a render file `save_render` cannot write (call it before the episode runs)."""
     suffix = Path(path).suffix.lower()
     if suffix == ".png":
+        return
+    if suffix not in ANIMATION_FORMATS:
+        raise ConfigError(f"render file {str(path)!r} must end in .png, .gif or .mp4")
+    _check_animation_path(Path(path))
+
+
+def save_render(trajectory: list[dict], path: str | Path) -> Path:
+    """Write a PNG plot or a GIF/MP4 animation, chosen by the file suffix."""
+    check_render_path(path)
+    if Path(path).suffix.lower() == ".png":
         return plot_trajectory(trajectory, path)
-    if suffix in ANIMATION_FORMATS:
-        return save_animation(trajectory, path)
-    raise ConfigError(f"render file {str(path)!r} must end in .png, .gif or .mp4")
+    return save_animation(trajectory, path)

@@ -7,7 +7,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from aemcarl.sim.simulator import CrowdSim
-from aemcarl.sim.state import CrowdState
+from aemcarl.sim.state import PADDING, CrowdState
 
 
 class Policy(Protocol):
@@ -41,6 +41,8 @@ def state_from_observation(observation: dict) -> CrowdState:
     robot = np.asarray(observation["robot"], dtype=np.float64)[None]
     humans = np.asarray(observation["humans"], dtype=np.float64).reshape(1, -1, 5)
     mask = np.asarray(observation.get("human_mask", np.zeros(humans.shape[1])), dtype=bool).reshape(1, -1)
+    if humans.shape[1] == 0:  # nobody in view: one masked slot, which no model attends to
+        humans, mask = np.array([[[0.0, 0.0, 0.0, 0.0, PADDING["human_radius"]]]]), np.ones((1, 1), dtype=bool)
     return CrowdState(
         robot_pos=robot[:, 0:2], robot_vel=robot[:, 2:4], robot_theta=robot[:, 8], robot_goal=robot[:, 5:7],
         robot_radius=robot[:, 4], robot_v_pref=robot[:, 7],

@@ -72,6 +72,14 @@ class SimConfig:
     """Radius (m) of the circle-crossing circle; also the robot's start/goal distance from the origin."""
     square_width: float = 10.0
     """Side (m) of the square-crossing square."""
+    widen_circle: bool = True
+    """Above 20 humans, widen the crossing circle to 0.25 m x humans (robot start and goal with it); up to 20
+    humans the circle is `circle_radius` exactly. See `aemcarl.sim.scenarios.crossing_radius`."""
+    placement_draws: int = 400_000_000
+    """Most uniform draws CrowdNav's rejection rule may take to place one case's humans; past it the case is
+    a `ScenarioError` naming what to change. The default is ~5x the most any CrowdNav case of 5-20 humans
+    used (val 0-99, test 0-499, train 0-12999; `benchmarks/placement_draws.py`), so those stay bit-exact,
+    and a crowd the circle cannot hold (30 on CrowdNav's 4 m circle) answers in seconds."""
     randomize_attributes: bool = False
     """Draw each human's v_pref ~ U(0.5, 1.5) and radius ~ U(0.3, 0.5)."""
     human_radius: float = 0.3
@@ -122,6 +130,8 @@ class SimConfig:
                 raise ConfigError(f"{name} must be > 0, got {value!r}")
         if self.time_limit <= 1:
             raise ConfigError(f"time_limit must be > 1 s (episodes end at time_limit - 1), got {self.time_limit!r}")
+        if not isinstance(self.placement_draws, int) or self.placement_draws < 1:
+            raise ConfigError(f"placement_draws must be an integer >= 1, got {self.placement_draws!r}")
         if self.speed_samples < 1 or self.rotation_samples < 1:
             raise ConfigError("speed_samples and rotation_samples must be >= 1")
         if self.scenario == "replay" and self.recording is None:

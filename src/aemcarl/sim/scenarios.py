@@ -9,15 +9,27 @@ that stream (`scenario_kernels.place_humans`).
 from __future__ import annotations
 
 import threading
+import warnings
 from typing import NamedTuple
 
 import numpy as np
 
-from aemcarl.errors import ConfigError, unknown_name
+from aemcarl.errors import ConfigError, ScenarioError, unknown_name
 from aemcarl.sim.config import SimConfig
 from aemcarl.sim.scenario_kernels import CIRCLE, SQUARE, STATIC, place_humans
 
 CASE_FIELDS = ("px", "py", "gx", "gy", "radius", "v_pref")
+WIDEN_ABOVE = 20
+"""Crowds up to this size use the configured circle exactly (CrowdNav's cases, bit for bit)."""
+RADIUS_PER_HUMAN = 0.25
+"""Above `WIDEN_ABOVE` humans the crossing circle's radius is at least this many metres per human."""
+SLOW_PLACEMENT_DRAWS = 100_000_000
+"""Draws after which a placement warns that it is slow (a few seconds here)."""
+
+
+class SlowPlacementWarning(UserWarning):
+    """A case's humans have taken unusually many draws to place (the crowd nearly fills its scene)."""
+
 PHASE_OFFSETS = {"val": 0, "test": 1000, "train": 2000}
 """Seed of case k of a phase is offset + k (CrowdNav's counter_offset)."""
 PHASE_SIZES = {"val": 100, "test": 500, "train": np.iinfo(np.uint32).max - 2000}
@@ -76,9 +88,22 @@ def _seeded(seed: int) -> np.random.RandomState:
     return rng
 
 
-def robot_start(cfg: SimConfig) -> np.ndarray:
-    """Robot row: from (0, -circle_radius) to (0, circle_radius)."""
-    return np.array([0.0, -cfg.circle_radius, 0.0, cfg.circle_radius, cfg.robot_radius, cfg.robot_v_pref])
+def crossing_radius(cfg: SimConfig, human_num: int) -> float:
+    """The circle of a circle crossing with `human_num` humans: `cfg.circle_radius`, widened for large crowds.
+
+    Up to `WIDEN_ABOVE` (20) humans it is `cfg.circle_radius`, so CrowdNav's cases stay bit-exact. Above,
+    with `cfg.widen_circle`, it is max(circle_radius, 0.25 m x humans): the density along the circle of 16
+    humans on CrowdNav's 4 m circle, which the rejection rule fills quickly (30 humans: 7.5 m).
+    """
+    if cfg.widen_circle and human_num > WIDEN_ABOVE:
+        return max(cfg.circle_radius, RADIUS_PER_HUMAN * human_num)
+    return cfg.circle_radius
+
+
+def robot_start(cfg: SimConfig, human_num: int | None = None) -> np.ndarray:
+    """Robot row: from (0, -R) to (0, R), R the crossing circle's radius."""
+    radius = crossing_radius(cfg, cfg.human_num if human_num is None else human_num)
+    return np.array([0.0, -radius, 0.0, radius, cfg.robot_radius, cfg.robot_v_pref])
 
 
 def sample_case(seed: int, cfg: SimConfig, scenario: str | None = None, human_num: int | None = None) -> Case:
@@ -87,7 +112,8 @@ def sample_case(seed: int, cfg: SimConfig, scenario: str | None = None, human_nu
     human_num = cfg.human_num if human_num is None else human_num
     if scenario not in ("circle_crossing", "square_crossing", "mixed"):
         raise ConfigError(f"scenario {scenario!r} has no seeded sampler (replay episodes come from a recording)")
-    robot = robot_start(cfg)
+    radius = crossing_radius(cfg, human_num) if scenario == "circle_crossing" else cfg.circle_radius
+    robot = robot_start(cfg, human_num if scenario == "circle_crossing" else 0)
     rng = _seeded(seed)
     u = rng.random_sample(64 * (human_num + 1))
     randomize = cfg.randomize_attributes
@@ -102,12 +128,30 @@ def sample_case(seed: int, cfg: SimConfig, scenario: str | None = None, human_nu
     agents = np.zeros((len(kinds) + 1, 6))
     agents[0] = robot
     progress = np.zeros(7)
+    drawn, warned = 0, False
     while True:
         used = place_humans(
             u, kinds, agents, progress, randomize, cfg.human_radius, cfg.human_v_pref,
-            cfg.circle_radius, cfg.square_width, cfg.reward.discomfort_dist,
+            radius, cfg.square_width, cfg.reward.discomfort_dist,
         )
         if int(progress[0]) == len(kinds):
             return Case(robot=robot, humans=agents[1:].copy())
+        drawn += used
+        if drawn >= cfg.placement_draws:
+            raise ScenarioError(_crowded_message(scenario, len(kinds), int(progress[0]), seed, cfg))
+        if not warned and drawn >= SLOW_PLACEMENT_DRAWS:
+            warned = True
+            warnings.warn(f"{scenario}: placing {len(kinds)} humans for seed {seed} has taken {drawn:,} draws "
+                          f"({int(progress[0])} placed); it gives up at placement_draws={cfg.placement_draws:,}",
+                          SlowPlacementWarning, stacklevel=2)
         # the same stream, continued, in bounded chunks
         u = np.concatenate([u[used:], rng.random_sample(min(4 * len(u), 1 << 20))])
+
+
+def _crowded_message(scenario: str, humans: int, placed: int, seed: int, cfg: SimConfig) -> str:
+    """What to change when CrowdNav's rule cannot place a crowd."""
+    room = (f"a larger circle (circle_radius, now {crossing_radius(cfg, humans):g} m)" if scenario == "circle_crossing"
+            else f"a larger square (square_width, now {cfg.square_width:g} m)")
+    return (f"scenario {scenario}: could not place {humans} humans (seed {seed}, {placed} placed) within "
+            f"placement_draws={cfg.placement_draws:,} draws of CrowdNav's rejection rule; use {room}, "
+            f"fewer humans, or a larger placement_draws")

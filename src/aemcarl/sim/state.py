@@ -61,8 +61,11 @@ class CrowdState:
 
     @classmethod
     def from_cases(cls, cases: list[Case], human_slots: int | None = None) -> CrowdState:
-        """Stack initial cases, padding to `human_slots` humans (default: the largest case)."""
-        slots = max(len(c.humans) for c in cases) if human_slots is None else human_slots
+        """Stack initial cases, padding to `human_slots` humans (default: the largest case, at least one slot).
+
+        An empty crowd still gets one (masked) slot, so every consumer sees a (B, N >= 1) layout.
+        """
+        slots = max(1, *(len(c.humans) for c in cases)) if human_slots is None else max(1, human_slots)
         batch = len(cases)
         humans = np.zeros((batch, slots, 6))
         humans[..., 4], humans[..., 5] = PADDING["human_radius"], PADDING["human_v_pref"]

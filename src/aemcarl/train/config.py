@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from aemcarl.errors import ConfigError, unknown_name
 
 OPTIMIZERS = ("sgd", "adam")
+DEVICES = ("cpu", "cuda")
 
 
 @dataclass(frozen=True)
@@ -101,6 +102,8 @@ class TrainConfig:
         for name, value in (("il.episodes", self.il.episodes), ("rl.episodes", self.rl.episodes)):
             if value < 0:
                 raise ConfigError(f"{name} must be >= 0, got {value!r}")
+        if self.device not in DEVICES:
+            raise unknown_name("device", self.device, DEVICES)
         if self.rl.num_envs < 1 or self.rl.batch_size < 1:
             raise ConfigError("rl.num_envs and rl.batch_size must be >= 1")
 

@@ -200,8 +200,11 @@ def _solve_world(
                 else:
                     wx, wy = rvx - inv_step * rpx, rvy - inv_step * rpy
                     w_len = np.sqrt(wx * wx + wy * wy)
-                    inv = F1 / w_len
-                    ux_, uy_ = wx * inv, wy * inv
+                    if w_len == F0:  # the same point and velocity: RVO2 divides by zero (NaN); push apart along x
+                        ux_, uy_ = (F1 if a < o else -F1), F0
+                    else:
+                        inv = F1 / w_len
+                        ux_, uy_ = wx * inv, wy * inv
                     dirx, diry = uy_, -ux_
                     scale = comb * inv_step - w_len
                     ux, uy = scale * ux_, scale * uy_

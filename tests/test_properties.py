@@ -119,7 +119,7 @@ def test_batched_equals_single_for_random_seeds(seeds, n, kinematics, action_see
     alive = np.ones(len(seeds), dtype=bool)
     for _ in range(12):
         actions = rng.integers(0, 81, len(seeds))
-        for b, env in enumerate(singles):
+        for b in range(len(singles)):
             if not alive[b]:
                 continue
             for key in obs:

@@ -3,8 +3,10 @@
     python benchmarks/placement_draws.py [--json] [--train 13000]
 
 Covers the cases CrowdNav's protocol uses (val 0-99, test 0-499, train 0..--train - 1) at 5, 10,
-15 and 20 humans, circle and square crossing; prints the largest count per setting and the case
-that needs it. `SimConfig.placement_draws` must stay above every figure here (it is ~5x the largest).
+15 and 20 humans, circle and square crossing, under the default bound (`SimConfig.placement_draws`);
+prints the largest count per setting, the case that needs it, and the cases the rule cannot place
+within the bound (CrowdNav would draw on for hours there: train case 4415 at 20 humans ran past
+20 billion draws without a placement).
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import json
 import sys
 import time
 
+from aemcarl.errors import ScenarioError
 from aemcarl.sim import make_config, scenarios
 from aemcarl.sim.scenarios import PHASE_OFFSETS
 
@@ -45,24 +48,30 @@ def main() -> None:
     rows = []
     for scenario in ("circle_crossing", "square_crossing"):
         for humans in (5, 10, 15, 20):
-            cfg = make_config("crowdnav", human_num=humans, placement_draws=10**15)  # unbounded: measure
+            cfg = make_config("crowdnav", human_num=humans)
             start = time.perf_counter()
-            worst, worst_case = 0, None
+            worst, worst_case, unplaceable = 0, None, []
             for phase, count in (("val", 100), ("test", 500), ("train", args.train)):
                 for k in range(count):
-                    used = draws_of(PHASE_OFFSETS[phase] + k, cfg, scenario)
+                    try:
+                        used = draws_of(PHASE_OFFSETS[phase] + k, cfg, scenario)
+                    except ScenarioError:
+                        unplaceable.append(f"{phase} {k}")
+                        continue
                     if used > worst:
                         worst, worst_case = used, f"{phase} {k}"
             rows.append({"scenario": scenario, "humans": humans, "max_draws": worst, "case": worst_case,
-                         "seconds": time.perf_counter() - start})
+                         "unplaceable": unplaceable, "seconds": time.perf_counter() - start})
             if not args.json:
-                print(f"{scenario} {humans}: {worst:,} draws ({worst_case})", file=sys.stderr, flush=True)
+                print(f"{scenario} {humans}: {worst:,} draws ({worst_case}); beyond the bound: {unplaceable}",
+                      file=sys.stderr, flush=True)
     if args.json:
         print(json.dumps(rows))
         return
-    print("| scenario | humans | most draws | case | seconds |\n|---|---|---|---|---|")
+    print("| scenario | humans | most draws | case | beyond the bound | seconds |\n|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r['scenario']} | {r['humans']} | {r['max_draws']:,} | {r['case']} | {r['seconds']:.0f} |")
+        beyond = ", ".join(r["unplaceable"]) or "none"
+        print(f"| {r['scenario']} | {r['humans']} | {r['max_draws']:,} | {r['case']} | {beyond} | {r['seconds']:.0f} |")
     print(f"\nplacement_draws default: {make_config('crowdnav').placement_draws:,} "
           f"({make_config('crowdnav').placement_draws / max(r['max_draws'] for r in rows):.1f}x the largest)")
 

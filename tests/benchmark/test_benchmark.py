@@ -79,7 +79,10 @@ def test_resuming_a_killed_benchmark_neither_duplicates_nor_drops(tmp_path):
     out.mkdir()
     lines = (tmp_path / "full" / EPISODES_FILE).read_text().splitlines(keepends=True)
     (out / EPISODES_FILE).write_text("".join(lines[:5]) + lines[5][:17])  # five episodes and a torn line
-    resumed = run(suite, out)
+    from aemcarl.benchmark.execute import CorruptRecordWarning
+
+    with pytest.warns(CorruptRecordWarning, match=f"{EPISODES_FILE}:6: not JSON"):
+        resumed = run(suite, out)
     text = (out / EPISODES_FILE).read_text().splitlines()
     keys = [(json.loads(line)["cell"], json.loads(line)["case"]) for line in text]
     assert len(keys) == len(set(keys)) == 12
@@ -157,3 +160,57 @@ def test_episodes_of_other_weights_are_replayed(tmp_path):
     assert len(log.rows) == 12
     assert {r["weights"] for r in log.rows.values() if r["policy"] == "sarl"} == {weights_fingerprint("sarl")}
     assert all(r["weights"] is None for r in log.rows.values() if r["policy"] == "orca")
+
+
+def test_a_corrupt_record_is_skipped_with_a_warning_naming_its_line_then_replayed(tmp_path):
+    from aemcarl.benchmark.execute import CorruptRecordWarning
+
+    suite = suite_from_dict(TINY)
+    full = run(suite, tmp_path / "full")
+    out = tmp_path / "corrupt"
+    out.mkdir()
+    lines = (tmp_path / "full" / EPISODES_FILE).read_text().splitlines(keepends=True)
+    lines[2] = "{\"cell\": 17, \"case\": \"x\"}\n"  # valid JSON, not a record
+    lines[4] = "\x00\x13garbage\n"
+    (out / EPISODES_FILE).write_text("".join(lines))
+    with pytest.warns(CorruptRecordWarning, match=rf"{EPISODES_FILE}:3: not an episode record") as caught:
+        resumed = run(suite, out)
+    assert any(f"{EPISODES_FILE}:5: not JSON" in str(w.message) for w in caught)
+    assert resumed.rows == full.rows and summaries(out) == summaries(tmp_path / "full")
+
+
+def test_a_benchmark_killed_at_random_moments_resumes_to_the_same_records(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    import numpy as np
+
+    suite_file = tmp_path / "tiny.toml"
+    suite_file.write_text('name = "tiny"\npreset = "paper"\ncases = 24\npolicies = ["orca", "sarl"]\n'
+                          'humans = [5]\nvisible = [false]\n')
+    command = [sys.executable, "-m", "aemcarl.cli", "benchmark", "--suite", str(suite_file), "--workers", "1",
+               "--chunk", "4", "--no-progress", "--no-render"]
+    start = time.perf_counter()
+    subprocess.run([*command, "--out", str(tmp_path / "whole")], check=True, capture_output=True)
+    whole = time.perf_counter() - start
+    out = tmp_path / "killed"
+    rng = np.random.default_rng(11)
+    kills = 0
+    for _ in range(3):
+        child = subprocess.Popen([*command, "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                 env={**os.environ})
+        try:
+            child.wait(timeout=float(rng.uniform(0.4, 0.9)) * whole)
+        except subprocess.TimeoutExpired:
+            child.send_signal(signal.SIGKILL)
+            child.wait()
+            kills += 1
+    subprocess.run([*command, "--out", str(out)], check=True, capture_output=True)
+    assert kills >= 1
+    read = [json.loads(line) for line in (out / EPISODES_FILE).read_text().splitlines()]
+    keys = [(row["cell"], row["case"]) for row in read]
+    assert len(keys) == len(set(keys)) == 2 * 24
+    assert summaries(out) == summaries(tmp_path / "whole")

@@ -19,6 +19,7 @@ import os
 import queue as queue_module
 import sys
 import time
+import warnings
 from collections.abc import Callable, Iterable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
@@ -92,6 +93,10 @@ def run_task(task: Task, sink: queue_module.Queue | None = None) -> list[dict]:
     return rows
 
 
+class CorruptRecordWarning(UserWarning):
+    """A line of episodes.jsonl that is not a whole episode record (it is skipped and replayed)."""
+
+
 class EpisodeLog:
     """Append-only JSON Lines of finished episodes, keyed by (cell, case)."""
 
@@ -103,14 +108,25 @@ class EpisodeLog:
         self._handle = open(path, "a")
 
     def _read(self) -> None:
-        lines = self.path.read_text().splitlines(keepends=True)
+        lines = self.path.read_text(errors="replace").splitlines(keepends=True)
         good = []
-        for line in lines:
+        for number, line in enumerate(lines, 1):
+            problem = None
             try:
                 row = json.loads(line)
-            except json.JSONDecodeError:  # the half-written last line of a killed run
+            except json.JSONDecodeError:
+                problem = "not JSON (a half-written line of a killed run?)"
+            else:
+                if not isinstance(row, dict) or not isinstance(row.get("cell"), str) or not isinstance(
+                        row.get("case"), int) or "outcome" not in row:
+                    problem = "not an episode record"
+                elif not line.endswith("\n"):
+                    problem = "no line end (a half-written line of a killed run?)"
+            if problem is not None:
+                warnings.warn(f"{self.path}:{number}: {problem}; skipped, its episode will be played again",
+                              CorruptRecordWarning, stacklevel=3)
                 continue
-            if line.endswith("\n") and (row["cell"], row["case"]) not in self.rows:
+            if (row["cell"], row["case"]) not in self.rows:
                 self.rows[(row["cell"], row["case"])] = row
                 good.append(line)
         if len(good) != len(lines):  # drop the broken or repeated lines, atomically

@@ -75,11 +75,11 @@ class SimConfig:
     widen_circle: bool = True
     """Above 20 humans, widen the crossing circle to 0.25 m x humans (robot start and goal with it); up to 20
     humans the circle is `circle_radius` exactly. See `aemcarl.sim.scenarios.crossing_radius`."""
-    placement_draws: int = 400_000_000
-    """Most uniform draws CrowdNav's rejection rule may take to place one case's humans; past it the case is
-    a `ScenarioError` naming what to change. The default is ~5x the most any CrowdNav case of 5-20 humans
-    used (val 0-99, test 0-499, train 0-12999; `benchmarks/placement_draws.py`), so those stay bit-exact,
-    and a crowd the circle cannot hold (30 on CrowdNav's 4 m circle) answers in seconds."""
+    placement_draws: int = 1_000_000_000
+    """Most uniform draws CrowdNav's rejection rule may take to place one case's humans (~25 s here); past it
+    the case is a `ScenarioError` naming what to change, where CrowdNav would draw on for hours (its train case
+    4415 at 20 humans ran past 20 billion draws). Every val and test case up to 20 humans places well within
+    it (`benchmarks/placement_draws.py`)."""
     randomize_attributes: bool = False
     """Draw each human's v_pref ~ U(0.5, 1.5) and radius ~ U(0.3, 0.5)."""
     human_radius: float = 0.3

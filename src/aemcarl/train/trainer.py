@@ -19,7 +19,7 @@ import csv
 import json
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -75,6 +75,12 @@ class Progress:
     seconds: float = 0.0
     timers: dict = field(default_factory=dict)
     validations: list[dict] = field(default_factory=list)
+    window: list[str] = field(default_factory=list)
+    """Outcomes of the last 100 RL episodes (the logged success rate)."""
+    losses: list[float] = field(default_factory=list)
+    """Losses since the last log row."""
+    log_bytes: int = 0
+    """Length of log.csv when this checkpoint was written: a resumed run cuts what a killed one logged after it."""
 
 
 def epsilon_at(config: TrainConfig, episode: int) -> float:
@@ -120,6 +126,14 @@ class RunDir:
         elif resume:
             raise ConfigError(f"--resume: no run to resume in {str(self.path)!r} (no config.json)")
         self.path.mkdir(parents=True, exist_ok=True)
+        for stale in self.path.glob(".*.tmp"):  # half-written files of a run killed mid-write
+            stale.unlink()
+
+    def cut_log(self, size: int) -> None:
+        """Drop what a killed run logged after its last checkpoint (log.csv back to `size` bytes)."""
+        if self.log.exists() and self.log.stat().st_size > size:
+            with open(self.log, "r+b") as handle:
+                handle.truncate(size)
 
     def write_config(self, config: TrainConfig, sim_cfg: SimConfig, command: str) -> None:
         """Write the resolved configs, command, commit and machine."""
@@ -166,7 +180,9 @@ class Trainer:
         self.discount = config.gamma ** (self.sim_cfg.time_step * self.sim_cfg.robot_v_pref)
         if resume and self.run.checkpoint.exists():
             self._load_checkpoint()
+            self.run.cut_log(self.progress.log_bytes)
         else:
+            self.run.cut_log(0)  # a run killed before its first checkpoint starts over
             self.run.write_config(config, self.sim_cfg, command)
         started = json.loads(self.run.config_path.read_text())
         self.commit, self.command = started["commit"], started["command"]  # what the run started from
@@ -190,6 +206,7 @@ class Trainer:
     def _save_checkpoint(self) -> None:
         self.progress.seconds = self._elapsed()
         self.progress.timers = self.timers.as_dict()
+        self.progress.log_bytes = self.run.log.stat().st_size if self.run.log.exists() else 0
         save_torch({
             "model": self.model.state_dict(), "target": self.target.state_dict(),
             "optimizer": self.optimizer.state_dict(), "memory": self.memory.state_dict(),
@@ -308,20 +325,34 @@ class Trainer:
         self.progress.phase = "rl"
         self._save_checkpoint()
 
+    def segments(self) -> Iterator[list[tuple[int, int]]]:
+        """The RL episodes `(index, seed)` still to play, in checkpoint-interval segments.
+
+        Each segment is explored to its end (no episode in flight) before its checkpoint is written,
+        so a run resumed from any checkpoint plays exactly what the uninterrupted run plays.
+        """
+        rl = self.config.rl
+        done = set(self.progress.rl_done)
+        offset = PHASE_OFFSETS["train"] + self.config.il.episodes
+        for start in range(0, rl.episodes, rl.checkpoint_interval):
+            items = [(k, offset + k) for k in range(start, min(start + rl.checkpoint_interval, rl.episodes))
+                     if k not in done]
+            if items:
+                yield items
+
     def reinforcement(self) -> None:
         """Epsilon-greedy exploration, `train_batches` gradient steps per finished episode."""
         rl = self.config.rl
         done = set(self.progress.rl_done)
-        offset = PHASE_OFFSETS["train"] + self.config.il.episodes
-        items = [(k, offset + k) for k in range(rl.episodes) if k not in done]
         if not self.progress.validations:
             self._validation_point(0)
         actor = self._timed_actor(lambda index: np.array([epsilon_at(self.config, int(k)) for k in index]))
-        window: list[str] = []
-        losses: list[float] = []
+        window, losses = self.progress.window, self.progress.losses
         bar = self._bar(rl.episodes, len(done))
         clock = time.perf_counter()
-        for ep in explore(self.sim_cfg, actor, self.policy, items, rl.num_envs, "train", self.train_humans):
+        episodes = (ep for items in self.segments()
+                    for ep in explore(self.sim_cfg, actor, self.policy, items, rl.num_envs, "train", self.train_humans))
+        for ep in episodes:
             self.timers.simulation += time.perf_counter() - clock
             self._store(ep, imitation=False)
             start = time.perf_counter()
@@ -330,7 +361,7 @@ class Trainer:
             self.timers.gradient += time.perf_counter() - start
             done.add(ep.index)
             self.progress.rl_done = sorted(done)
-            window = (window + [ep.outcome])[-100:]
+            window[:] = (window + [ep.outcome])[-100:]
             count = len(done)
             if count % rl.target_update == 0:
                 self.target.load_state_dict(self.model.state_dict())
@@ -339,7 +370,7 @@ class Trainer:
                            "success_rate": window.count("success") / len(window),
                            "collision_rate": window.count("collision") / len(window),
                            "loss": float(np.mean(losses)) if losses else float("nan")})
-                losses = []
+                losses.clear()
             if count % rl.val_interval == 0 and count < rl.episodes:
                 self._validation_point(count)
             if count % rl.checkpoint_interval == 0:

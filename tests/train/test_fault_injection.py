@@ -1,0 +1,109 @@
+"""Kill a training with SIGKILL at random points (during a checkpoint write too), resume it, and get the
+uninterrupted run, bit for bit: weights, target network, optimizer, replay memory, best checkpoint, log."""
+
+import csv
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+CHILD = r'''
+import os, signal, sys, tempfile
+from pathlib import Path
+import dataclasses
+import aemcarl.io as io
+from aemcarl.train import TRAIN_PRESETS, Trainer
+
+out, resume, die_in_write = Path(sys.argv[1]), sys.argv[2] == "1", int(sys.argv[3])
+writes = 0
+original = io.atomic_write
+
+
+def faulty(path, write):
+    """The `die_in_write`-th checkpoint write leaves half a temporary file, then the process is killed."""
+    global writes
+    if Path(path).name == "checkpoint.pt":
+        writes += 1
+        if writes == die_in_write:
+            fd, tmp = tempfile.mkstemp(dir=Path(path).parent, prefix=f".{Path(path).name}.", suffix=".tmp")
+            os.close(fd)
+            write(tmp)
+            os.truncate(tmp, os.path.getsize(tmp) // 2)
+            os.kill(os.getpid(), signal.SIGKILL)
+    return original(path, write)
+
+
+io.atomic_write = faulty
+base = TRAIN_PRESETS["paper"]
+config = dataclasses.replace(
+    base, policy="sarl", sim_overrides={"human_num": 3}, seed=3,
+    il=dataclasses.replace(base.il, episodes=12, epochs=2),
+    rl=dataclasses.replace(base.rl, episodes=40, num_envs=4, train_batches=2, batch_size=16, val_interval=8,
+                           val_cases=4, checkpoint_interval=4, target_update=6, epsilon_decay=20),
+)
+Trainer(config, out, resume=resume, show_progress=False).fit()
+'''
+
+
+def _train(out: Path, resume: bool, die_in_write: int = -1, kill_after: float | None = None) -> int:
+    """Run the child; SIGKILL it after `kill_after` seconds if it is still running. Returns its exit code."""
+    env = {**os.environ, "PYTHONHASHSEED": "0"}
+    child = subprocess.Popen([sys.executable, "-c", CHILD, str(out), "1" if resume else "0", str(die_in_write)],
+                             env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        child.wait(timeout=kill_after)
+    except subprocess.TimeoutExpired:
+        child.send_signal(signal.SIGKILL)
+        child.wait()
+    if child.returncode not in (0, -signal.SIGKILL):
+        raise AssertionError(child.stderr.read().decode()[-2000:])
+    return child.returncode
+
+
+def _state(out: Path) -> dict:
+    blob = torch.load(out / "checkpoint.pt", weights_only=False)
+    best = torch.load(out / "best.pt", weights_only=True)
+    rows = list(csv.DictReader(open(out / "log.csv")))
+    return {"model": blob["model"], "target": blob["target"], "optimizer": blob["optimizer"]["state"],
+            "memory": blob["memory"], "best": best["state_dict"], "rl_done": blob["progress"]["rl_done"],
+            "validations": blob["progress"]["validations"], "log": [{k: v for k, v in r.items() if k != "time"}
+                                                                    for r in rows]}
+
+
+def _equal(a: object, b: object) -> bool:
+    if isinstance(a, torch.Tensor):
+        return isinstance(b, torch.Tensor) and a.shape == b.shape and torch.equal(a, b)
+    if isinstance(a, dict):
+        return isinstance(b, dict) and a.keys() == b.keys() and all(_equal(a[k], b[k]) for k in a)
+    if isinstance(a, list | tuple):
+        return len(a) == len(b) and all(_equal(x, y) for x, y in zip(a, b, strict=True))
+    return a == b
+
+
+def test_killed_and_resumed_training_equals_the_uninterrupted_run(tmp_path):
+    start = time.perf_counter()
+    assert _train(tmp_path / "whole", resume=False) == 0
+    whole_seconds = time.perf_counter() - start
+    reference = _state(tmp_path / "whole")
+
+    out = tmp_path / "killed"
+    rng = np.random.default_rng(7)
+    kills = [_train(out, resume=False, die_in_write=3)]  # dies inside its 3rd checkpoint write
+    assert kills == [-signal.SIGKILL]
+    assert list(out.glob(".checkpoint.pt.*.tmp")), "the fault left no half-written file behind"
+    for _ in range(3):  # then killed at random moments
+        kills.append(_train(out, resume=True, kill_after=float(rng.uniform(0.3, 1.0)) * whole_seconds))
+        if kills[-1] == 0:
+            break
+    assert kills.count(-signal.SIGKILL) >= 2, kills  # the write fault and at least one random kill
+    while _train(out, resume=True) != 0:
+        pass
+    assert not list(out.glob(".*.tmp"))
+    resumed = _state(out)
+    for key in reference:
+        assert _equal(resumed[key], reference[key]), key

@@ -39,7 +39,7 @@ def test_simulate_renders(tmp_path):
 
 @pytest.mark.parametrize("args,message", [
     (("simulate", "--scenario", "spiral"), "unknown scenario 'spiral'"),
-    (("simulate", "--humans", "-2"), "human_num must be an integer >= 0, got -2"),
+    (("simulate", "--humans", "-2"), "--humans: must be an integer >= 0, got '-2'"),
     (("evaluate", "--policy", "sral"), "unknown policy 'sral'"),
     (("simulate", "--scenario", "replay", "--recording", "/no/such/file"), "recording '/no/such/file' not found"),
     (("evaluate", "--cases", "501"), "out of range for phase 'test'"),

@@ -27,9 +27,9 @@ def test_paper_suite_is_the_paper_protocol():
 
 
 @pytest.mark.parametrize(("change", "message"), [
-    ({"colour": 1}, "unknown suite 'tiny': key 'colour'"),
-    ({"policies": ["sarl", "sarll"]}, "unknown suite 'tiny': policy 'sarll'"),
-    ({"preset": "fast"}, "unknown suite 'tiny': preset 'fast'"),
+    ({"colour": 1}, "suite 'tiny': unknown key 'colour'"),
+    ({"policies": ["sarl", "sarll"]}, "suite 'tiny': unknown policy 'sarll'"),
+    ({"preset": "fast"}, "suite 'tiny': unknown preset 'fast'"),
     ({"cases": 501}, "case 500 is out of range for phase 'test'"),
     ({"scenarios": ["replay"]}, "needs recordings"),
 ])

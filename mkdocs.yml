@@ -18,6 +18,7 @@ nav:
       - Policies and adding one: guide/policies.md
       - On a robot: guide/robot.md
   - Metrics: metrics.md
+  - Reliability: reliability.md
   - Benchmark: benchmark.md
   - Shipped checkpoints: checkpoints.md
   - Results: results.md

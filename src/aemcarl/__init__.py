@@ -6,4 +6,5 @@ __version__ = "0.1.0"
 
 ENV_ID = "aemcarl/CrowdNav-v0"
 if ENV_ID not in registry:
-    register(id=ENV_ID, entry_point="aemcarl.envs.crowd_env:CrowdNavEnv")
+    register(id=ENV_ID, entry_point="aemcarl.envs.crowd_env:CrowdNavEnv",
+             vector_entry_point="aemcarl.envs.batched:BatchedCrowdEnv")

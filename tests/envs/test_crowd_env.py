@@ -121,12 +121,11 @@ def test_batched_equals_single_bit_for_bit(kwargs):
         active = batched.active.copy()
         obs_next, reward, terminated, truncated, info = batched.step(batch_policy.act_batch(batched.sim))
         done = terminated | truncated
-        finals = dict(zip(info.get("final_index", []), range(len(info.get("final_index", []))), strict=True))
+        finals = info.get("_final_obs", np.zeros(16, dtype=bool))
         for b in np.flatnonzero(active):
-            src = info["final_observation"] if b in finals else obs_next
-            k = finals.get(b, b)
-            record[seeds_now[b]].append((src["robot"][k].copy(), src["humans"][k].copy(), reward[b], info["event"][b]))
-            assert done[b] == (b in finals)
+            src = info["final_obs"][b] if finals[b] else {k: v[b] for k, v in obs_next.items()}
+            record[seeds_now[b]].append((src["robot"].copy(), src["humans"].copy(), reward[b], info["event"][b]))
+            assert done[b] == finals[b]
     for seed in seeds:
         assert len(record[seed]) == len(single[seed])
         for (r1, h1, w1, e1), (r2, h2, w2, e2) in zip(single[seed], record[seed], strict=True):

@@ -9,6 +9,7 @@ import numpy as np
 from gymnasium import spaces
 
 from aemcarl.errors import ConfigError, unknown_name
+from aemcarl.sim.actions import action_table
 from aemcarl.sim.config import SimConfig, make_config
 from aemcarl.sim.dynamics import event_name, terminated_truncated
 from aemcarl.sim.scenarios import PHASE_OFFSETS, case_seed
@@ -38,6 +39,19 @@ def observation_space(cfg: SimConfig) -> spaces.Dict:
         "humans": spaces.Box(-OBSERVATION_BOUND, OBSERVATION_BOUND, shape=(n, 5), dtype=np.float64),
         "human_mask": spaces.MultiBinary(n),
     })
+
+
+def action_space(cfg: SimConfig, action_type: str) -> spaces.Space:
+    """`Discrete(81)` (CrowdNav's actions) or a `Box(2)`: velocity (holonomic) or (speed, turn) (unicycle)."""
+    if action_type not in ACTION_TYPES:
+        raise unknown_name("action type", action_type, ACTION_TYPES)
+    if action_type == "discrete":
+        return spaces.Discrete(len(action_table(cfg.kinematics, cfg.robot_v_pref, cfg.speed_samples,
+                                                cfg.rotation_samples)))
+    if cfg.kinematics == "holonomic":
+        v = cfg.robot_v_pref
+        return spaces.Box(-v, v, shape=(2,), dtype=np.float64)
+    return spaces.Box(np.array([0.0, -np.pi / 4]), np.array([cfg.robot_v_pref, np.pi / 4]), dtype=np.float64)
 
 
 def observations_of(state: CrowdState, slots: int) -> dict[str, np.ndarray]:
@@ -110,8 +124,7 @@ class CrowdNavEnv(gym.Env):
         render_mode: str | None = None, **overrides: Any,
     ) -> None:
         self.cfg = config if config is not None else make_config(preset, **overrides)
-        if action_type not in ACTION_TYPES:
-            raise unknown_name("action type", action_type, ACTION_TYPES)
+        self.action_space = action_space(self.cfg, action_type)
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise unknown_name("render mode", render_mode, self.metadata["render_modes"])
         self.action_type = action_type
@@ -119,15 +132,6 @@ class CrowdNavEnv(gym.Env):
         self.sim = CrowdSim(self.cfg, batch_size=1)
         self.slots = human_slots(self.cfg)
         self.observation_space = observation_space(self.cfg)
-        if action_type == "discrete":
-            self.action_space = spaces.Discrete(len(self.sim.actions))
-        elif self.cfg.kinematics == "holonomic":
-            v = self.cfg.robot_v_pref
-            self.action_space = spaces.Box(-v, v, shape=(2,), dtype=np.float64)
-        else:
-            self.action_space = spaces.Box(
-                np.array([0.0, -np.pi / 4]), np.array([self.cfg.robot_v_pref, np.pi / 4]), dtype=np.float64
-            )
         self.phase = "train"
         self.seed_value: int | None = None
         self._next_seed = PHASE_OFFSETS["train"]

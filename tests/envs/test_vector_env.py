@@ -1,0 +1,73 @@
+"""`BatchedCrowdEnv` as a Gymnasium 1.x vector env: spaces, seeding, same-step autoreset, make_vec, wrappers."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode
+from gymnasium.wrappers.vector import RecordEpisodeStatistics
+
+import aemcarl  # noqa: F401
+from aemcarl.envs import BatchedCrowdEnv, CrowdNavEnv
+from aemcarl.errors import ConfigError
+
+
+def test_make_vec_builds_the_batched_env_with_batched_spaces():
+    envs = gym.make_vec("aemcarl/CrowdNav-v0", num_envs=8, vectorization_mode="vector_entry_point", human_num=3)
+    assert isinstance(envs.unwrapped, BatchedCrowdEnv) and envs.num_envs == 8
+    assert envs.action_space == gym.spaces.MultiDiscrete([81] * 8)
+    assert envs.observation_space["humans"].shape == (8, 3, 5)
+    assert envs.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
+    obs, info = envs.reset(seed=2000)
+    assert envs.observation_space.contains(obs)
+    assert info["seed"].tolist() == list(range(2000, 2008))
+    obs, *_ = envs.step(envs.action_space.sample())
+    assert envs.observation_space.contains(obs)
+    envs.close()
+
+
+def test_continuous_actions_have_a_batched_box():
+    envs = BatchedCrowdEnv(4, action_type="continuous", kinematics="unicycle")
+    assert isinstance(envs.single_action_space, gym.spaces.Box) and envs.action_space.shape == (4, 2)
+    envs.reset(seed=0)
+    envs.step(envs.action_space.sample())
+
+
+def test_reset_seed_and_case_options_pick_the_episodes_a_single_env_plays():
+    envs = BatchedCrowdEnv(3, human_num=4)
+    obs, info = envs.reset(options={"phase": "test", "case": 7})
+    assert info["seed"].tolist() == [1007, 1008, 1009]
+    single = CrowdNavEnv(human_num=4)
+    for b, seed in enumerate(info["seed"]):
+        expected, _ = single.reset(seed=int(seed))
+        np.testing.assert_array_equal(obs["humans"][b], expected["humans"])
+    with pytest.raises(ConfigError, match="unknown reset option 'cases'"):
+        envs.reset(options={"cases": 3})
+
+
+def test_same_step_autoreset_reports_the_final_observation_and_starts_the_next_seed():
+    envs = BatchedCrowdEnv(2, preset="paper", human_num=1)
+    envs.reset(seed=5000)
+    stop = np.zeros(2, dtype=int)  # standing still: both episodes time out together
+    for _ in range(200):
+        obs, reward, terminated, truncated, info = envs.step(stop)
+        if (terminated | truncated).any():
+            break
+    assert truncated.all() and info["_final_obs"].all()
+    assert info["final_info"]["seed"].tolist() == [5000, 5001]
+    assert envs.episode_seeds.tolist() == [5002, 5003]
+    assert info["final_obs"][0]["robot"][1] == pytest.approx(-4.0)  # the robot never moved
+    assert obs["robot"][0][1] == pytest.approx(-4.0) and envs.sim.state.time.tolist() == [0.0, 0.0]
+
+
+def test_record_episode_statistics_counts_whole_episodes():
+    envs = RecordEpisodeStatistics(BatchedCrowdEnv(4, preset="paper", human_num=2))
+    envs.reset(seed=100)
+    episodes = []
+    for _ in range(300):
+        _, _, terminated, truncated, info = envs.step(np.full(4, 1))
+        if "episode" in info:
+            episodes.extend(info["episode"]["l"][info["_episode"]].tolist())
+        if len(episodes) >= 4:
+            break
+    limit = int(envs.unwrapped.cfg.time_limit / envs.unwrapped.cfg.time_step)
+    assert len(episodes) >= 4 and all(0 < n <= limit for n in episodes)

@@ -410,8 +410,15 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
 def cmd_compare(args: argparse.Namespace) -> int:
     """Print how run B differs from run A per cell and metric, with p-values."""
     from aemcarl.benchmark import compare, format_comparison, load_summary
+    from aemcarl.benchmark.compare import compare_paired
+    from aemcarl.benchmark.execute import EPISODES_FILE, load_log
 
-    rows = compare(load_summary(args.a), load_summary(args.b), alpha=args.alpha)
+    summaries = load_summary(args.a), load_summary(args.b)  # both must be results folders (or summary files)
+    folders = [Path(args.a), Path(args.b)]
+    if all((f / EPISODES_FILE).is_file() for f in folders):  # the same seeded cases: paired tests
+        rows = compare_paired(*(list(load_log(f).rows.values()) for f in folders), alpha=args.alpha)
+    else:
+        rows = compare(*summaries, alpha=args.alpha)
     if not rows:
         raise ConfigError(f"{args.a!r} and {args.b!r} share no cell (policy, scenario, humans, visibility)")
     if args.significant:
@@ -426,7 +433,10 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
+    from aemcarl import __version__
+
     parser = Parser(prog="aemcarl", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"aemcarl {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("cases", help="print the initial states of seeded cases")

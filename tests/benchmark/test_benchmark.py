@@ -1,5 +1,7 @@
 import json
+import math
 
+import numpy as np
 import pytest
 
 from aemcarl.benchmark import compare, load_suite, play, write_report
@@ -214,3 +216,29 @@ def test_a_benchmark_killed_at_random_moments_resumes_to_the_same_records(tmp_pa
     keys = [(row["cell"], row["case"]) for row in read]
     assert len(keys) == len(set(keys)) == 2 * 24
     assert summaries(out) == summaries(tmp_path / "whole")
+
+
+def test_paired_tests_on_known_values():
+    from aemcarl.benchmark.compare import mcnemar_exact, paired_bootstrap
+
+    assert mcnemar_exact(0, 0) == 1.0
+    assert mcnemar_exact(5, 5) == pytest.approx(1.0)
+    assert mcnemar_exact(0, 10) == pytest.approx(2 / 1024)  # ten discordant pairs, all one way
+    assert mcnemar_exact(2, 12) == pytest.approx(0.01294, abs=1e-5)
+    rng = np.random.default_rng(0)
+    a = rng.normal(10, 1, (200, 1))
+    assert paired_bootstrap(a, a + 0.5, lambda r: float(r[:, 0].mean())) < 0.001
+    assert paired_bootstrap(a, a + rng.normal(0, 0.01, a.shape), lambda r: float(r[:, 0].mean())) > 0.05
+
+
+def test_compare_pairs_the_cases_of_two_results_folders(tmp_path, capsys):
+    from aemcarl.cli import main
+
+    suite = suite_from_dict(TINY)
+    run(suite, tmp_path / "a")
+    run(suite, tmp_path / "b")
+    assert main(["compare", str(tmp_path / "a"), str(tmp_path / "b"), "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert {r["test"] for r in rows} == {"McNemar exact", "paired bootstrap"}
+    assert all(r["difference"] == 0 and not r["significant"] for r in rows if math.isfinite(r["difference"]))
+    assert {r["pairs"] for r in rows if r["metric"] == "success_rate"} == {6}

@@ -1,16 +1,22 @@
 """Difference of two benchmark runs per cell and metric, with a two-sided significance test.
 
-Rates use the two-proportion z-test (pooled); means and pooled ratios use a z-test on the
-difference with each side's standard error taken from its 95% interval (half-width / 1.96).
-With the hundreds of episodes of a suite the normal approximation is close; for a handful of
-episodes read the p-values as rough.
+Both runs of a suite play the same seeded cases, so the tests are paired by case whenever both
+results folders hold their episode records (`episodes.jsonl`): McNemar's exact test on per-case
+outcomes (success, collision, timeout), and a paired bootstrap (10,000 resamples of the common
+cases, fixed seed) on the means and pooled ratios; navigation time and path length are compared on
+the cases both runs succeed in. Without episode records (a bare summary.json) it falls back to
+unpaired tests: the two-proportion z-test for rates and a z-test on the difference of means with
+each side's standard error taken from its 95% interval.
 """
 
 from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from pathlib import Path
+
+import numpy as np
 
 from aemcarl.errors import ConfigError
 from aemcarl.evaluate.metrics import Z95
@@ -46,6 +52,85 @@ def mean_test(a: float, ci_a: list[float], b: float, ci_b: list[float]) -> float
     return _p_two_sided((b - a) / se)
 
 
+def mcnemar_exact(only_a: int, only_b: int) -> float:
+    """Two-sided exact McNemar p-value from the discordant pairs (event in A only, in B only)."""
+    n = only_a + only_b
+    if n == 0:
+        return 1.0
+    k = min(only_a, only_b)
+    tail = sum(math.comb(n, i) for i in range(k + 1)) / 2**n
+    return min(1.0, 2 * tail)
+
+
+def paired_bootstrap(a: np.ndarray, b: np.ndarray, statistic: Callable[[np.ndarray], float],
+                     resamples: int = 10_000, seed: int = 0) -> float:
+    """Two-sided p-value of statistic(b) - statistic(a) = 0, resampling the paired rows (axis 0) together."""
+    if len(a) < 2:
+        return float("nan")
+    rng = np.random.default_rng(seed)
+    index = rng.integers(0, len(a), size=(resamples, len(a)))
+    diffs = np.array([statistic(b[i]) - statistic(a[i]) for i in index])
+    diffs = diffs[np.isfinite(diffs)]
+    if len(diffs) == 0:
+        return float("nan")
+    if np.all(diffs == 0):
+        return 1.0
+    return float(min(1.0, 2 * min((diffs <= 0).mean(), (diffs >= 0).mean())))
+
+
+def _pooled(column: int) -> Callable[[np.ndarray], float]:
+    def ratio(rows: np.ndarray) -> float:
+        steps = rows[:, 0].sum()
+        return float(rows[:, column].sum() / steps) if steps else float("nan")
+    return ratio
+
+
+def _mean(rows: np.ndarray) -> float:
+    return float(rows[:, 0].mean()) if len(rows) else float("nan")
+
+
+def compare_paired(a: list[dict], b: list[dict], alpha: float = 0.05) -> list[dict]:
+    """Rows like `compare`'s from two runs' episode records, every test paired by (cell, case)."""
+    by_cell_b: dict[str, dict[int, dict]] = {}
+    for row in b:
+        by_cell_b.setdefault(row["cell"], {})[row["case"]] = row
+    cells_a: dict[str, dict[int, dict]] = {}
+    for row in a:
+        cells_a.setdefault(row["cell"], {})[row["case"]] = row
+    out = []
+    for cell, rows_a in cells_a.items():
+        rows_b = by_cell_b.get(cell)
+        if rows_b is None:
+            continue
+        cases = sorted(set(rows_a) & set(rows_b))
+        pa, pb = [rows_a[c] for c in cases], [rows_b[c] for c in cases]
+
+        def add(metric: str, va: float, vb: float, p: float, test: str, pairs: int, cell: str = cell) -> None:
+            out.append({"cell": cell, "metric": metric, "a": va, "b": vb, "difference": vb - va, "p": p,
+                        "significant": bool(math.isfinite(p) and p < alpha), "test": test, "pairs": pairs})
+
+        for metric, outcome in (("success_rate", "success"), ("collision_rate", "collision"),
+                                ("timeout_rate", "timeout")):
+            xa = np.array([r["outcome"] == outcome for r in pa])
+            xb = np.array([r["outcome"] == outcome for r in pb])
+            p = mcnemar_exact(int((xa & ~xb).sum()), int((~xa & xb).sum()))
+            add(metric, float(xa.mean()), float(xb.mean()), p, "McNemar exact", len(cases))
+        both = [i for i, (ra, rb) in enumerate(zip(pa, pb, strict=True))
+                if ra["outcome"] == "success" and rb["outcome"] == "success"]
+        for metric, key, subset in (("nav_time", "time", both), ("path_length", "path_length", both),
+                                    ("discounted_return", "discounted_return", range(len(cases))),
+                                    ("jerk", "jerk", range(len(cases)))):
+            xa = np.array([[pa[i][key]] for i in subset], dtype=float).reshape(-1, 1)
+            xb = np.array([[pb[i][key]] for i in subset], dtype=float).reshape(-1, 1)
+            add(metric, _mean(xa), _mean(xb), paired_bootstrap(xa, xb, _mean), "paired bootstrap", len(xa))
+        for metric, key in (("danger_frequency", "danger_steps"), ("intrusion_share", "intrusion_steps")):
+            xa = np.array([[r["steps"], r[key]] for r in pa], dtype=float)
+            xb = np.array([[r["steps"], r[key]] for r in pb], dtype=float)
+            add(metric, _pooled(1)(xa), _pooled(1)(xb), paired_bootstrap(xa, xb, _pooled(1)), "paired bootstrap",
+                len(cases))
+    return out
+
+
 def load_summary(path: str | Path) -> dict:
     """summary.json of a results folder (or the file itself)."""
     path = Path(path)
@@ -72,17 +157,19 @@ def compare(a: dict, b: dict, alpha: float = 0.05) -> list[dict]:
                 p = mean_test(va, row_a[f"{metric}_ci"], vb, row_b[f"{metric}_ci"])
             diff = vb - va if va is not None and vb is not None else float("nan")
             out.append({"cell": row_a["cell"], "metric": metric, "a": va, "b": vb, "difference": diff, "p": p,
-                        "significant": bool(math.isfinite(p) and p < alpha)})
+                        "significant": bool(math.isfinite(p) and p < alpha), "test": "unpaired z",
+                        "pairs": None})
     return out
 
 
 def format_comparison(rows: list[dict]) -> str:
     """A Markdown table of `compare`'s rows (significant differences marked *)."""
-    lines = ["| cell | metric | A | B | B - A | p |", "|---|---|---|---|---|---|"]
+    lines = ["| cell | metric | A | B | B - A | p | test (pairs) |", "|---|---|---|---|---|---|---|"]
     for r in rows:
         def fmt(v: float | None) -> str:
             return "-" if v is None or not math.isfinite(v) else f"{v:.3f}"
         mark = " *" if r["significant"] else ""
+        pairs = f" ({r['pairs']})" if r.get("pairs") is not None else ""
         lines.append(f"| {r['cell']} | {r['metric']} | {fmt(r['a'])} | {fmt(r['b'])} | {fmt(r['difference'])}{mark} | "
-                     f"{fmt(r['p'])} |")
+                     f"{fmt(r['p'])} | {r.get('test', '')}{pairs} |")
     return "\n".join(lines)

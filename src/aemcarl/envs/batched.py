@@ -20,9 +20,9 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from aemcarl.envs.crowd_env import action_space, human_slots, observation_space, observations_of
+from aemcarl.envs.crowd_env import action_space, env_config, human_slots, observation_space, observations_of
 from aemcarl.errors import ConfigError, unknown_name
-from aemcarl.sim.config import SimConfig, make_config
+from aemcarl.sim.config import SimConfig
 from aemcarl.sim.driver import EpisodeDriver
 from aemcarl.sim.dynamics import event_name, terminated_truncated
 from aemcarl.sim.scenarios import PHASE_OFFSETS, case_seed
@@ -54,7 +54,7 @@ class BatchedCrowdEnv(VectorEnv):
     ) -> None:
         if not isinstance(num_envs, int) or num_envs < 1:
             raise ConfigError(f"num_envs must be an integer >= 1, got {num_envs!r}")
-        self.cfg = config if config is not None else make_config(preset, **overrides)
+        self.cfg = env_config(preset, config, overrides)
         self.num_envs = num_envs
         self.phase = phase
         self.action_type = action_type

@@ -22,6 +22,19 @@ OBSERVATION_BOUND = 1e3
 """Observation values (m, m/s, rad) stay within +-1 km; scenes are tens of metres."""
 
 
+def env_config(preset: str, config: SimConfig | None, overrides: dict[str, Any]) -> SimConfig:
+    """The config of an env: `config`, or `preset` with `overrides`; `scenario=` sets every phase's scenario.
+
+    CrowdNav draws train/val episodes from `train_scenario`; an env made with `scenario="square_crossing"`
+    means square crossings on every reset, so `train_scenario` follows unless it is given too.
+    """
+    if config is not None:
+        return config
+    if "scenario" in overrides and "train_scenario" not in overrides:
+        overrides = {**overrides, "train_scenario": overrides["scenario"]}
+    return make_config(preset, **overrides)
+
+
 def human_slots(cfg: SimConfig) -> int:
     """Fixed number of human rows in an observation for `cfg` (mixed: 5; replay: 128; at least 1)."""
     if "replay" in (cfg.scenario, cfg.train_scenario):
@@ -123,8 +136,9 @@ class CrowdNavEnv(gym.Env):
         self, preset: str = "crowdnav", config: SimConfig | None = None, action_type: str = "discrete",
         render_mode: str | None = None, **overrides: Any,
     ) -> None:
-        self.cfg = config if config is not None else make_config(preset, **overrides)
+        self.cfg = env_config(preset, config, overrides)
         self.action_space = action_space(self.cfg, action_type)
+        self.metadata = {**self.metadata, "render_fps": max(1, round(1 / self.cfg.time_step))}  # real time
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise unknown_name("render mode", render_mode, self.metadata["render_modes"])
         self.action_type = action_type
@@ -136,6 +150,7 @@ class CrowdNavEnv(gym.Env):
         self.seed_value: int | None = None
         self._next_seed = PHASE_OFFSETS["train"]
         self.trajectory: list[dict[str, np.ndarray]] = []
+        self._canvas = None
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):  # noqa: D102
         super().reset(seed=seed)
@@ -180,9 +195,19 @@ class CrowdNavEnv(gym.Env):
     def render(self):  # noqa: D102
         if self.render_mode != "rgb_array":
             return None
-        from aemcarl.envs.render import render_frame
+        from aemcarl.envs.render import new_canvas, render_frame
 
-        return render_frame(self.trajectory, self.cfg, len(self.trajectory) - 1)
+        if self._canvas is None:  # one figure for the env's life: a new one per frame costs ~10x the drawing
+            self._canvas = new_canvas()
+        return render_frame(self.trajectory, self.cfg, len(self.trajectory) - 1, self._canvas)
+
+    def close(self) -> None:  # noqa: D102
+        if self._canvas is not None:
+            import matplotlib.pyplot as plt
+
+            plt.close(self._canvas[0])
+            self._canvas = None
+        super().close()
 
     def _observation(self) -> dict[str, np.ndarray]:
         return {key: value[0] for key, value in observations_of(self.sim.state, self.slots).items()}

@@ -94,15 +94,22 @@ def _draw(ax: plt.Axes, trajectory: list[dict], index: int, low: np.ndarray, hig
         inset.tick_params(labelsize=5)
 
 
-def render_frame(trajectory: list[dict], cfg: SimConfig | None = None, index: int = -1) -> np.ndarray:
-    """(H, W, 3) uint8 picture of snapshot `index`."""
-    fig, ax = plt.subplots(figsize=(6, 6), dpi=80)
+def new_canvas() -> tuple[plt.Figure, plt.Axes]:
+    """A figure for `render_frame` to draw on again and again (an env keeps one; close it with plt.close)."""
+    return plt.subplots(figsize=(6, 6), dpi=80)
+
+
+def render_frame(trajectory: list[dict], cfg: SimConfig | None = None, index: int = -1,
+                 canvas: tuple[plt.Figure, plt.Axes] | None = None) -> np.ndarray:
+    """(H, W, 3) uint8 picture of snapshot `index`, on `canvas` if given (else on a figure of its own)."""
+    fig, ax = canvas if canvas is not None else new_canvas()
     try:
         low, high = _limits(trajectory)
         _draw(ax, trajectory, index % len(trajectory), low, high)
         return _grab(fig)
     finally:
-        plt.close(fig)
+        if canvas is None:
+            plt.close(fig)
 
 
 def _draw_paths(ax: plt.Axes, trajectory: list[dict], title: str = "", limits: tuple | None = None) -> None:

@@ -9,6 +9,7 @@ import argparse
 import difflib
 import json
 import math
+import os
 import sys
 import time
 from collections.abc import Sequence
@@ -244,33 +245,44 @@ def _record_in_manifest(args: argparse.Namespace, cfg: SimConfig, policy: object
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
     """Evaluate a robot policy on seeded cases and print metrics with 95% intervals."""
+    from tqdm import tqdm
+
     from aemcarl.evaluate.metrics import summarize
+    from aemcarl.evaluate.parallel import run_episodes_parallel
     from aemcarl.evaluate.runner import run_episodes
+    from aemcarl.policies.registry import SCRIPTED
+    from aemcarl.sim.simulator import sample_episode
 
     cfg = config_from_args(args)
     case_seed(args.phase, args.cases - 1)
-    policy, manifest = _make_policy(args, cfg)
+    out_path = _checked_out_path(args.out)
+    if args.record and args.policy in SCRIPTED:
+        raise ConfigError(f"--record needs a learned policy with a checkpoint, not {args.policy!r}")
+    policy, manifest = _make_policy(args, cfg)  # in this process too: a bad name or checkpoint fails here, at once
+    sample_episode(cfg, args.phase, 0)  # so does a scenario that cannot be built (recording, crowd), before the bar
     started = time.perf_counter()
-    done = []
-
-    def progress(_rec: object) -> None:
-        done.append(1)
-        if not args.json and sys.stderr.isatty():
-            print(f"\r{len(done)}/{args.cases} episodes", end="", file=sys.stderr)
-
-    records, _ = run_episodes(policy, cfg, args.phase, range(args.cases), batch_size=args.batch, progress=progress)
+    workers = min(args.workers, max(1, args.cases // args.batch))
+    bar = tqdm(total=args.cases, desc=f"evaluate {args.policy}", unit="ep", file=sys.stderr, mininterval=1.0,
+               disable=args.no_progress)
+    if workers > 1:
+        records = run_episodes_parallel(args.policy, cfg, args.phase, range(args.cases), workers, args.checkpoint,
+                                        args.safety_space, args.batch, progress=bar.update)
+    else:
+        records, _ = run_episodes(policy, cfg, args.phase, range(args.cases), batch_size=args.batch,
+                                  progress=lambda _record: bar.update(1))
+    bar.close()
     summary = summarize(records)
     elapsed = time.perf_counter() - started
     if args.record:
         _record_in_manifest(args, cfg, policy, summary)
+    result = {"policy": args.policy, "phase": args.phase, "protocol": _describe(cfg, policy),
+              "checkpoint": manifest.get("commit") and {k: manifest.get(k) for k in ("command", "commit")}, **summary,
+              "seconds": elapsed, "workers": workers, "episodes": [r.to_dict() for r in records]}
+    if out_path is not None:
+        _write_result(result, out_path)
     if args.json:
-        out = {"policy": args.policy, "phase": args.phase, "protocol": _describe(cfg, policy),
-               "checkpoint": manifest.get("commit") and {k: manifest.get(k) for k in ("command", "commit")}, **summary,
-               "seconds": elapsed, "episodes": [r.to_dict() for r in records]}
-        print(json.dumps(out, default=float))
+        print(json.dumps(result, default=float))
         return 0
-    if sys.stderr.isatty():
-        print(file=sys.stderr)
     print(f"policy {args.policy} on {args.cases} {args.phase} cases; "
           f"protocol {_describe(cfg, policy)}")
     print(f"success   {_fmt_ci(summary, 'success_rate')}")
@@ -284,8 +296,44 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     if "gru_usage" in summary:
         usage = ", ".join(f"{k} steps {v:.1%}" for k, v in summary["gru_usage"].items())
         print(f"GRU usage (share of tokens) {usage}")
-    print(f"({elapsed:.1f} s)")
+    print(f"({elapsed:.1f} s on {workers} process{'es' if workers > 1 else ''})")
+    if out_path is not None:
+        print(f"wrote {out_path}")
     return 0
+
+
+OUT_FORMATS = (".json", ".csv")
+
+
+def _checked_out_path(out: str | None) -> Path | None:
+    """`--out` as a path, or the one-line error for a format it cannot write (before any episode runs)."""
+    if out is None:
+        return None
+    path = Path(out)
+    if path.is_dir():
+        raise ConfigError(f"--out {out!r} is a folder: give a file name ending in .json or .csv")
+    if path.suffix.lower() not in OUT_FORMATS:
+        raise ConfigError(f"--out {out!r}: must end in {' or '.join(OUT_FORMATS)}")
+    return path
+
+
+def _write_result(result: dict, path: Path) -> None:
+    """The whole result as JSON, or one CSV row per episode (the summary's metrics stay in the JSON)."""
+    import csv
+    import io as text_io
+
+    from aemcarl.io import atomic_write
+
+    if path.suffix.lower() == ".json":
+        save_json(result, path)
+        return
+    rows = result["episodes"]
+    buffer = text_io.StringIO()
+    fields = [k for k in rows[0] if k != "gru_steps"] if rows else []
+    writer = csv.DictWriter(buffer, fieldnames=fields, extrasaction="ignore")
+    writer.writeheader()
+    writer.writerows(rows)
+    atomic_write(path, lambda tmp: Path(tmp).write_text(buffer.getvalue()))
 
 
 def cmd_train(args: argparse.Namespace) -> int:
@@ -467,6 +515,10 @@ def build_parser() -> argparse.ArgumentParser:
                            help=f"episodes simulated together (default {EVAL_BATCH})")
             p.add_argument("--json", action="store_true", help="print one JSON object")
             p.add_argument("--record", action="store_true", help="write the result into the checkpoint's manifest")
+            p.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1,
+                           help="processes playing the cases (default: the cores; results do not depend on it)")
+            p.add_argument("--out", default=None, help="also write the result to FILE.json or FILE.csv (per episode)")
+            p.add_argument("--no-progress", action="store_true", help="no progress bar")
         p.set_defaults(func=func)
 
     p = sub.add_parser("benchmark", help="run a benchmark suite: tables, figures, videos (resumable)")

@@ -75,3 +75,31 @@ def test_mean_and_ratio_intervals_cover_the_truth_in_simulation():
         _, lo, hi = ratio_interval(danger, steps)
         ratio_hits += lo <= 0.1 <= hi
     assert mean_hits / trials >= 0.93 and ratio_hits / trials >= 0.93  # nominal 0.95
+
+
+def test_parallel_evaluation_equals_one_process_bit_for_bit():
+    from aemcarl.evaluate import run_episodes
+    from aemcarl.evaluate.parallel import run_episodes_parallel
+    from aemcarl.policies.loading import load_policy
+    from aemcarl.sim import make_config
+
+    cfg = make_config("crowdnav", human_num=5)
+    policy, _ = load_policy("sarl", cfg)
+    single, _ = run_episodes(policy, cfg, "test", range(24))
+    assert run_episodes_parallel("sarl", cfg, "test", range(24), workers=2) == single
+
+
+def test_evaluate_writes_json_and_csv(tmp_path, capsys):
+    import csv
+    import json
+
+    from aemcarl.cli import main
+
+    for name in ("result.json", "result.csv"):
+        assert main(["evaluate", "--policy", "orca", "--cases", "6", "--workers", "1", "--no-progress",
+                     "--out", str(tmp_path / name)]) == 0
+    data = json.loads((tmp_path / "result.json").read_text())
+    rows = list(csv.DictReader(open(tmp_path / "result.csv")))
+    assert len(data["episodes"]) == len(rows) == 6
+    assert [r["outcome"] for r in rows] == [e["outcome"] for e in data["episodes"]]
+    assert "wrote" in capsys.readouterr().out

@@ -104,6 +104,12 @@ class TrainConfig:
                 raise ConfigError(f"{name} must be >= 0, got {value!r}")
         if self.device not in DEVICES:
             raise unknown_name("device", self.device, DEVICES)
+        from aemcarl.sim.scenarios import case_seed
+
+        case_seed("val", self.rl.val_cases - 1)  # validation cases exist: checked before hours of training
+        for name in ("val_interval", "checkpoint_interval", "target_update", "val_cases"):
+            if getattr(self.rl, name) < 1:
+                raise ConfigError(f"rl.{name} must be >= 1, got {getattr(self.rl, name)!r}")
         if self.rl.num_envs < 1 or self.rl.batch_size < 1:
             raise ConfigError("rl.num_envs and rl.batch_size must be >= 1")
 

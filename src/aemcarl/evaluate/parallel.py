@@ -1,0 +1,53 @@
+"""Evaluation on several processes: the seeded cases split in chunks, each chunk played by `run_episodes`.
+
+Every episode is independent and `run_episodes` gives the same record for a case whatever batch or
+chunk it is played in, so the records equal a single process's, bit for bit (tested); only the wall
+clock changes. Workers use spawn and one torch thread each.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+from collections.abc import Callable, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from pathlib import Path
+
+from aemcarl.evaluate.metrics import EpisodeRecord
+from aemcarl.evaluate.runner import EVAL_BATCH, run_episodes
+from aemcarl.sim.config import SimConfig
+
+CHUNK = 10
+"""Cases per task: small enough for a smooth progress bar, large enough to keep batches full."""
+
+
+def _play(policy: str, checkpoint: str | None, safety_space: float, cfg: SimConfig, phase: str,
+          cases: list[int], batch: int) -> list[EpisodeRecord]:
+    import torch
+
+    from aemcarl.policies.loading import load_policy
+
+    torch.set_num_threads(1)
+    learned, _ = load_policy(policy, cfg, checkpoint, safety_space)
+    return run_episodes(learned, cfg, phase, cases, batch_size=batch)[0]
+
+
+def run_episodes_parallel(
+    policy: str, cfg: SimConfig, phase: str, cases: Sequence[int], workers: int, checkpoint: str | Path | None = None,
+    safety_space: float = 0.0, batch_size: int = EVAL_BATCH, progress: Callable[[int], None] | None = None,
+) -> list[EpisodeRecord]:
+    """Records of `cases` in case order, played by `workers` processes; `progress(n)` after each chunk of n."""
+    cases = list(cases)
+    chunks = [cases[i : i + CHUNK] for i in range(0, len(cases), CHUNK)]
+    path = str(checkpoint) if checkpoint is not None else None
+    results: dict[int, list[EpisodeRecord]] = {}
+    with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
+        pending = {pool.submit(_play, policy, path, safety_space, cfg, phase, chunk, batch_size): i
+                   for i, chunk in enumerate(chunks)}
+        while pending:
+            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for future in done:
+                index = pending.pop(future)
+                results[index] = future.result()
+                if progress is not None:
+                    progress(len(results[index]))
+    return [record for i in range(len(chunks)) for record in results[i]]

@@ -502,7 +502,8 @@ def build_parser() -> argparse.ArgumentParser:
         p = sub.add_parser(name, help=text)
         _sim_arguments(p)
         p.add_argument("--policy", default="orca",
-                       help="robot policy: orca, rvo, linear or a learned one (aemcarl, sarl, ...) (default orca)")
+                       help="robot policy: orca, rvo, linear, a learned one (aemcarl, sarl, ...) or your own "
+                            "module:Class (default orca)")
         p.add_argument("--checkpoint", default=None, help="weights of a learned policy (default: the shipped ones)")
         p.add_argument("--safety-space", type=non_negative_float, default=0.0, help="ORCA robot's extra radius (m)")
         p.add_argument("--phase", default="test", help="val, test or train (default test)")

@@ -121,9 +121,10 @@ class Suite:
         if any(h < 0 for h in self.humans):
             raise ConfigError(f"suite {self.name!r}: humans must be >= 0, got {list(self.humans)!r}")
         for name in self.policy_names():
+            from aemcarl.policies.loading import plugin_factory
             from aemcarl.policies.registry import POLICY_NAMES
 
-            if name not in POLICY_NAMES:
+            if name not in POLICY_NAMES and plugin_factory(name) is None:
                 raise unknown_name("policy", name, POLICY_NAMES, where=f"suite {self.name!r}")
 
     def policy_names(self) -> tuple[str, ...]:

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import importlib
+from collections.abc import Callable
 from importlib import resources
+from importlib.metadata import entry_points
 from pathlib import Path
 
 from aemcarl.errors import ConfigError, unknown_name
@@ -18,6 +21,27 @@ def shipped_checkpoint(name: str) -> Path:
     return Path(str(resources.files("aemcarl") / "checkpoints" / name / f"{name}.pt"))
 
 
+ENTRY_POINT_GROUP = "aemcarl.policies"
+"""Installed packages name their policies here: `[project.entry-points."aemcarl.policies"] mine = "pkg.mod:Mine"`."""
+
+
+def plugin_factory(name: str) -> Callable[..., Policy] | None:
+    """The factory of a user policy: `module:Attribute`, or an entry point of `ENTRY_POINT_GROUP`; else None."""
+    if ":" not in name:
+        found = [ep for ep in entry_points(group=ENTRY_POINT_GROUP) if ep.name == name]
+        return found[0].load() if found else None
+    module, _, attribute = name.partition(":")
+    try:
+        factory = getattr(importlib.import_module(module), attribute)
+    except ImportError as exc:
+        raise ConfigError(f"policy {name!r}: cannot import module {module!r} ({exc})") from None
+    except AttributeError:
+        raise ConfigError(f"policy {name!r}: module {module!r} has no {attribute!r}") from None
+    if not callable(factory):
+        raise ConfigError(f"policy {name!r}: {attribute!r} is not a class or function")
+    return factory
+
+
 def load_policy(
     name: str, cfg: SimConfig, checkpoint: str | Path | None = None, safety_space: float = 0.0, device: str = "cpu",
 ) -> tuple[Policy, dict]:
@@ -31,7 +55,15 @@ def load_policy(
 
         return RVOPolicy(cfg.time_step, safety_space=safety_space, kinematics=cfg.kinematics), {}
     if name not in LEARNED:
-        raise unknown_name("policy", name, POLICY_NAMES)
+        factory = plugin_factory(name)
+        if factory is None:
+            raise unknown_name("policy", name, POLICY_NAMES)
+        # a user policy: built from the simulator config (and its checkpoint, when one is given)
+        policy = factory(cfg) if checkpoint is None else factory(cfg, checkpoint=str(checkpoint))
+        for method in ("act_batch", "act"):
+            if not callable(getattr(policy, method, None)):
+                raise ConfigError(f"policy {name!r} does not implement the Policy protocol: no {method}()")
+        return policy, {}
     path = Path(checkpoint) if checkpoint is not None else shipped_checkpoint(name)
     if checkpoint is None and not path.is_file():
         raise ConfigError(

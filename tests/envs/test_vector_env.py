@@ -71,3 +71,26 @@ def test_record_episode_statistics_counts_whole_episodes():
             break
     limit = int(envs.unwrapped.cfg.time_limit / envs.unwrapped.cfg.time_step)
     assert len(episodes) >= 4 and all(0 < n <= limit for n in episodes)
+
+
+def test_scenario_given_to_gym_make_is_the_scenario_of_every_reset():
+    env = gym.make("aemcarl/CrowdNav-v0", scenario="square_crossing", human_num=4)
+    square = CrowdNavEnv(scenario="square_crossing", train_scenario="square_crossing", human_num=4)
+    for seed in (None, 2003):
+        obs, _ = env.reset(seed=seed)
+        expected, _ = square.reset(seed=2000 if seed is None else seed)
+        np.testing.assert_array_equal(obs["humans"], expected["humans"])
+    assert env.unwrapped.cfg.train_scenario == "square_crossing"
+
+
+def test_render_fps_follows_the_time_step_and_frames_reuse_one_figure():
+    import matplotlib.pyplot as plt
+
+    env = CrowdNavEnv(preset="paper", render_mode="rgb_array")
+    assert env.metadata["render_fps"] == 5 and CrowdNavEnv(preset="crowdnav").metadata["render_fps"] == 4
+    env.reset(seed=0)
+    before = len(plt.get_fignums())
+    frames = [env.render() for _ in range(3) if env.step(0)]
+    assert len(plt.get_fignums()) == before + 1 and frames[0].shape[2] == 3
+    env.close()
+    assert len(plt.get_fignums()) == before

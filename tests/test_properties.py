@@ -10,7 +10,7 @@ from aemcarl.models.aemcarl import AEMCARLValue
 from aemcarl.models.angular import AngularGridValue
 from aemcarl.models.crowdnav import CADRL, SARL
 from aemcarl.models.graph import GCNValue, RGLValue
-from aemcarl.policies.transform import from_robot_frame, robot_centric
+from aemcarl.models.transform import from_robot_frame, robot_centric
 from aemcarl.sim import Case, CrowdSim, CrowdState, make_config
 from aemcarl.sim.dynamics import Event, evaluate_step, is_terminal
 

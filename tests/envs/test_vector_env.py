@@ -94,3 +94,20 @@ def test_render_fps_follows_the_time_step_and_frames_reuse_one_figure():
     assert len(plt.get_fignums()) == before + 1 and frames[0].shape[2] == 3
     env.close()
     assert len(plt.get_fignums()) == before
+
+
+def test_robot_centric_wrapper_gives_the_rows_the_planner_reads():
+    import torch
+
+    from aemcarl.envs.wrappers import RobotCentric
+    from aemcarl.models.transform import robot_centric
+
+    env = RobotCentric(gym.make("aemcarl/CrowdNav-v0", human_num=3))
+    gym.utils.env_checker.check_env(env.unwrapped)
+    rows, _ = env.reset(seed=1000)
+    assert env.observation_space.contains(rows) and rows.shape == (3, 14)
+    raw = env.unwrapped._observation()
+    expected = robot_centric(torch.as_tensor(raw["robot"]), torch.as_tensor(raw["humans"])).numpy()
+    np.testing.assert_allclose(rows[:, :13], expected, rtol=1e-6)
+    rows, *_ = env.step(0)
+    assert rows.dtype == np.float32 and not rows[:, 13].any()

@@ -1,7 +1,7 @@
 """The CrowdNav value networks: CADRL, LSTM-RL, SARL and LM-SARL, with CrowdNav's sizes.
 
 Every network maps robot-centric joint states `(B, N, 13 [+ 48 map])` and a padding mask
-`(B, N)` (True = no human) to values `(B,)`. See `aemcarl.policies.transform`.
+`(B, N)` (True = no human) to values `(B,)`. See `aemcarl.models.transform`.
 
 References: Chen et al., "Decentralized non-communicating multiagent collision avoidance with
 deep reinforcement learning" (CADRL, ICRA 2017); Everett et al., "Motion planning among dynamic,

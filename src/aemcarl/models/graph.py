@@ -1,7 +1,7 @@
 """Graph value networks: RGL (relational graph learning) and G-GCNRL (attention-weighted graph convolution).
 
 Both read the shared robot-centric rows `(B, N, 13)` (robot part first, see
-`aemcarl.policies.transform`) and put the robot at node 0. `RGLValue(robot_dim=9, human_dim=5)`
+`aemcarl.models.transform`) and put the robot at node 0. `RGLValue(robot_dim=9, human_dim=5)`
 reads RGL's own world-frame rows instead (policy `rgl_linear_world`), to compare the two inputs.
 
 References: Chen et al., "Relational Graph Learning for Crowd Navigation" (IROS 2020); Liu et al.,

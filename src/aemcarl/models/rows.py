@@ -1,4 +1,4 @@
-"""The row layout every value network reads; the robot-centric transform (`aemcarl.policies.transform`) writes it.
+"""The row layout every value network reads; the robot-centric transform (`aemcarl.models.transform`) writes it.
 
 Robot-centric frame: origin at the robot, x-axis from the robot to its goal. Each human gives a
 13-dim row [d_goal, v_pref, theta, radius, vx, vy | px1, py1, vx1, vy1, radius1, d_robot_human,

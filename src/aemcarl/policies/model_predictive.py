@@ -19,8 +19,8 @@ import numpy as np
 import torch
 
 from aemcarl.errors import ConfigError
+from aemcarl.models.transform import from_robot_frame
 from aemcarl.policies.base import state_from_observation
-from aemcarl.policies.transform import from_robot_frame
 from aemcarl.policies.value_planner import ValuePolicy
 from aemcarl.sim.humans.base import HumanStep
 from aemcarl.sim.simulator import CrowdSim, Lookahead, lookahead

@@ -16,8 +16,8 @@ import torch
 from aemcarl.errors import ConfigError, unknown_name
 from aemcarl.models.base import ValueNetwork
 from aemcarl.models.rows import DISTANCE_COLUMN
+from aemcarl.models.transform import local_maps, robot_centric, world_frame
 from aemcarl.policies.base import state_from_observation
-from aemcarl.policies.transform import local_maps, robot_centric, world_frame
 from aemcarl.sim.actions import action_table
 from aemcarl.sim.config import SimConfig
 from aemcarl.sim.rewards import make_reward

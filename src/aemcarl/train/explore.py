@@ -9,7 +9,7 @@ import numpy as np
 import torch
 
 from aemcarl.models.rows import HUMAN_TARGET_DIM, ROBOT_DIM
-from aemcarl.policies.transform import robot_centric
+from aemcarl.models.transform import robot_centric
 from aemcarl.policies.value_planner import ValuePolicy
 from aemcarl.sim.config import SimConfig
 from aemcarl.sim.driver import EpisodeDriver

@@ -1,7 +1,8 @@
 """The one robot-centric transform (CrowdNav's `rotate`) and LM-SARL's local maps, batched in torch.
 
 Frame: origin at the robot, x-axis from the robot to its goal. The row layout it writes is
-defined beside the networks that read it, in `aemcarl.models.rows`.
+defined in `aemcarl.models.rows`. It lives with the networks (torch, no simulator) so that every
+layer above, the planner, the trainer and the env wrappers, shares this one transform.
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@ import math
 
 import torch
 
-from aemcarl.policies.transform import local_maps, robot_centric, world_frame
+from aemcarl.models.transform import local_maps, robot_centric, world_frame
 from aemcarl.policies.value_planner import FeatureSpec, features
 
 

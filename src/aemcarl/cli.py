@@ -123,6 +123,11 @@ def _sim_arguments(parser: argparse.ArgumentParser) -> None:
 
 def config_from_args(args: argparse.Namespace) -> SimConfig:
     """The simulator config the flags ask for (flags left out keep the preset's values)."""
+    return make_config(args.preset, **sim_overrides(args))
+
+
+def sim_overrides(args: argparse.Namespace) -> dict:
+    """The `SimConfig` fields the simulation flags change from the preset (train stores them in its run)."""
     overrides: dict = {}
     if args.scenario is not None:
         overrides["scenario"] = args.scenario
@@ -143,7 +148,7 @@ def config_from_args(args: argparse.Namespace) -> SimConfig:
         overrides["recording"] = args.recording
         overrides.setdefault("scenario", "replay")
         overrides.setdefault("train_scenario", "replay")
-    return make_config(args.preset, **overrides)
+    return overrides
 
 
 def _describe(cfg: SimConfig, policy: Policy | None = None) -> dict:
@@ -366,10 +371,9 @@ def cmd_train(args: argparse.Namespace) -> int:
 
         reward.setdefault("kind", learned_spec(policy).reward)
         overrides["reward"] = reward
-    if args.humans is not None:
-        overrides["human_num"] = args.humans
-    if args.visible:
-        overrides["robot_visible"] = True
+    simulation = sim_overrides(args)
+    make_config(args.preset, **simulation)  # a bad scenario or recording fails now, not after imitation
+    overrides.update(simulation)
     il = dataclasses.replace(base.il, **{k: v for k, v in (("episodes", args.il_episodes), ("epochs", args.il_epochs))
                                          if v is not None})
     rl_fields = {"episodes": args.episodes, "train_batches": args.train_batches, "num_envs": args.num_envs,
@@ -554,11 +558,9 @@ def build_parser() -> argparse.ArgumentParser:
                        ("dt-obstacle", "human look-ahead s (0.5)")):
         kind = non_negative_float if flag == "beta" else positive_float
         p.add_argument(f"--{flag}", type=kind, default=None, help=f"adaptive reward: {text}")
-    p.add_argument("--preset", default="crowdnav", help="crowdnav or paper (default crowdnav)")
+    _sim_arguments(p)
     p.add_argument("--out", default=None, help="run directory (default runs/POLICY)")
     p.add_argument("--resume", action="store_true", help="continue the run in --out")
-    p.add_argument("--humans", type=count_int, default=None, help="humans during training (default 5)")
-    p.add_argument("--visible", action="store_true", help="train with a visible robot")
     p.add_argument("--il-episodes", type=count_int, default=None, help="ORCA demonstrations (default 3000)")
     p.add_argument("--il-epochs", type=count_int, default=None, help="imitation epochs (default 50)")
     p.add_argument("--episodes", type=count_int, default=None, help="RL episodes (default 10000)")

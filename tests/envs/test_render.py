@@ -7,7 +7,7 @@ from aemcarl.errors import ConfigError
 
 
 def short_trajectory():
-    env = CrowdNavEnv()
+    env = CrowdNavEnv(record_trajectory=True)
     env.reset(options={"phase": "test", "case": 1})
     for _ in range(6):
         env.step(1 + 4 * 5 + 4)

@@ -82,9 +82,8 @@ def observations_of(state: CrowdState, slots: int) -> dict[str, np.ndarray]:
 def human_full_states(state: CrowdState, b: int) -> np.ndarray:
     """(N, 8) px, py, vx, vy, radius, gx, gy, v_pref of env `b`'s present humans."""
     keep = ~state.human_mask[b]
-    return np.concatenate(
-        [state.human_rows()[b], state.human_goal[b], state.human_v_pref[b][:, None]], axis=1
-    )[keep]
+    return np.concatenate([state.human_pos[b], state.human_vel[b], state.human_radius[b][:, None],
+                           state.human_goal[b], state.human_v_pref[b][:, None]], axis=1)[keep]
 
 
 class CrowdNavEnv(gym.Env):
@@ -124,7 +123,9 @@ class CrowdNavEnv(gym.Env):
     ## Arguments
     `preset` ("crowdnav" or "paper"), `config` (a full `SimConfig`, overrides `preset`),
     `action_type` ("discrete"/"continuous"), `render_mode` (None or "rgb_array"),
-    and any `SimConfig` field as a keyword (e.g. `human_num=10`, `robot_visible=True`).
+    `record_trajectory` (keep every state in `env.trajectory` for `aemcarl.envs.render.save_render`;
+    default: only when rendering, it costs a copy per step), and any `SimConfig` field as a keyword
+    (e.g. `human_num=10`, `robot_visible=True`).
 
     ## Version History
     - v0: initial release.
@@ -134,7 +135,7 @@ class CrowdNavEnv(gym.Env):
 
     def __init__(
         self, preset: str = "crowdnav", config: SimConfig | None = None, action_type: str = "discrete",
-        render_mode: str | None = None, **overrides: Any,
+        render_mode: str | None = None, record_trajectory: bool = False, **overrides: Any,
     ) -> None:
         self.cfg = env_config(preset, config, overrides)
         self.action_space = action_space(self.cfg, action_type)
@@ -150,6 +151,7 @@ class CrowdNavEnv(gym.Env):
         self.seed_value: int | None = None
         self._next_seed = PHASE_OFFSETS["train"]
         self.trajectory: list[dict[str, np.ndarray]] = []
+        self.record_trajectory = render_mode is not None or bool(record_trajectory)  # rendering draws from it
         self._canvas = None
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):  # noqa: D102
@@ -168,7 +170,7 @@ class CrowdNavEnv(gym.Env):
         self._next_seed = episode_seed + 1
         self.phase, self.seed_value = phase, episode_seed
         self.sim.reset([sample_seeded(self.cfg, episode_seed, phase)])
-        self.trajectory = [self.sim.state.snapshot(0)]
+        self.trajectory = [self.sim.state.snapshot(0)] if self.record_trajectory else []
         return self._observation(), {"seed": episode_seed, "phase": phase, "time": 0.0}
 
     def step(self, action: Any):  # noqa: D102
@@ -181,7 +183,8 @@ class CrowdNavEnv(gym.Env):
         else:
             command = np.asarray(action, dtype=np.float64).reshape(1, 2)
         result = self.sim.step(command)
-        self.trajectory.append(self.sim.state.snapshot(0))
+        if self.record_trajectory:
+            self.trajectory.append(self.sim.state.snapshot(0))
         info = {
             "event": event_name(result.event[0]),
             "d_min": float(result.d_min[0]),

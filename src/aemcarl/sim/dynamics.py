@@ -31,17 +31,19 @@ class Event(IntEnum):
 
 OUTCOME_NAMES = {Event.SUCCESS: "success", Event.COLLISION: "collision", Event.TIMEOUT: "timeout"}
 """The outcome of an episode, by the event that ended it."""
+_SUCCESS, _COLLISION, _TIMEOUT = int(Event.SUCCESS), int(Event.COLLISION), int(Event.TIMEOUT)
+"""Plain ints for the per-step comparisons (an Enum member lookup costs microseconds on every step)."""
 
 
 def is_terminal(event: np.ndarray | int) -> np.ndarray:
     """Whether events end the episode (success, collision, timeout); elementwise."""
-    return np.asarray(event) >= Event.SUCCESS
+    return np.asarray(event) >= _SUCCESS
 
 
 def terminated_truncated(event: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Gymnasium's flags: terminated on success or collision, truncated on timeout."""
     event = np.asarray(event)
-    return (event == Event.SUCCESS) | (event == Event.COLLISION), event == Event.TIMEOUT
+    return (event == _SUCCESS) | (event == _COLLISION), event == _TIMEOUT
 
 
 def event_name(event: int) -> str:

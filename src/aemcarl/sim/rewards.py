@@ -34,13 +34,14 @@ class VanillaReward:
         self._by_event = np.zeros(len(Event))
         self._by_event[Event.SUCCESS] = cfg.reward.success_reward
         self._by_event[Event.COLLISION] = cfg.reward.collision_penalty
+        self._danger = int(Event.DANGER)  # a plain int: an Enum member lookup per step costs microseconds
 
     def __call__(self, state: CrowdState, outcome: StepOutcome) -> np.ndarray:
         """Rewards by event; the discomfort penalty is scaled by dt so that it does not depend on the rate."""
         r = self.reward
         danger = (outcome.d_min - r.discomfort_dist) * r.discomfort_penalty_factor * self.time_step
         by_event = self._by_event[outcome.event]
-        return np.where(outcome.event == Event.DANGER, danger, by_event)
+        return np.where(outcome.event == self._danger, danger, by_event)
 
 
 REWARDS: Registry[Reward] = Registry("reward", {

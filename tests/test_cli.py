@@ -82,3 +82,18 @@ def test_train_and_checkpoint_user_errors(args, message, tmp_path):
     assert out.returncode == 2
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0], out.stderr
+
+
+@pytest.mark.slow
+def test_the_first_compile_is_announced_once(tmp_path):
+    """Slow (it compiles every kernel from scratch): `pytest -m slow tests/test_cli.py`."""
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
+    command = [sys.executable, "-m", "aemcarl.cli", "evaluate", "--policy", "orca", "--cases", "1", "--workers", "1",
+               "--no-progress"]
+    cold = subprocess.run(command, env=env, capture_output=True, text=True, check=True)
+    warm = subprocess.run(command, env=env, capture_output=True, text=True, check=True)
+    assert "first run: compiling" in cold.stderr and "first run" not in warm.stderr

@@ -209,6 +209,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         check_render_path(path)
     case_seed(args.phase, args.case)
     policy, _ = _make_policy(args, cfg)
+    _first_compile_notice()
     records, trajectories = run_episodes(policy, cfg, args.phase, [args.case], batch_size=1, keep_trajectories=True)
     rec = records[0]
     print(f"{args.phase} case {rec.case} (seed {rec.seed}): {rec.outcome} after {rec.time:.2f} s, "
@@ -265,6 +266,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         raise ConfigError(f"--record needs a learned policy with a checkpoint, not {args.policy!r}")
     policy, manifest = _make_policy(args, cfg)  # in this process too: a bad name or checkpoint fails here, at once
     sample_episode(cfg, args.phase, 0)  # so does a scenario that cannot be built (recording, crowd), before the bar
+    _first_compile_notice()
     started = time.perf_counter()
     workers = min(args.workers, max(1, args.cases // args.batch))
     bar = tqdm(total=args.cases, desc=f"evaluate {args.policy}", unit="ep", file=sys.stderr, mininterval=1.0,
@@ -308,6 +310,18 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 OUT_FORMATS = (".json", ".csv")
+FIRST_COMPILE_SECONDS = "10-40"
+"""Measured: `NUMBA_CACHE_DIR=$(mktemp -d) aemcarl evaluate --policy orca --cases 1` took 12.2 s cold and 1.9 s
+warm on an idle 2-core machine; the issue that asked for this line saw ~40 s on a loaded one."""
+
+
+def _first_compile_notice() -> None:
+    """Say so when numba is about to compile the kernels (a silent pause of tens of seconds looks like a hang)."""
+    from aemcarl.sim.kernels import compiled_cache_present
+
+    if not compiled_cache_present():
+        print(f"aemcarl: first run: compiling the simulator's kernels with numba (~{FIRST_COMPILE_SECONDS} s on "
+              "a 2-core machine, cached afterwards)", file=sys.stderr)
 
 
 def _checked_out_path(out: str | None) -> Path | None:
@@ -391,6 +405,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     out = Path(args.out or f"runs/{policy}")
     command = "aemcarl " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else "aemcarl train"
     trainer = Trainer(config, out, resume=args.resume, command=command, show_progress=not args.no_progress)
+    _first_compile_notice()
     summary = trainer.fit()
     timers = summary["timers"]
     print(f"trained {policy} in {summary['seconds'] / 60:.1f} min "
@@ -435,6 +450,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
                               "settings): choose another --out")
     out.mkdir(parents=True, exist_ok=True)
     save_json(suite.to_dict(), stored)
+    _first_compile_notice()
     backend = "ray" if args.ray or args.ray_address else "local"
     log, seconds = play(suite, out, workers=args.workers, use_ray=args.ray, ray_address=args.ray_address,
                         chunk=args.chunk, batch=args.batch, show_progress=not args.no_progress)

@@ -10,6 +10,14 @@ import numba
 import numpy as np
 
 
+def compiled_cache_present() -> bool:
+    """Whether numba's on-disk cache already holds these kernels (else the first call compiles them)."""
+    from pathlib import Path
+
+    cache = Path(numba.config.CACHE_DIR) if numba.config.CACHE_DIR else Path(__file__).parent / "__pycache__"
+    return cache.is_dir() and any(cache.rglob("kernels.step_outcome-*.nbi"))
+
+
 @numba.njit(cache=True)
 def step_outcome(
     robot_pos, robot_theta, robot_goal, robot_radius, human_pos, human_vel, human_radius, human_mask,

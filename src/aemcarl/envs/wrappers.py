@@ -10,7 +10,10 @@ from gymnasium import spaces
 
 
 class RobotCentric(gym.ObservationWrapper):
-    """The observation as the value networks see it: (N, 13) robot-centric rows, padding rows zero.
+    """The observation as the value networks see it: (N, 13) robot-centric rows.
+
+    Every row starts with the robot's own part (so an empty crowd still shows where the goal is);
+    a padding row's human part is zero.
 
     The rows are `aemcarl.models.transform.robot_centric` of the robot and the humans (the one
     transform every policy and trainer uses); with `mask=True` a 14th column is 1 on padding rows.
@@ -30,6 +33,7 @@ class RobotCentric(gym.ObservationWrapper):
         """(N, 13 [+ 1]) rows of one observation."""
         import torch
 
+        from aemcarl.models.rows import ROBOT_DIM
         from aemcarl.models.transform import robot_centric
 
         robot = torch.as_tensor(observation["robot"], dtype=torch.float64)
@@ -37,7 +41,7 @@ class RobotCentric(gym.ObservationWrapper):
         unicycle = self.env.unwrapped.cfg.kinematics == "unicycle"
         rows = robot_centric(robot, humans, unicycle).numpy()
         padding = np.asarray(observation["human_mask"], dtype=bool)
-        rows[padding] = 0.0
+        rows[padding, ROBOT_DIM:] = 0.0
         if self.mask:
             rows = np.concatenate([rows, padding[:, None].astype(rows.dtype)], axis=1)
         return rows.astype(np.float32)

@@ -12,7 +12,7 @@ import math
 import os
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, NoReturn
 
@@ -59,22 +59,6 @@ def _integer(text: str) -> int:
         raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
 
 
-def positive_int(text: str) -> int:
-    """An integer >= 1."""
-    value = _integer(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}")
-    return value
-
-
-def count_int(text: str) -> int:
-    """An integer >= 0."""
-    value = _integer(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}")
-    return value
-
-
 def _real(text: str) -> float:
     try:
         value = float(text)
@@ -85,28 +69,23 @@ def _real(text: str) -> float:
     return value
 
 
-def positive_float(text: str) -> float:
-    """A finite number > 0."""
-    value = _real(text)
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"must be a number > 0, got {text!r}")
-    return value
+def _checked(parse: Callable[[str], float], ok: Callable[[float], bool], rule: str) -> Callable[[str], float]:
+    """An argparse type: `parse` the text, then insist on `rule` (one-line error naming the value)."""
+
+    def check(text: str) -> float:
+        value = parse(text)
+        if not ok(value):
+            raise argparse.ArgumentTypeError(f"must be {rule}, got {text!r}")
+        return value
+
+    return check
 
 
-def non_negative_float(text: str) -> float:
-    """A finite number >= 0."""
-    value = _real(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be a number >= 0, got {text!r}")
-    return value
-
-
-def open_unit_float(text: str) -> float:
-    """A number strictly between 0 and 1."""
-    value = _real(text)
-    if not 0 < value < 1:
-        raise argparse.ArgumentTypeError(f"must be a number in (0, 1), got {text!r}")
-    return value
+positive_int = _checked(_integer, lambda v: v >= 1, "an integer >= 1")
+count_int = _checked(_integer, lambda v: v >= 0, "an integer >= 0")
+positive_float = _checked(_real, lambda v: v > 0, "a number > 0")
+non_negative_float = _checked(_real, lambda v: v >= 0, "a number >= 0")
+open_unit_float = _checked(_real, lambda v: 0 < v < 1, "a number in (0, 1)")
 
 
 def _sim_arguments(parser: argparse.ArgumentParser) -> None:

@@ -74,12 +74,17 @@ def test_workers_give_the_same_records_as_one_process(tmp_path):
         assert (tmp_path / "one" / name).is_file() or name.endswith(".png")  # one crowd size: no curve to draw
 
 
-def test_resuming_a_killed_benchmark_neither_duplicates_nor_drops(tmp_path):
+def _played_and_empty(tmp_path, name):
+    """A finished TINY run, its episode lines, and an empty results folder `name` to damage them into."""
     suite = suite_from_dict(TINY)
     full = run(suite, tmp_path / "full")
-    out = tmp_path / "killed"
+    out = tmp_path / name
     out.mkdir()
-    lines = (tmp_path / "full" / EPISODES_FILE).read_text().splitlines(keepends=True)
+    return suite, full, out, (tmp_path / "full" / EPISODES_FILE).read_text().splitlines(keepends=True)
+
+
+def test_resuming_a_killed_benchmark_neither_duplicates_nor_drops(tmp_path):
+    suite, full, out, lines = _played_and_empty(tmp_path, "killed")
     (out / EPISODES_FILE).write_text("".join(lines[:5]) + lines[5][:17])  # five episodes and a torn line
     from aemcarl.benchmark.execute import CorruptRecordWarning
 
@@ -167,11 +172,7 @@ def test_episodes_of_other_weights_are_replayed(tmp_path):
 def test_a_corrupt_record_is_skipped_with_a_warning_naming_its_line_then_replayed(tmp_path):
     from aemcarl.benchmark.execute import CorruptRecordWarning
 
-    suite = suite_from_dict(TINY)
-    full = run(suite, tmp_path / "full")
-    out = tmp_path / "corrupt"
-    out.mkdir()
-    lines = (tmp_path / "full" / EPISODES_FILE).read_text().splitlines(keepends=True)
+    suite, full, out, lines = _played_and_empty(tmp_path, "corrupt")
     lines[2] = "{\"cell\": 17, \"case\": \"x\"}\n"  # valid JSON, not a record
     lines[4] = "\x00\x13garbage\n"
     (out / EPISODES_FILE).write_text("".join(lines))

@@ -5,8 +5,8 @@
 Covers the cases CrowdNav's protocol uses (val 0-99, test 0-499, train 0..--train - 1) at 5, 10,
 15 and 20 humans, circle and square crossing, under the default bound (`SimConfig.placement_draws`);
 prints the largest count per setting, the case that needs it, and the cases the rule cannot place
-within the bound (CrowdNav would draw on for hours there: train case 4415 at 20 humans ran past
-20 billion draws without a placement).
+within the bound (CrowdNav would draw on for hours there: train case 4415 at 20 humans was still
+drawing after 15 minutes, over 10 billion draws).
 """
 
 from __future__ import annotations

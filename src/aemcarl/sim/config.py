@@ -77,9 +77,9 @@ class SimConfig:
     humans the circle is `circle_radius` exactly. See `aemcarl.sim.scenarios.crossing_radius`."""
     placement_draws: int = 1_000_000_000
     """Most uniform draws CrowdNav's rejection rule may take to place one case's humans (~25 s here); past it
-    the case is a `ScenarioError` naming what to change, where CrowdNav would draw on for hours (its train case
-    4415 at 20 humans ran past 20 billion draws). Every val and test case up to 20 humans places well within
-    it (`benchmarks/placement_draws.py`)."""
+    the case is a `ScenarioError` naming what to change, where CrowdNav would draw on for hours (its train
+    case 4415 at 20 humans was still drawing after 15 minutes, over 10 billion draws). Every val and test case
+    up to 20 humans places well within it (`benchmarks/placement_draws.py`)."""
     randomize_attributes: bool = False
     """Draw each human's v_pref ~ U(0.5, 1.5) and radius ~ U(0.3, 0.5)."""
     human_radius: float = 0.3

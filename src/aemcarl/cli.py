@@ -21,7 +21,7 @@ import numpy as np
 from aemcarl.errors import AemcarlError, ConfigError
 from aemcarl.io import save_json
 from aemcarl.sim.config import PRESETS, SCENARIOS, SimConfig, human_policies, make_config
-from aemcarl.sim.driver import DEFAULT_BATCH as EVAL_BATCH
+from aemcarl.sim.driver import DEFAULT_BATCH
 from aemcarl.sim.scenarios import CASE_FIELDS, case_seed
 
 if TYPE_CHECKING:
@@ -511,8 +511,8 @@ def build_parser() -> argparse.ArgumentParser:
             p.add_argument("--render", action="append", help="write a .png, .gif or .mp4 (repeatable)")
         else:
             p.add_argument("--cases", type=positive_int, default=500, help="number of cases from 0 (default 500)")
-            p.add_argument("--batch", type=positive_int, default=EVAL_BATCH,
-                           help=f"episodes simulated together (default {EVAL_BATCH})")
+            p.add_argument("--batch", type=positive_int, default=DEFAULT_BATCH,
+                           help=f"episodes simulated together (default {DEFAULT_BATCH})")
             p.add_argument("--json", action="store_true", help="print one JSON object")
             p.add_argument("--record", action="store_true", help="write the result into the checkpoint's manifest")
             p.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1,
@@ -528,8 +528,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ray", action="store_true", help="run the episodes as tasks on a local Ray instance")
     p.add_argument("--ray-address", default=None, help="run on the Ray cluster at ADDRESS (implies --ray)")
     p.add_argument("--chunk", type=positive_int, default=250, help="cases per task (default 250)")
-    p.add_argument("--batch", type=positive_int, default=EVAL_BATCH,
-                   help=f"episodes simulated together in a task (default {EVAL_BATCH})")
+    p.add_argument("--batch", type=positive_int, default=DEFAULT_BATCH,
+                   help=f"episodes simulated together in a task (default {DEFAULT_BATCH})")
     p.add_argument("--results-page", default=None, help="also write a Markdown results page (e.g. docs/results.md)")
     p.add_argument("--no-render", action="store_true", help="skip the trajectory plots and GIFs")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

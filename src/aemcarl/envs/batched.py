@@ -90,10 +90,8 @@ class BatchedCrowdEnv(VectorEnv):
             if key not in RESET_OPTIONS:
                 raise unknown_name("reset option", key, RESET_OPTIONS)
         if "phase" in options:
-            phase = options["phase"]
-            case_seed(phase, 0)  # a known phase, or the one-line error
-            if phase != self.phase:
-                self.phase = phase
+            case_seed(options["phase"], 0)  # a known phase, or the one-line error
+            self.phase = options["phase"]
         if "case" in options:
             seed = case_seed(self.phase, int(options["case"]))
         if seed is not None:

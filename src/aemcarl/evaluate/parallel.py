@@ -13,8 +13,9 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
 
 from aemcarl.evaluate.metrics import EpisodeRecord
-from aemcarl.evaluate.runner import EVAL_BATCH, run_episodes
+from aemcarl.evaluate.runner import run_episodes
 from aemcarl.sim.config import SimConfig
+from aemcarl.sim.driver import DEFAULT_BATCH
 
 CHUNK = 10
 """Cases per task: small enough for a smooth progress bar, large enough to keep batches full."""
@@ -33,7 +34,7 @@ def _play(policy: str, checkpoint: str | None, safety_space: float, cfg: SimConf
 
 def run_episodes_parallel(
     policy: str, cfg: SimConfig, phase: str, cases: Sequence[int], workers: int, checkpoint: str | Path | None = None,
-    safety_space: float = 0.0, batch_size: int = EVAL_BATCH, progress: Callable[[int], None] | None = None,
+    safety_space: float = 0.0, batch_size: int = DEFAULT_BATCH, progress: Callable[[int], None] | None = None,
 ) -> list[EpisodeRecord]:
     """Records of `cases` in case order, played by `workers` processes; `progress(n)` after each chunk of n."""
     cases = list(cases)

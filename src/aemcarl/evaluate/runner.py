@@ -14,7 +14,6 @@ from aemcarl.sim.dynamics import OUTCOME_NAMES, Event
 from aemcarl.sim.scenarios import case_seed
 
 GAMMA = 0.9
-EVAL_BATCH = DEFAULT_BATCH
 
 
 class _Episode:
@@ -48,7 +47,7 @@ def _record(ep: _Episode, event: int, time: float, dt: float, v_pref: float, gam
 
 
 def run_episodes(
-    policy: Policy, cfg: SimConfig, phase: str, cases: Sequence[int], batch_size: int = EVAL_BATCH,
+    policy: Policy, cfg: SimConfig, phase: str, cases: Sequence[int], batch_size: int = DEFAULT_BATCH,
     gamma: float = GAMMA, keep_trajectories: bool = False, progress: Callable[[EpisodeRecord], None] | None = None,
     human_num: int | None = None,
 ) -> tuple[list[EpisodeRecord], dict[int, list[dict]]]:

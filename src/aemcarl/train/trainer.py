@@ -31,12 +31,13 @@ from tqdm import tqdm
 from aemcarl import __version__
 from aemcarl.errors import ConfigError
 from aemcarl.evaluate.metrics import summarize
-from aemcarl.evaluate.runner import EVAL_BATCH, run_episodes
+from aemcarl.evaluate.runner import run_episodes
 from aemcarl.io import git_commit, machine, save_json, save_torch, save_weights
 from aemcarl.policies.orca import OrcaPolicy
 from aemcarl.policies.registry import build_value_policy, learned_spec, planning_config
 from aemcarl.policies.value_planner import ValuePolicy
 from aemcarl.sim.config import SimConfig, make_config
+from aemcarl.sim.driver import DEFAULT_BATCH
 from aemcarl.sim.scenarios import PHASE_OFFSETS
 from aemcarl.sim.simulator import CrowdSim, sample_seeded
 from aemcarl.sim.state import CrowdState
@@ -281,7 +282,7 @@ class Trainer:
         self.policy.epsilon = 0.0
         cases = self.config.rl.val_cases if cases is None else cases
         humans = self.config.rl.val_humans if self.config.rl.val_humans is not None else self.train_humans
-        records, _ = run_episodes(self.policy, self.sim_cfg, "val", range(cases), EVAL_BATCH, self.config.gamma,
+        records, _ = run_episodes(self.policy, self.sim_cfg, "val", range(cases), DEFAULT_BATCH, self.config.gamma,
                                   human_num=humans)
         summary = summarize(records)
         self.model.train()

@@ -17,7 +17,7 @@ LAYERS = {
     "io": 1, "registry": 1,
     "sim": 2, "models": 2,
     "envs": 3, "policies": 3,
-    "evaluate": 4,
+    "evaluate": 4, "deploy": 4,
     "train": 5,
     "benchmark": 6,
     "cli": 7,
@@ -59,6 +59,13 @@ def test_imports_only_point_down():
             if unit != source and LAYERS[unit] >= LAYERS[source]:
                 wrong.append(f"{name} imports {target} ({source} {LAYERS[source]} -> {unit} {LAYERS[unit]})")
     assert not wrong, "\n".join(wrong)
+
+
+def test_the_top_level_facade_names_exist_and_stay_lazy():
+    assert aemcarl.Navigator.__name__ == "Navigator" and aemcarl.RobotState.__name__ == "RobotState"
+    code = "import sys, aemcarl; print('aemcarl.deploy' in sys.modules, 'torch' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
+    assert out == "False False", out
 
 
 def test_every_folder_is_a_package():

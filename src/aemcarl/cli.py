@@ -175,7 +175,7 @@ def _make_policy(args: argparse.Namespace, cfg: SimConfig) -> tuple[Policy, dict
     from aemcarl.policies.loading import load_policy
 
     torch.set_num_threads(1)
-    return load_policy(args.policy, cfg, args.checkpoint, args.safety_space)
+    return load_policy(args.policy, cfg, args.checkpoint, args.safety_space, lookahead=args.lookahead)
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
@@ -252,7 +252,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
                disable=args.no_progress)
     if workers > 1:
         records = run_episodes_parallel(args.policy, cfg, args.phase, range(args.cases), workers, args.checkpoint,
-                                        args.safety_space, args.batch, progress=bar.update)
+                                        args.safety_space, args.batch, progress=bar.update,
+                                        lookahead=args.lookahead)
     else:
         records, _ = run_episodes(policy, cfg, args.phase, range(args.cases), batch_size=args.batch,
                                   progress=lambda _record: bar.update(1))
@@ -478,6 +479,30 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_export(args: argparse.Namespace) -> int:
+    """Export a value network to ONNX and check it against torch on simulated states."""
+    import torch
+
+    from aemcarl.deploy.export import export_onnx, parity
+    from aemcarl.deploy.navigator import load_value_policy, provenance
+
+    torch.set_num_threads(1)
+    out = Path(args.out)
+    if out.suffix != ".onnx":
+        raise ConfigError(f"--out must end in .onnx, got {args.out!r}")
+    policy, manifest, _ = load_value_policy(args.checkpoint or args.policy, args.kinematics,
+                                            expect=args.policy if args.checkpoint else None)
+    if policy.lookahead_model == "learned":
+        raise ConfigError(f"{policy.name!r} plans with its learned predictor, which `export` does not cover yet: "
+                          "export a one-step value policy")
+    export_onnx(policy, out, provenance(policy.name, "constant_velocity", "onnx", manifest))
+    check = parity(policy, out.read_bytes(), states=args.check_states)
+    print(f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB, policy {policy.name}); checked on {check['states']} "
+          f"simulated states: max |value difference| {check['max_value_difference']:.2e}, "
+          f"same action in {check['same_action']}/{check['states']}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
     from aemcarl import __version__
@@ -505,6 +530,9 @@ def build_parser() -> argparse.ArgumentParser:
                             "module:Class (default orca)")
         p.add_argument("--checkpoint", default=None, help="weights of a learned policy (default: the shipped ones)")
         p.add_argument("--safety-space", type=non_negative_float, default=0.0, help="ORCA robot's extra radius (m)")
+        p.add_argument("--lookahead", default=None,
+                       help="how a value policy predicts people when planning: ground_truth (the simulator's "
+                            "oracle), constant_velocity or learned (default: as trained)")
         p.add_argument("--phase", default="test", help="val, test or train (default test)")
         if name == "simulate":
             p.add_argument("--case", type=count_int, default=0, help="case number (default 0)")
@@ -542,6 +570,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--significant", action="store_true", help="only the significant differences")
     p.add_argument("--json", action="store_true", help="print JSON rows")
     p.set_defaults(func=cmd_compare)
+
+    p = sub.add_parser("export", help="export a value network to ONNX for `Navigator(backend='onnx')`")
+    p.add_argument("--policy", required=True, help="learned policy (aemcarl, sarl, ...)")
+    p.add_argument("--checkpoint", default=None, help="weights (default: the shipped ones)")
+    p.add_argument("--out", required=True, help="the .onnx file to write")
+    p.add_argument("--kinematics", default=None, help="holonomic or unicycle (default: as trained)")
+    p.add_argument("--check-states", type=positive_int, default=50,
+                   help="simulated states the export is checked on against torch (default 50)")
+    p.set_defaults(func=cmd_export)
 
     p = sub.add_parser("train", help="train a learned policy (imitation + RL), resumable")
     p.add_argument("--policy", required=True,

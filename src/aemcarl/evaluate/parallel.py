@@ -22,19 +22,20 @@ CHUNK = 10
 
 
 def _play(policy: str, checkpoint: str | None, safety_space: float, cfg: SimConfig, phase: str,
-          cases: list[int], batch: int) -> list[EpisodeRecord]:
+          cases: list[int], batch: int, lookahead: str | None) -> list[EpisodeRecord]:
     import torch
 
     from aemcarl.policies.loading import load_policy
 
     torch.set_num_threads(1)
-    learned, _ = load_policy(policy, cfg, checkpoint, safety_space)
+    learned, _ = load_policy(policy, cfg, checkpoint, safety_space, lookahead=lookahead)
     return run_episodes(learned, cfg, phase, cases, batch_size=batch)[0]
 
 
 def run_episodes_parallel(
     policy: str, cfg: SimConfig, phase: str, cases: Sequence[int], workers: int, checkpoint: str | Path | None = None,
     safety_space: float = 0.0, batch_size: int = DEFAULT_BATCH, progress: Callable[[int], None] | None = None,
+    lookahead: str | None = None,
 ) -> list[EpisodeRecord]:
     """Records of `cases` in case order, played by `workers` processes; `progress(n)` after each chunk of n."""
     cases = list(cases)
@@ -42,7 +43,7 @@ def run_episodes_parallel(
     path = str(checkpoint) if checkpoint is not None else None
     results: dict[int, list[EpisodeRecord]] = {}
     with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
-        pending = {pool.submit(_play, policy, path, safety_space, cfg, phase, chunk, batch_size): i
+        pending = {pool.submit(_play, policy, path, safety_space, cfg, phase, chunk, batch_size, lookahead): i
                    for i, chunk in enumerate(chunks)}
         while pending:
             done, _ = wait(pending, return_when=FIRST_COMPLETED)

@@ -110,6 +110,7 @@ class HEM(nn.Module):
 
     Training runs every step for every token and masks what a halted token would not have
     computed; `eval()` runs each step only on the tokens still going. Both give the same output.
+    Export (`torch.export`, ONNX) takes the dense form too: it has no data-dependent shapes.
 
     Shape:
         tokens (B, T, D_in) -> y (B, T, H); `last_steps` (B, T) holds the GRU steps each token used.
@@ -132,8 +133,9 @@ class HEM(nn.Module):
         steps = torch.zeros(count, dtype=torch.long, device=s.device)
         running = torch.ones(count, dtype=torch.bool, device=s.device)
         s_part = self.cell.input_part(s)  # the same s at every step
+        dense = self.training or torch.compiler.is_exporting()
         for step in range(1, self.halting.max_steps + 1):
-            if self.training:  # dense: compute all, keep the running tokens' results
+            if dense:  # compute all, keep the running tokens' results
                 h_new = self.cell(s, h, s_part, h_is_zero=step == 1)
                 p = torch.sigmoid(self.halt(h_new)).squeeze(-1)
                 keep = running[:, None]
@@ -157,7 +159,7 @@ class HEM(nn.Module):
                 cumulative = cumulative.index_add(0, index, p)
             steps = steps + active.long()
             running = running & ~self.halting.halted(cumulative, step)
-            if not bool(running.any()):
+            if not dense and not bool(running.any()):
                 break
         self.last_steps = steps.reshape(shape).detach()
         return (weighted / steps[:, None].to(weighted.dtype)).reshape(*shape, -1)
@@ -207,7 +209,7 @@ class AEMCARLValue(AttentionNetwork):
         tokens = torch.cat([robot_token(rows), rows], dim=1)
         y = self.hem(tokens)
         padding = None
-        if mask is not None and bool(mask.any()):
+        if mask is not None and (torch.compiler.is_exporting() or bool(mask.any())):
             padding = torch.cat([torch.zeros_like(mask[:, :1]), mask], dim=1)
         self._last_tokens = (y.detach(), padding)
         return self.value(torch.cat([self._robot_feature(y, padding), rows[:, 0, :ROBOT_DIM]], dim=-1)).squeeze(-1)

@@ -58,6 +58,10 @@ class LSTMRL(ValueNetwork):
 
     def forward(self, state: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:  # noqa: D102
         robot = state[:, 0, :ROBOT_DIM]
+        if torch.compiler.is_exporting() and mask is not None:  # no packing: the output after the last real human
+            out, _ = self.lstm(state)
+            last = (~mask).sum(-1).clamp(min=1) - 1
+            return self.value(torch.cat([robot, out[torch.arange(len(out)), last]], dim=-1)).squeeze(-1)
         if mask is None or not bool(mask.any()):
             _, (h, _) = self.lstm(state)
         else:  # padded humans are put last by the policy's sort; pack them out

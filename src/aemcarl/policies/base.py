@@ -52,6 +52,12 @@ def state_from_observation(observation: dict) -> CrowdState:
     )
 
 
+def planned_values(reward: np.ndarray, next_values: np.ndarray, gamma: float, time_step: float,
+                   v_pref: np.ndarray) -> np.ndarray:
+    """(B, K) r(s, a) + gamma^(dt v_pref) V(s'_a): what every value planner maximises (torch or ONNX values)."""
+    return reward + (gamma ** (time_step * np.asarray(v_pref)))[:, None] * next_values
+
+
 def velocity_to_action(velocity: np.ndarray, state: CrowdState, kinematics: str) -> np.ndarray:
     """Turn desired velocities (B, 2) into actions of the kinematics (unicycle: turn clipped to +-pi/4)."""
     if kinematics == "holonomic":

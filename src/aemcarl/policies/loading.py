@@ -44,8 +44,15 @@ def plugin_factory(name: str) -> Callable[..., Policy] | None:
 
 def load_policy(
     name: str, cfg: SimConfig, checkpoint: str | Path | None = None, safety_space: float = 0.0, device: str = "cpu",
+    lookahead: str | None = None,
 ) -> tuple[Policy, dict]:
-    """The policy `name` for `cfg` and the manifest of its weights ({} for scripted policies)."""
+    """The policy `name` for `cfg` and the manifest of its weights ({} for scripted policies).
+
+    `lookahead` overrides how a value policy predicts the people for planning (ground_truth,
+    constant_velocity, learned); None keeps the one it was trained with.
+    """
+    if lookahead is not None and name not in LEARNED:
+        raise ConfigError(f"--lookahead applies to learned value policies, not {name!r}")
     if name == "orca":
         return OrcaPolicy(cfg.time_step, safety_space, cfg.kinematics, cfg.orca_backend), {}
     if name == "linear":
@@ -75,4 +82,6 @@ def load_policy(
     policy = build_value_policy(name, cfg, device=device, reward=reward)
     load_weights(policy.model, path, name)
     policy.model.eval()  # no dropout or batch statistics at test time
+    if lookahead is not None:
+        policy.use_lookahead(lookahead)
     return policy, manifest

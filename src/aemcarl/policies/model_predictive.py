@@ -39,6 +39,12 @@ class ModelPredictivePolicy(ValuePolicy):
         self.depth, self.width = depth, width
         self.lookahead_model = "learned"
 
+    def use_lookahead(self, lookahead_model: str) -> None:
+        """Only `learned`: the tree search expands the predictor's states (its children are not simulated)."""
+        if lookahead_model != "learned":
+            raise ConfigError(f"policy {self.name!r} plans with its learned predictor: its lookahead can only be "
+                              f"'learned', not {lookahead_model!r}")
+
     # ---------------------------------------------------------------- prediction
     @torch.no_grad()
     def predict_humans(self, state: CrowdState) -> HumanStep:

@@ -59,6 +59,10 @@ LEARNED: dict[str, LearnedPolicySpec] = {
     "sodarl": LearnedPolicySpec("sodarl", AngularGridValue),
     "aemcarl": LearnedPolicySpec("aemcarl", AEMCARLValue, reward="adaptive"),
     "aemcarl_vanilla": LearnedPolicySpec("aemcarl_vanilla", AEMCARLValue),
+    # Deployable: plans with constant-velocity humans, as a robot without the simulator's oracle must.
+    "aemcarl_linear": LearnedPolicySpec(
+        "aemcarl_linear", AEMCARLValue, reward="adaptive", lookahead="constant_velocity"
+    ),
     **{
         f"aemcarl_gru{k}": LearnedPolicySpec(
             f"aemcarl_gru{k}", lambda k=k: AEMCARLValue(FixedSteps(k)), reward="adaptive"

@@ -17,7 +17,7 @@ from aemcarl.errors import ConfigError, unknown_name
 from aemcarl.models.base import ValueNetwork
 from aemcarl.models.rows import DISTANCE_COLUMN
 from aemcarl.models.transform import local_maps, robot_centric, world_frame
-from aemcarl.policies.base import state_from_observation
+from aemcarl.policies.base import planned_values, state_from_observation
 from aemcarl.sim.actions import action_table
 from aemcarl.sim.config import SimConfig
 from aemcarl.sim.rewards import make_reward
@@ -128,6 +128,15 @@ class ValuePolicy:
             rows = torch.cat([rows, maps[:, None].expand(batch, k, *maps.shape[1:])], dim=-1)
         return rows, mask_k
 
+    def use_lookahead(self, lookahead_model: str) -> None:
+        """Plan with `lookahead_model` from now on; `learned` needs a network that predicts humans (MP-RGL)."""
+        if lookahead_model == "learned":
+            raise ConfigError(f"policy {self.name!r} has no learned human predictor: use ground_truth or "
+                              "constant_velocity (learned: mp_rgl_onestep, mp_rgl_multistep)")
+        if lookahead_model not in LOOKAHEAD_MODELS:
+            raise unknown_name("lookahead", lookahead_model, (*LOOKAHEAD_MODELS, "learned"))
+        self.lookahead_model = lookahead_model
+
     # ---------------------------------------------------------------- planning
     def look_ahead(self, sim: CrowdSim) -> Lookahead:
         """The lookahead this policy plans with: its human model and its own reward (AEMCARL: adaptive)."""
@@ -143,8 +152,8 @@ class ValuePolicy:
 
     def q_values(self, state: CrowdState, look: Lookahead) -> np.ndarray:
         """(B, K) r(s, a) + gamma^(dt v_pref) V(s'_a), r being the lookahead's reward (`look_ahead`: the policy's)."""
-        discount = self.gamma ** (self.cfg.time_step * state.robot_v_pref)
-        return look.reward + discount[:, None] * self.candidate_values(look)
+        return planned_values(look.reward, self.candidate_values(look), self.gamma, self.cfg.time_step,
+                              state.robot_v_pref)
 
     def choose(self, state: CrowdState, look: Lookahead) -> np.ndarray:
         """(B,) greedy action indices, or uniform ones with probability `epsilon` (scalar or (B,))."""

@@ -137,6 +137,13 @@ class SimConfig:
         if self.scenario == "replay" and self.recording is None:
             raise ConfigError("scenario 'replay' needs a recording: a shipped name (eth_univ, ucy_zara01) or a path")
 
+    @classmethod
+    def from_dict(cls, data: dict) -> SimConfig:
+        """The config a manifest's `sim` section (``dataclasses.asdict``) describes; unknown keys raise."""
+        fields = dict(data)
+        reward = fields.pop("reward", None) or {}
+        return make_config("crowdnav", reward=reward, **fields)
+
     @property
     def max_steps(self) -> int:
         """Upper bound on steps per episode (the timeout step included)."""

@@ -1,0 +1,324 @@
+"""The robot-side API: tracked people in, a velocity command out, no simulator and no Gymnasium.
+
+    nav = Navigator.from_checkpoint("aemcarl")              # or a run's best.pt, or an exported .onnx
+    command = nav.act(RobotState(position=(0, -4), velocity=(0, 0), goal=(0, 4)),
+                      humans=[[1.0, 0.0, -0.5, 0.0, 0.3]])  # px, py, vx, vy, radius per person
+
+A decision is the planner every learned policy uses in simulation: the 81 candidate actions are
+swept one control period ahead against the people (constant velocity, or the policy's own learned
+predictor), each next state is scored by the value network, and the best r(s, a) + gamma V(s'_a)
+wins. The only thing missing on a robot is the simulator's oracle of the people's next states
+(`ground_truth` lookahead), so a Navigator refuses it.
+
+Backends: `torch` (the checkpoint's network) or `onnx` (an exported network run by onnxruntime;
+torch need not be installed). Both warm up at construction (numba kernels, first forward), so
+the first control step costs what every other one does.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from aemcarl.errors import ConfigError, unknown_name
+from aemcarl.policies.base import planned_values, state_from_observation
+from aemcarl.sim.actions import action_table
+from aemcarl.sim.config import SimConfig
+from aemcarl.sim.rewards import Reward, make_reward
+from aemcarl.sim.simulator import lookahead
+from aemcarl.sim.state import CrowdState
+
+LOOKAHEADS = ("constant_velocity", "learned")
+"""What a robot can run: people keep their velocity, or the policy's learned predictor (MP-RGL)."""
+BACKENDS = ("torch", "onnx")
+ONNX_METADATA_KEY = "aemcarl"
+"""The ONNX model's metadata entry holding the planner's settings and the checkpoint's provenance."""
+
+MAX_RADIUS = 3.0
+"""Largest plausible radius (m): a larger one is almost surely centimetres or millimetres."""
+MAX_SPEED = 10.0
+"""Largest plausible speed (m/s)."""
+MAX_COORDINATE = 1.0e4
+"""Largest plausible coordinate (m) of an odometry or tracking frame."""
+HUMAN_FIELDS = ("px", "py", "vx", "vy", "radius")
+ROBOT_FIELDS = ("px", "py", "vx", "vy", "radius", "gx", "gy", "v_pref", "theta")
+
+
+@dataclass(frozen=True)
+class RobotState:
+    """What the robot knows of itself, in the frame the people are tracked in (m, m/s, rad).
+
+    `velocity` is the current world-frame velocity (odometry), `heading` the yaw (unicycle robots
+    turn from it; holonomic ones ignore it), `v_pref` the largest speed the planner may command.
+    """
+
+    position: tuple[float, float]
+    velocity: tuple[float, float]
+    goal: tuple[float, float]
+    heading: float = 0.0
+    radius: float = 0.3
+    v_pref: float = 1.0
+
+    def as_row(self) -> np.ndarray:
+        """(9,) the full-state row: px, py, vx, vy, radius, gx, gy, v_pref, theta."""
+        try:
+            px, py = (float(v) for v in self.position)
+            vx, vy = (float(v) for v in self.velocity)
+            gx, gy = (float(v) for v in self.goal)
+        except (TypeError, ValueError):
+            raise ValueError(f"robot: position, velocity and goal must be pairs of numbers, got {self!r}") from None
+        return np.array([px, py, vx, vy, self.radius, gx, gy, self.v_pref, self.heading], dtype=np.float64)
+
+
+def robot_row(robot: RobotState | Sequence[float] | np.ndarray) -> np.ndarray:
+    """(9,) the robot's validated full-state row; a one-line ValueError names a bad field."""
+    row = robot.as_row() if isinstance(robot, RobotState) else np.asarray(robot, dtype=np.float64)
+    if row.shape != (len(ROBOT_FIELDS),):
+        raise ValueError(f"robot: expected a RobotState or 9 numbers ({', '.join(ROBOT_FIELDS)}), "
+                         f"got shape {row.shape}")
+    for i, name in enumerate(ROBOT_FIELDS):
+        if not np.isfinite(row[i]):
+            raise ValueError(f"robot.{name} is {row[i]}: every field must be finite")
+    _check_plausible("robot", row[None, [0, 1]], row[None, [2, 3]], row[None, 4], positive=True)
+    if not 0 < row[7] <= MAX_SPEED:
+        raise ValueError(f"robot.v_pref is {row[7]}: must be in (0, {MAX_SPEED}] m/s")
+    if np.abs(row[5:7]).max() > MAX_COORDINATE:
+        raise ValueError(f"robot goal {row[5:7].tolist()}: coordinates must be within +-{MAX_COORDINATE:g} m")
+    return row
+
+
+def human_rows(humans: Sequence[Sequence[float]] | np.ndarray) -> np.ndarray:
+    """(N, 5) validated tracked people (px, py, vx, vy, radius), N >= 0; a one-line ValueError names a bad one."""
+    rows = np.asarray(humans, dtype=np.float64)
+    if rows.size == 0:
+        return np.zeros((0, 5))
+    if rows.ndim != 2 or rows.shape[1] != len(HUMAN_FIELDS):
+        raise ValueError(f"humans: expected an (N, 5) array ({', '.join(HUMAN_FIELDS)} per person), "
+                         f"got shape {rows.shape}")
+    bad = np.argwhere(~np.isfinite(rows))
+    if len(bad):
+        i, j = bad[0]
+        raise ValueError(f"humans[{i}].{HUMAN_FIELDS[j]} is {rows[i, j]}: every field must be finite")
+    _check_plausible("humans", rows[:, 0:2], rows[:, 2:4], rows[:, 4], positive=False)
+    return rows
+
+
+def _check_plausible(what: str, pos: np.ndarray, vel: np.ndarray, radius: np.ndarray, positive: bool) -> None:
+    """Radii, speeds and coordinates a metre-based tracker can produce (catches cm / mm and sign errors)."""
+    low_ok = radius > 0 if positive else radius >= 0
+    for i in np.flatnonzero(~low_ok | (radius > MAX_RADIUS)):
+        where = what if what == "robot" else f"{what}[{i}]"
+        bound = "(0" if positive else "[0"
+        raise ValueError(f"{where}.radius is {radius[i]}: must be in {bound}, {MAX_RADIUS}] m")
+    speed = np.hypot(vel[:, 0], vel[:, 1])
+    for i in np.flatnonzero(speed > MAX_SPEED):
+        where = what if what == "robot" else f"{what}[{i}]"
+        raise ValueError(f"{where} speed is {speed[i]:.3g} m/s: must be <= {MAX_SPEED} m/s (velocities in m/s)")
+    for i in np.flatnonzero(np.abs(pos).max(axis=1) > MAX_COORDINATE):
+        where = what if what == "robot" else f"{what}[{i}]"
+        raise ValueError(f"{where} position {pos[i].tolist()}: coordinates must be within +-{MAX_COORDINATE:g} m")
+
+
+class Navigator:
+    """A learned policy as a robot runs it: `act(robot, humans)` -> velocity command.
+
+    Build one with `from_checkpoint`. `act` returns (vx, vy) in the tracking frame for a holonomic
+    robot and (v, omega) for a unicycle (omega = the chosen turn / control period: the simulator
+    turns first, then drives, within one period).
+    """
+
+    def __init__(self, planner: _Planner, cfg: SimConfig, provenance: dict) -> None:
+        self._planner = planner
+        self.cfg = cfg
+        self.kinematics = cfg.kinematics
+        self.control_period = cfg.time_step
+        """Seconds between decisions the network was trained for (publish at 1 / control_period)."""
+        self.provenance = provenance
+        """The checkpoint's policy name, lookahead, backend, commit and command that trained it."""
+        self.actions = action_table(cfg.kinematics, cfg.robot_v_pref, cfg.speed_samples, cfg.rotation_samples)
+        self._reward = make_reward(cfg)
+        self._warm_up()
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_checkpoint(
+        cls, name_or_path: str | Path, lookahead: str = "constant_velocity", backend: str = "torch",
+        kinematics: str | None = None,
+    ) -> Navigator:
+        """A Navigator for a shipped policy name, a trained `.pt`, or an exported `.onnx` (backend onnx).
+
+        `kinematics` overrides the checkpoint's (holonomic / unicycle); `lookahead` is
+        `constant_velocity` or, for policies with a human predictor (MP-RGL), `learned`.
+        """
+        if backend not in BACKENDS:
+            raise unknown_name("backend", backend, BACKENDS)
+        if lookahead not in LOOKAHEADS:
+            hint = " (the simulator's oracle: a robot has none)" if lookahead == "ground_truth" else ""
+            raise unknown_name(f"navigator lookahead{hint}", lookahead, LOOKAHEADS)
+        path = Path(name_or_path)
+        if path.suffix == ".onnx":
+            return cls._from_onnx(path, lookahead, kinematics)
+        policy, manifest, cfg = load_value_policy(str(name_or_path), kinematics)
+        predicts = policy.lookahead_model == "learned"
+        if lookahead == "learned" and not predicts:
+            raise ConfigError(f"policy {policy.name!r} has no learned human predictor: use lookahead "
+                              "'constant_velocity' (learned: mp_rgl_onestep, mp_rgl_multistep)")
+        if lookahead == "constant_velocity" and predicts:
+            raise ConfigError(f"policy {policy.name!r} plans with its learned predictor: use lookahead 'learned'")
+        about = provenance(policy.name, lookahead, backend, manifest)
+        if backend == "torch":
+            return cls(_TorchPlanner(policy), cfg, about)
+        if predicts:
+            raise ConfigError(f"the onnx backend runs one-step value planners; {policy.name!r} plans with its "
+                              "learned predictor: use backend 'torch'")
+        from aemcarl.deploy.export import onnx_bytes
+
+        model = onnx_bytes(policy, about)
+        return cls(OnnxPlanner(model, policy.gamma), cfg, about)
+
+    @classmethod
+    def _from_onnx(cls, path: Path, lookahead: str, kinematics: str | None) -> Navigator:
+        if not path.is_file():
+            raise ConfigError(f"no ONNX model at {str(path)!r}: export one with `aemcarl export`")
+        if lookahead != "constant_velocity":
+            raise ConfigError("an exported ONNX model plans with lookahead 'constant_velocity' only")
+        model = path.read_bytes()
+        meta = onnx_metadata(model)
+        cfg = SimConfig.from_dict(meta["sim"])
+        if kinematics is not None:
+            cfg = dataclasses.replace(cfg, kinematics=kinematics)
+            if kinematics != meta["sim"]["kinematics"]:
+                raise ConfigError(f"{path}: exported for {meta['sim']['kinematics']} kinematics (the network's rows "
+                                  "depend on them): export again with --kinematics")
+        return cls(OnnxPlanner(model, meta["gamma"]), cfg, {**meta["provenance"], "backend": "onnx"})
+
+    def _warm_up(self) -> None:
+        """Compile the lookahead kernels and run the first forwards now, not on the first control step."""
+        robot = RobotState(position=(0.0, -4.0), velocity=(0.0, 0.0), goal=(0.0, 4.0))
+        for crowd in (0, 1, 5):
+            self.act(robot, [[0.5 * i, 1.0, 0.0, -0.5, 0.3] for i in range(crowd)])
+
+    # ------------------------------------------------------------------ control
+    def act(self, robot: RobotState | Sequence[float] | np.ndarray,
+            humans: Sequence[Sequence[float]] | np.ndarray = ()) -> np.ndarray:
+        """(2,) the command: (vx, vy) m/s for a holonomic robot, (v m/s, omega rad/s) for a unicycle.
+
+        `robot`: a RobotState, or 9 numbers (px, py, vx, vy, radius, gx, gy, v_pref, theta).
+        `humans`: (N, 5) tracked people (px, py, vx, vy, radius), any N >= 0, in any order.
+        """
+        row = robot_row(robot)
+        state = state_from_observation({"robot": row, "humans": human_rows(humans)})
+        index = self._planner.choose(state, self.actions, self.cfg, self._reward)
+        action = np.array(self.actions[index], dtype=np.float64)
+        if self.kinematics == "unicycle":
+            action[1] /= self.cfg.time_step
+        return action
+
+    def __repr__(self) -> str:
+        p = self.provenance
+        return (f"Navigator({p.get('policy')!r}, lookahead={p.get('lookahead')!r}, backend={p.get('backend')!r}, "
+                f"kinematics={self.kinematics!r}, control_period={self.control_period})")
+
+
+class _Planner(Protocol):
+    """Picks an action index for one state (torch policy or ONNX network)."""
+
+    def choose(self, state: CrowdState, actions: np.ndarray, cfg: SimConfig, reward: Reward) -> int: ...
+
+
+class _TorchPlanner:
+    def __init__(self, policy: Any) -> None:
+        self.policy = policy
+
+    def choose(self, state: CrowdState, actions: np.ndarray, cfg: SimConfig, reward: Reward) -> int:
+        """The torch policy's own choice (its learned predictor, else constant velocity)."""
+        policy = self.policy
+        look = policy.predicted_lookahead(state) if policy.lookahead_model == "learned" else \
+            lookahead(state, actions, cfg, reward)
+        return int(policy.choose(state, look)[0])
+
+
+class OnnxPlanner:
+    """An exported value network (see `aemcarl.deploy.export`) in onnxruntime, one thread."""
+
+    def __init__(self, model: bytes, gamma: float) -> None:
+        try:
+            import onnxruntime
+        except ImportError:
+            raise ConfigError("the onnx backend needs onnxruntime: pip install 'aemcarl[deploy]'") from None
+        options = onnxruntime.SessionOptions()
+        options.intra_op_num_threads = 1  # a robot's control loop shares its cores with perception
+        options.inter_op_num_threads = 1
+        self.session = onnxruntime.InferenceSession(model, options, providers=["CPUExecutionProvider"])
+        self.gamma = gamma
+
+    def values(self, robot: np.ndarray, humans: np.ndarray, mask: np.ndarray) -> np.ndarray:
+        """(K,) V(s'_a) of K candidate robot states (K, 9) among the people's next rows (N, 5)."""
+        return self.session.run(None, {"robot": robot.astype(np.float32), "humans": humans.astype(np.float32),
+                                       "mask": mask})[0]
+
+    def choose(self, state: CrowdState, actions: np.ndarray, cfg: SimConfig, reward: Reward) -> int:
+        """The best candidate by r(s, a) + gamma V(s'_a), V from onnxruntime."""
+        look = lookahead(state, actions, cfg, reward)
+        values = self.values(look.robot[0], look.human_rows[0], look.humans.mask[0])
+        q = planned_values(look.reward, values[None].astype(np.float64), self.gamma, cfg.time_step,
+                           state.robot_v_pref)
+        return int(q[0].argmax())
+
+
+def load_value_policy(name_or_path: str, kinematics: str | None = None,
+                      expect: str | None = None) -> tuple[Any, dict, SimConfig]:
+    """The value policy of a shipped name or a `.pt` file, in the simulation config it was trained in.
+
+    `expect`: the policy name the `.pt` file's manifest must give (a mismatch raises ConfigError).
+    """
+    from aemcarl.io import read_manifest
+    from aemcarl.policies.loading import load_policy, shipped_checkpoint
+    from aemcarl.policies.registry import LEARNED
+
+    path = Path(name_or_path)
+    if path.suffix == ".pt" or path.is_file():
+        if not path.is_file():
+            raise ConfigError(f"no checkpoint at {name_or_path!r}")
+        manifest = read_manifest(path)
+        name = manifest.get("policy")
+        if name not in LEARNED:
+            raise ConfigError(f"{name_or_path}: its manifest names no learned policy (policy: {name!r})")
+        if expect is not None and name != expect:
+            raise ConfigError(f"{name_or_path} holds a {name!r} network, not {expect!r}")
+    else:
+        if name_or_path not in LEARNED:
+            raise unknown_name("learned policy", name_or_path, LEARNED)
+        name, path = name_or_path, shipped_checkpoint(name_or_path)
+        manifest = read_manifest(path) if path.is_file() else {}
+    sim = manifest.get("sim")
+    cfg = SimConfig.from_dict(sim) if sim else SimConfig()
+    if kinematics is not None:
+        cfg = dataclasses.replace(cfg, kinematics=kinematics)
+    policy, manifest = load_policy(name, cfg, checkpoint=path)
+    return policy, manifest, cfg
+
+
+def provenance(name: str, lookahead_model: str, backend: str, manifest: dict) -> dict:
+    """What a Navigator or an exported model says about itself: policy, lookahead, backend, training run."""
+    return {"policy": name, "lookahead": lookahead_model, "backend": backend,
+            **{key: manifest.get(key) for key in ("commit", "command", "version")}}
+
+
+def onnx_metadata(model: bytes) -> dict:
+    """The planner settings an exported model carries (its `aemcarl` metadata entry)."""
+    try:
+        import onnxruntime
+    except ImportError:
+        raise ConfigError("reading an ONNX model needs onnxruntime: pip install 'aemcarl[deploy]'") from None
+    session = onnxruntime.InferenceSession(model, providers=["CPUExecutionProvider"])
+    meta = session.get_modelmeta().custom_metadata_map
+    if ONNX_METADATA_KEY not in meta:
+        raise ConfigError("this ONNX model was not exported by `aemcarl export` (no aemcarl metadata)")
+    return json.loads(meta[ONNX_METADATA_KEY])

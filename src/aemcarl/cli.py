@@ -503,6 +503,55 @@ def cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_ros2(args: argparse.Namespace) -> int:
+    """Drive a ROS 2 robot: odometry, goal and people over DDS in, Twist on cmd_vel out."""
+    try:
+        import cyclonedds  # noqa: F401
+    except ImportError:
+        raise ConfigError("the ROS 2 bridge needs cyclonedds: pip install 'aemcarl[deploy]'") from None
+    from aemcarl.deploy import Navigator
+    from aemcarl.deploy.ros2 import BridgeConfig, Ros2Bridge, dds_config_from_environment
+
+    config = BridgeConfig(
+        odom_topic=args.odom_topic, goal_topic=args.goal_topic, people_topic=args.people_topic,
+        cmd_topic=args.cmd_topic, rate=args.rate, stale_after=args.stale_after, person_radius=args.person_radius,
+        robot_radius=args.robot_radius, v_pref=args.v_pref, domain_id=args.domain_id,
+        dds_config=dds_config_from_environment(args.dds_from_environment),
+    )
+    if args.backend == "torch":
+        import torch
+
+        torch.set_num_threads(1)
+    navigator = Navigator.from_checkpoint(args.checkpoint, lookahead=args.lookahead, backend=args.backend,
+                                          kinematics=args.kinematics)
+    bridge = Ros2Bridge(navigator, config)
+    network = "CYCLONEDDS_URI" if config.dds_config else "loopback only"
+    print(f"aemcarl ros2: {navigator!r} on DDS domain {config.domain_id} ({network}); "
+          f"{config.odom_topic}, {config.goal_topic}, {config.people_topic} -> {config.cmd_topic} "
+          f"at {1 / bridge.period:.1f} Hz", flush=True)
+    last = None
+
+    def report(_twist: object) -> None:
+        nonlocal last
+        if bridge.status != last:
+            print(f"status: {bridge.status}", flush=True)
+            last = bridge.status
+
+    import signal
+
+    def interrupt(_signum: int, _frame: object) -> None:
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, interrupt)  # a service manager's stop: stand still, then exit
+    try:
+        sent = bridge.spin(args.duration, on_step=report)
+    except KeyboardInterrupt:
+        sent = None
+    bridge.stop()
+    print(f"stopped{'' if sent is None else f' after {sent} commands'}", flush=True)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
     from aemcarl import __version__
@@ -579,6 +628,28 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--check-states", type=positive_int, default=50,
                    help="simulated states the export is checked on against torch (default 50)")
     p.set_defaults(func=cmd_export)
+
+    p = sub.add_parser("ros2", help="drive a ROS 2 robot over DDS (odometry, goal, people in; cmd_vel out)")
+    p.add_argument("--checkpoint", required=True, help="policy name, .pt checkpoint or exported .onnx")
+    p.add_argument("--backend", default="torch", help="torch or onnx (default torch)")
+    p.add_argument("--lookahead", default="constant_velocity", help="constant_velocity or learned (MP-RGL)")
+    p.add_argument("--kinematics", default=None, help="holonomic or unicycle (default: as trained)")
+    p.add_argument("--odom-topic", default="/odom", help="nav_msgs/Odometry (default /odom)")
+    p.add_argument("--goal-topic", default="/goal_pose", help="geometry_msgs/PoseStamped (default /goal_pose)")
+    p.add_argument("--people-topic", default="/people", help="people_msgs/People (default /people)")
+    p.add_argument("--cmd-topic", default="/cmd_vel", help="geometry_msgs/Twist out (default /cmd_vel)")
+    p.add_argument("--rate", type=positive_float, default=None,
+                   help="commands per second (default: 1 / the control period the policy was trained for)")
+    p.add_argument("--stale-after", type=positive_float, default=0.5,
+                   help="seconds without odometry or people before it commands zero velocity (default 0.5)")
+    p.add_argument("--person-radius", type=positive_float, default=0.3, help="radius of a tracked person (0.3 m)")
+    p.add_argument("--robot-radius", type=positive_float, default=0.3, help="the robot's radius (0.3 m)")
+    p.add_argument("--v-pref", type=positive_float, default=1.0, help="the robot's top speed (1.0 m/s)")
+    p.add_argument("--domain-id", type=count_int, default=0, help="ROS_DOMAIN_ID (default 0)")
+    p.add_argument("--dds-from-environment", action="store_true",
+                   help="use the Cyclone DDS config in CYCLONEDDS_URI (default: loopback only, multicast off)")
+    p.add_argument("--duration", type=positive_float, default=None, help="stop after SECONDS (default: run on)")
+    p.set_defaults(func=cmd_ros2)
 
     p = sub.add_parser("train", help="train a learned policy (imitation + RL), resumable")
     p.add_argument("--policy", required=True,

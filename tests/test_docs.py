@@ -25,3 +25,17 @@ def test_guide_example_runs(page, index, code, tmp_path, monkeypatch):
         exec(compile(code, f"{page}:{index}", "exec"), {"__name__": f"doc_{index}"})
     finally:
         HUMAN_MODELS._entries = before  # examples may register plugins; the next test starts clean
+
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+README_BLOCKS = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
+
+
+def test_the_readme_shows_the_navigator():
+    assert any("Navigator.from_checkpoint" in code for code in README_BLOCKS)
+
+
+@pytest.mark.parametrize("index", range(len(README_BLOCKS)))
+def test_readme_example_runs(index, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    exec(compile(README_BLOCKS[index], f"README.md:{index}", "exec"), {"__name__": f"readme_{index}"})

@@ -27,7 +27,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from aemcarl.benchmark.suite import Cell, Suite
+from aemcarl.benchmark.suite import Cell, PolicyEntry, Suite
 from aemcarl.errors import ConfigError, DependencyNotInstalled
 from aemcarl.evaluate.metrics import EpisodeRecord
 
@@ -46,14 +46,18 @@ class Task:
     weights: str | None = None
 
 
-def weights_fingerprint(policy: str) -> str | None:
-    """First 12 hex digits of the SHA-256 of the policy's shipped weights (None for scripted policies)."""
+def weights_fingerprint(policy: str | PolicyEntry) -> str | None:
+    """First 12 hex digits of the SHA-256 of the weights a policy plays with (None for scripted policies).
+
+    A name means its shipped weights; a suite entry its `checkpoint` when it gives one.
+    """
     from aemcarl.policies.loading import shipped_checkpoint
     from aemcarl.policies.registry import SCRIPTED
 
-    if policy in SCRIPTED:
+    entry = policy if isinstance(policy, PolicyEntry) else PolicyEntry(policy, policy)
+    if entry.policy in SCRIPTED:
         return None
-    path = shipped_checkpoint(policy)
+    path = Path(entry.checkpoint) if entry.checkpoint else shipped_checkpoint(entry.policy)
     return hashlib.sha256(path.read_bytes()).hexdigest()[:12] if path.is_file() else None
 
 
@@ -80,7 +84,8 @@ def run_task(task: Task, sink: queue_module.Queue | None = None) -> list[dict]:
 
     torch.set_num_threads(1)
     cfg = task.cell.sim_config(task.preset)
-    policy, _ = load_policy(task.cell.policy, cfg)
+    entry = task.cell.entry
+    policy, _ = load_policy(entry.policy, cfg, entry.checkpoint, lookahead=entry.lookahead)
     rows: list[dict] = []
 
     def finished(record: EpisodeRecord) -> None:
@@ -178,7 +183,7 @@ def plan_tasks(suite: Suite, log: EpisodeLog, chunk: int, batch: int) -> list[Ta
     """Tasks covering every (cell, case) not yet in `log`, costliest cells first (better packing)."""
     if chunk < 1 or batch < 1:
         raise ConfigError(f"--chunk and --batch must be >= 1, got {chunk!r} and {batch!r}")
-    weights = {policy: weights_fingerprint(policy) for policy in suite.policy_names()}
+    weights = {entry.name: weights_fingerprint(entry) for entry in suite.policy_entries()}
     tasks = []
     for cell in suite.cells():
         todo = [case for case in suite.case_numbers() if (cell.key, case) not in log]
@@ -248,7 +253,7 @@ def play(suite: Suite, out: Path, workers: int = 1, use_ray: bool = False, ray_a
         raise ConfigError(f"--workers must be >= 1, got {workers!r}")
     out.mkdir(parents=True, exist_ok=True)
     log = EpisodeLog(out / EPISODES_FILE)
-    stale = log.drop_stale({policy: weights_fingerprint(policy) for policy in suite.policy_names()})
+    stale = log.drop_stale({entry.name: weights_fingerprint(entry) for entry in suite.policy_entries()})
     if stale and show_progress:
         print(f"{stale} episodes were played by other weights than the shipped ones: replaying them", file=sys.stderr)
     tasks = plan_tasks(suite, log, chunk, batch)

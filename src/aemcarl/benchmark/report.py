@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import math
 import shutil
@@ -11,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from aemcarl.benchmark.execute import EpisodeLog
-from aemcarl.benchmark.suite import Cell, Suite
+from aemcarl.benchmark.suite import Cell, PolicyEntry, Suite
 from aemcarl.evaluate.metrics import summarize
 
 METRICS = ("success_rate", "collision_rate", "timeout_rate", "nav_time", "discounted_return", "danger_frequency",
@@ -62,21 +63,26 @@ def summarize_cells(suite: Suite, log: EpisodeLog) -> list[dict]:
     return rows
 
 
-def policy_provenance(policies: tuple[str, ...]) -> dict[str, dict]:
-    """Where each policy's weights came from (manifest: command, commit, training preset, lookahead)."""
+def policy_provenance(policies: tuple[PolicyEntry, ...]) -> dict[str, dict]:
+    """Where each policy's weights came from (manifest: command, commit, training preset, lookahead), by label."""
     from aemcarl.policies.loading import shipped_checkpoint
     from aemcarl.policies.registry import SCRIPTED
 
     info = {}
-    for name in policies:
-        path = shipped_checkpoint(name).with_suffix(".json") if name not in SCRIPTED else None
+    for entry in policies:
+        own = {k: v for k, v in dataclasses.asdict(entry).items() if v is not None and k not in ("name", "policy")}
+        weights = Path(entry.checkpoint) if entry.checkpoint else shipped_checkpoint(entry.policy)
+        path = weights.with_suffix(".json") if entry.policy not in SCRIPTED else None
         if path is None or not path.is_file():
-            info[name] = {"checkpoint": None}
+            info[entry.name] = {"policy": entry.policy, "checkpoint": entry.checkpoint, **own}
             continue
         manifest = json.loads(path.read_text())
-        info[name] = {"checkpoint": f"aemcarl/checkpoints/{name}/{name}.pt", "command": manifest.get("command"),
-                      "commit": manifest.get("commit"), "trained_preset": manifest.get("train", {}).get("sim_preset"),
-                      "lookahead": manifest.get("lookahead"), "train_seconds": manifest.get("train_seconds")}
+        where = entry.checkpoint or f"aemcarl/checkpoints/{entry.policy}/{entry.policy}.pt"
+        info[entry.name] = {"policy": entry.policy, "checkpoint": where, "command": manifest.get("command"),
+                            "commit": manifest.get("commit"),
+                            "trained_preset": manifest.get("train", {}).get("sim_preset"),
+                            "lookahead": entry.lookahead or manifest.get("lookahead"),
+                            "train_seconds": manifest.get("train_seconds"), **own}
     return info
 
 
@@ -97,7 +103,7 @@ def write_summary(out: Path, suite: Suite, rows: list[dict], runs: list[dict]) -
     `runs`: one entry per command that played episodes into this folder (seconds, workers, backend, episodes).
     """
     summary = {"suite": suite.to_dict(), "protocol": protocol(suite),
-               "policies": policy_provenance(suite.policy_names()), "cells": rows, "runs": runs}
+               "policies": policy_provenance(suite.policy_entries()), "cells": rows, "runs": runs}
     (out / "summary.json").write_text(json.dumps(_finite(summary), indent=1, default=_json_default) + "\n")
     columns = ["cell", "policy", "scenario", "recording", "humans", "visible", "n_episodes"]
     for metric in METRICS:
@@ -300,10 +306,11 @@ def render_case(suite: Suite, case: int, out: Path) -> list[Path]:
     humans = None if scenario == "replay" else spec.humans
     recording = spec.recording or (suite.recordings[0] if scenario == "replay" else None)
     panels = {}
-    for policy in suite.policy_names():
-        cell = Cell(policy, scenario, recording, humans, spec.visible)
+    for entry in suite.policy_entries():
+        policy = entry.name
+        cell = Cell(entry, scenario, recording, humans, spec.visible)
         cfg = cell.sim_config(suite.preset)
-        learned, _ = load_policy(policy, cfg)
+        learned, _ = load_policy(entry.policy, cfg, entry.checkpoint, lookahead=entry.lookahead)
         (record,), trajectories = run_episodes(learned, cfg, suite.phase, [case], batch_size=1,
                                                keep_trajectories=True)
         panels[f"{label(policy)}: {record.outcome} {record.time:.1f} s"] = trajectories[case]

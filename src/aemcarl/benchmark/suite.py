@@ -7,7 +7,8 @@ A suite is a TOML file (the shipped ones live beside this module: `paper`, `real
     phase = "test"                   # seeds: case k of phase p uses seed offset(p) + k (CrowdNav)
     cases = 500                      # cases first_case .. first_case + cases - 1
     first_case = 0
-    policies = "available"           # or a list of names; "available" = ORCA, RVO + every shipped checkpoint
+    policies = "available"           # or a list of names and tables; "available" = ORCA, RVO + every shipped
+                                     # checkpoint; a table sets one policy's own keys (below)
     scenarios = ["circle_crossing"]  # replay scenarios need `recordings`
     recordings = []                  # shipped names or obsmat.txt paths (replay only)
     humans = [5, 10, 15, 20]         # ignored by replay cells: a recording brings its own pedestrians
@@ -20,6 +21,15 @@ A suite is a TOML file (the shipped ones live beside this module: `paper`, `real
     gif = true
 
 The cells of a suite are the product policies x scenarios (x recordings) x humans x visible.
+
+A policy may be a table instead of a name, to benchmark a user's checkpoint or class, or one
+policy several ways (`name` labels its rows and must be unique; every other key is optional):
+
+    policies = ["orca", "aemcarl",
+                {name = "aemcarl_cv", policy = "aemcarl", lookahead = "constant_velocity"},
+                {name = "mine", policy = "sarl", checkpoint = "runs/sarl/best.pt"},
+                {name = "sf_crowd", policy = "sarl", human_policy = "social_force", kinematics = "holonomic"},
+                {name = "plugin", policy = "my_pkg.policies:Mine"}]
 """
 
 from __future__ import annotations
@@ -53,15 +63,69 @@ class RenderSpec:
     gif: bool = True
 
 
+LOOKAHEADS = ("ground_truth", "constant_velocity", "learned")
+
+
+@dataclass(frozen=True)
+class PolicyEntry:
+    """One policy of a suite: what plays (`policy`, its `checkpoint`, `lookahead`) and in which simulation."""
+
+    name: str
+    """Label of its rows (default: `policy`)."""
+    policy: str
+    """A registry name or a user's `module:Class`."""
+    checkpoint: str | None = None
+    """Weights file (default: the shipped checkpoint of `policy`)."""
+    lookahead: str | None = None
+    """ground_truth, constant_velocity or learned (default: as trained)."""
+    human_policy: str | None = None
+    """The crowd's human model in this policy's cells (default: the preset's)."""
+    kinematics: str | None = None
+    """The robot's kinematics in this policy's cells (default: the preset's)."""
+
+    @classmethod
+    def from_value(cls, value: object, where: str) -> PolicyEntry:
+        """A suite's `policies` item: a name, or a table with `policy` and optional keys."""
+        if isinstance(value, str):
+            return cls(name=value, policy=value)
+        if not isinstance(value, dict):
+            raise ConfigError(f"{where}: a policy must be a name or a table, got {value!r}")
+        keys = {f.name for f in dataclasses.fields(cls)}
+        for key in value:
+            if key not in keys:
+                raise unknown_name("policy key", key, keys, where=where)
+        if not isinstance(value.get("policy"), str):
+            raise ConfigError(f"{where}: a policy table needs policy = \"NAME\", got {value!r}")
+        for key, item in value.items():
+            if not isinstance(item, str):
+                raise ConfigError(f"{where}: policy key {key} must be a string, got {item!r}")
+        entry = cls(**{"name": value["policy"], **value})
+        if entry.lookahead is not None and entry.lookahead not in LOOKAHEADS:
+            raise unknown_name("lookahead", entry.lookahead, LOOKAHEADS, where=where)
+        if entry.checkpoint is not None and not Path(entry.checkpoint).is_file():
+            raise ConfigError(f"{where}: policy {entry.name!r}: no checkpoint at {entry.checkpoint!r}")
+        return entry
+
+    def to_value(self) -> str | dict:
+        """The TOML/JSON form: the bare name when nothing else is set."""
+        data = {k: v for k, v in dataclasses.asdict(self).items() if v is not None}
+        return self.name if data == {"name": self.name, "policy": self.name} else data
+
+
 @dataclass(frozen=True)
 class Cell:
     """One policy in one setting: the unit of a summary row."""
 
-    policy: str
+    entry: PolicyEntry
     scenario: str
     recording: str | None
     humans: int | None  # None: the recording's own pedestrians
     visible: bool
+
+    @property
+    def policy(self) -> str:
+        """The policy's label (its rows' name)."""
+        return self.entry.name
 
     @property
     def key(self) -> str:
@@ -78,6 +142,9 @@ class Cell:
             overrides["human_num"] = self.humans
         if self.recording is not None:
             overrides["recording"] = self.recording
+        for key in ("human_policy", "kinematics"):
+            if getattr(self.entry, key) is not None:
+                overrides[key] = getattr(self.entry, key)
         return make_config(preset, **overrides)
 
 
@@ -86,7 +153,7 @@ class Suite:
     """A whole benchmark: its cells and cases."""
 
     name: str
-    policies: tuple[str, ...] | str = "available"
+    policies: tuple[PolicyEntry, ...] | str = "available"
     preset: str = "paper"
     phase: str = "test"
     cases: int = 500
@@ -120,18 +187,31 @@ class Suite:
         case_seed(self.phase, self.first_case + self.cases - 1)
         if any(h < 0 for h in self.humans):
             raise ConfigError(f"suite {self.name!r}: humans must be >= 0, got {list(self.humans)!r}")
-        for name in self.policy_names():
-            from aemcarl.policies.loading import plugin_factory
-            from aemcarl.policies.registry import POLICY_NAMES
+        from aemcarl.policies.loading import plugin_factory
+        from aemcarl.policies.registry import POLICY_NAMES
 
-            if name not in POLICY_NAMES and plugin_factory(name) is None:
-                raise unknown_name("policy", name, POLICY_NAMES, where=f"suite {self.name!r}")
+        labels = [entry.name for entry in self.policy_entries()]
+        for label in {label for label in labels if labels.count(label) > 1}:
+            raise ConfigError(f"suite {self.name!r}: policy name {label!r} appears twice (give each a name = ...)")
+        for entry in self.policy_entries():
+            if entry.policy not in POLICY_NAMES and plugin_factory(entry.policy) is None:
+                raise unknown_name("policy", entry.policy, POLICY_NAMES, where=f"suite {self.name!r}")
+            cell = Cell(entry, self.scenarios[0], self.recordings[0] if self.recordings else None, None, False)
+            cell.sim_config(self.preset)  # a bad human_policy or kinematics fails here, in one line
 
-    def policy_names(self) -> tuple[str, ...]:
+    def policy_entries(self) -> tuple[PolicyEntry, ...]:
         """The suite's policies; "available" means ORCA, RVO and every policy with a shipped checkpoint."""
         if self.policies == "available":
-            return available_policies()
+            return tuple(PolicyEntry(name, name) for name in available_policies())
         return tuple(self.policies)
+
+    def policy_names(self) -> tuple[str, ...]:
+        """The labels of the suite's policies, in order."""
+        return tuple(entry.name for entry in self.policy_entries())
+
+    def entry(self, label: str) -> PolicyEntry:
+        """The policy labelled `label`."""
+        return {entry.name: entry for entry in self.policy_entries()}[label]
 
     def case_numbers(self) -> list[int]:
         """The case numbers every cell plays."""
@@ -145,14 +225,14 @@ class Suite:
                 settings += [(scenario, rec, None) for rec in self.recordings]
             else:
                 settings += [(scenario, None, h) for h in self.humans]
-        return [Cell(policy, scenario, rec, humans, visible)
-                for policy, (scenario, rec, humans), visible
-                in itertools.product(self.policy_names(), settings, self.visible)]
+        return [Cell(entry, scenario, rec, humans, visible)
+                for entry, (scenario, rec, humans), visible
+                in itertools.product(self.policy_entries(), settings, self.visible)]
 
     def to_dict(self) -> dict:
         """Plain dict (JSON-ready): the suite as written, and `resolved_policies`."""
         data = dataclasses.asdict(self)
-        data["policies"] = data["policies"] if isinstance(data["policies"], str) else list(data["policies"])
+        data["policies"] = self.policies if isinstance(self.policies, str) else [p.to_value() for p in self.policies]
         data["resolved_policies"] = list(self.policy_names())
         return data
 
@@ -216,8 +296,8 @@ def suite_from_dict(data: dict, default_name: str = "suite") -> Suite:
         if key in data:
             value = data[key]
             data[key] = tuple(value) if isinstance(value, list) else (value,)
-    if isinstance(data.get("policies"), list):
-        data["policies"] = tuple(data["policies"])
+    if isinstance(data.get("policies"), list | tuple):
+        data["policies"] = tuple(PolicyEntry.from_value(p, f"suite {data['name']!r}") for p in data["policies"])
     elif data.get("policies", "available") != "available":
         raise ConfigError(f"suite {data['name']!r}: policies must be a list of names or \"available\"")
     try:

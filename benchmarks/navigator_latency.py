@@ -17,12 +17,12 @@ import time
 
 import numpy as np
 import torch
-from floor import floor_ms, flops, matmul_gflops
 
 from aemcarl.deploy import Navigator, RobotState
 from aemcarl.deploy.navigator import human_rows, robot_row
 from aemcarl.policies.base import state_from_observation
 from aemcarl.sim.simulator import lookahead
+from floor import floor_ms, flops, matmul_gflops
 
 
 def scene(rng: np.random.Generator, people: int) -> tuple[RobotState, np.ndarray]:

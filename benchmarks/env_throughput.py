@@ -79,6 +79,7 @@ def gym_paths(humans: int, seconds: float, batch: int) -> dict:
         obs, *_ = envs.step(_straight(obs["robot"]))
         steps += batch
     vector = steps / (time.perf_counter() - start)
+    envs.close()
     return {"humans": humans, "core_steps_per_s": core, "gym_steps_per_s": single, "vector_steps_per_s": vector,
             "batch": batch, "core_over_gym": core / single, "vector_over_gym": vector / single}
 

@@ -1,63 +1,111 @@
-"""Train Stable-Baselines3's PPO on aemcarl's crowd-navigation env, then evaluate it on the seeded test cases.
+"""Train Stable-Baselines3's PPO on aemcarl's batched crowd env, then evaluate it on the seeded test cases.
 
     pip install 'aemcarl[sb3]'
-    python examples/sb3_ppo.py --humans 1 --steps 60000 --out runs/ppo.zip
+    python examples/sb3_ppo.py --humans 1 --steps 300000 --out runs/ppo.zip
 
-Measured (one run each, seed 0, 100 or 50 test cases, 1 human): 60,000 steps (31 s) reach 0.66 success,
-150,000 steps 0.52: not yet the >= 0.90 a learning test should demand (issue 15 keeps it open).
+PPO sees the planner's robot-centric rows (`RobotCentricVector`, flattened) and picks one of
+CrowdNav's 81 (speed, heading) actions *relative to the goal direction* (`GoalFrameActionsVector`:
+the observation is rotated so the goal is along +x, so the actions must be too). Training runs on
+`BatchedCrowdEnv` (one simulator steps all envs) through a small adapter to SB3's `VecEnv` API.
+The env's reward is CrowdNav's (+1 at the goal only), which PPO from scratch rarely finds 8 m
+away, so training adds the progress made toward the goal each step, d(s) - d(s'), also on the
+step that ends in a collision (a crash forfeits the progress still to make). Evaluation uses the
+env's own reward and outcomes on CrowdNav's test cases, through the single env and the same
+wrappers.
 
-Observations are the planner's robot-centric rows (`RobotCentric`, flattened); actions CrowdNav's 81
-discrete ones. The env's reward is CrowdNav's (+1 at the goal only), which PPO from scratch rarely
-finds 8 m away, so training adds a potential-based progress term (Ng et al., 1999: it leaves the
-optimal policy unchanged): gamma * phi(s') - phi(s) with phi = -distance to goal. Evaluation uses the
-env's own reward and CrowdNav's test cases.
+Measured: `python examples/sb3_ppo.py --humans 1 --steps 300000` (seed 0) reaches the success
+rate printed in the README's Gymnasium section; `tests/examples/test_sb3.py` runs the learning
+test (slow-marked) and a CI smoke test on a few thousand steps.
 """
 
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from stable_baselines3.common.vec_env import VecEnv
 
 import aemcarl  # noqa: F401  (registers aemcarl/CrowdNav-v0)
-from aemcarl.envs.wrappers import RobotCentric
+from aemcarl.envs.batched import BatchedCrowdEnv
+from aemcarl.envs.wrappers import GoalFrameActions, GoalFrameActionsVector, RobotCentric, RobotCentricVector
 
 
-class ProgressReward(gym.Wrapper):
-    """Adds gamma * phi(s') - phi(s), phi(s) = -(distance to goal) x `scale`, to the env's reward."""
+class SB3CrowdVecEnv(VecEnv):
+    """A Gymnasium vector env (rows observations, `SAME_STEP` autoreset) behind SB3's `VecEnv` API.
 
-    def __init__(self, env: gym.Env, gamma: float = 0.99, scale: float = 1.0) -> None:
-        super().__init__(env)
-        self.gamma, self.scale = gamma, scale
+    Adds the progress reward d(s) - d(s') (d: distance to goal, column 0 of the rows) when `progress`.
+    """
 
-    def _phi(self) -> float:
-        robot = self.env.unwrapped.sim.state.robot_rows()[0]
-        return -float(np.hypot(robot[5] - robot[0], robot[6] - robot[1])) * self.scale
+    def __init__(self, env: gym.vector.VectorEnv, progress: bool = True) -> None:
+        self.env, self.progress = env, progress
+        rows = env.single_observation_space
+        flat = gym.spaces.Box(-np.inf, np.inf, shape=(int(np.prod(rows.shape)),), dtype=np.float32)
+        super().__init__(env.num_envs, flat, env.single_action_space)
+        self._actions: np.ndarray | None = None
+        self._distance = np.zeros(env.num_envs)
 
-    def reset(self, **kwargs):  # noqa: ANN003, D102
-        observation, info = self.env.reset(**kwargs)
-        self._last = self._phi()
-        return observation, info
+    def reset(self) -> np.ndarray:  # noqa: D102
+        observation, _ = self.env.reset(seed=self._seeds[0] if self._seeds else None)
+        self._seeds = []
+        self._distance = observation[:, 0, 0].astype(np.float64)
+        return observation.reshape(self.num_envs, -1)
 
-    def step(self, action):  # noqa: ANN001, D102
-        observation, reward, terminated, truncated, info = self.env.step(action)
-        now = 0.0 if terminated else self._phi()
-        shaped = reward + self.gamma * now - self._last
-        self._last = now
-        return observation, shaped, terminated, truncated, info
+    def step_async(self, actions: np.ndarray) -> None:  # noqa: D102
+        self._actions = actions
+
+    def step_wait(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict]]:  # noqa: D102
+        observation, reward, terminated, truncated, info = self.env.step(self._actions)
+        done = terminated | truncated
+        reached = observation[:, 0, 0].astype(np.float64)
+        infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
+        for b in np.flatnonzero(done):
+            final = info["final_obs"][b]
+            reached[b] = final[0, 0]
+            infos[b] = {"terminal_observation": final.reshape(-1), "TimeLimit.truncated": bool(truncated[b]),
+                        "event": info["final_info"]["event"][b]}
+        shaped = reward + (self._distance - reached if self.progress else 0.0)
+        self._distance = observation[:, 0, 0].astype(np.float64)
+        return observation.reshape(self.num_envs, -1), shaped.astype(np.float32), done, infos
+
+    def close(self) -> None:  # noqa: D102
+        self.env.close()
+
+    def get_attr(self, attr_name: str, indices: Any = None) -> list:  # noqa: D102
+        return [getattr(self.env, attr_name)] * len(self._indices(indices))
+
+    def set_attr(self, attr_name: str, value: Any, indices: Any = None) -> None:  # noqa: D102
+        setattr(self.env, attr_name, value)
+
+    def env_method(self, method_name: str, *args: Any, indices: Any = None, **kwargs: Any) -> list:  # noqa: D102
+        return [getattr(self.env, method_name)(*args, **kwargs)] * len(self._indices(indices))
+
+    def env_is_wrapped(self, wrapper_class: type, indices: Any = None) -> list[bool]:  # noqa: D102
+        return [False] * len(self._indices(indices))
+
+    def _indices(self, indices: Any) -> list[int]:
+        if indices is None:
+            return list(range(self.num_envs))
+        return [indices] if isinstance(indices, int) else list(indices)
 
 
-def make_env(humans: int, shaped: bool) -> gym.Env:
-    """The env PPO sees: flattened robot-centric rows, with the progress reward when `shaped`."""
-    env = gym.wrappers.FlattenObservation(RobotCentric(gym.make("aemcarl/CrowdNav-v0", human_num=humans)))
-    return ProgressReward(env) if shaped else env
+def make_vec_env(humans: int, num_envs: int = 8, progress: bool = True) -> SB3CrowdVecEnv:
+    """The training envs: `num_envs` CrowdNav train episodes at a time, rows in, goal-frame actions out."""
+    env = BatchedCrowdEnv(num_envs, human_num=humans, action_type="continuous")
+    return SB3CrowdVecEnv(RobotCentricVector(GoalFrameActionsVector(env)), progress)
 
 
-def evaluate(model: object, humans: int, cases: int) -> float:
-    """Success rate of the greedy policy on test cases 0..cases-1 (the env's own reward and outcomes)."""
-    env = make_env(humans, shaped=False)
-    successes = 0
+def make_env(humans: int) -> gym.Env:
+    """One env with the same observations and actions (for evaluation on seeded test cases)."""
+    env = gym.make("aemcarl/CrowdNav-v0", human_num=humans, action_type="continuous")
+    return gym.wrappers.FlattenObservation(RobotCentric(GoalFrameActions(env)))
+
+
+def evaluate(model: Any, humans: int, cases: int) -> dict[str, float]:
+    """Outcome rates of the greedy policy on test cases 0..cases-1 (the env's own reward and outcomes)."""
+    env = make_env(humans)
+    counts = {"success": 0, "collision": 0, "timeout": 0}
     for case in range(cases):
         observation, _ = env.reset(options={"phase": "test", "case": case})
         done = False
@@ -65,28 +113,28 @@ def evaluate(model: object, humans: int, cases: int) -> float:
             action, _ = model.predict(observation, deterministic=True)
             observation, _, terminated, truncated, info = env.step(int(action))
             done = terminated or truncated
-        successes += info["event"] == "success"
-    return successes / cases
+        counts[info["event"]] += 1
+    return {event: n / cases for event, n in counts.items()}
 
 
-def train(humans: int, steps: int, seed: int = 0) -> object:
-    """PPO on 8 envs (SB3's DummyVecEnv) with the progress reward."""
+def train(humans: int, steps: int, seed: int = 0, num_envs: int = 8) -> Any:
+    """PPO (SB3 defaults but for the rollout size) on the batched env with the progress reward."""
     import torch
     from stable_baselines3 import PPO
-    from stable_baselines3.common.env_util import make_vec_env
 
     torch.set_num_threads(1)
-    envs = make_vec_env(lambda: make_env(humans, shaped=True), n_envs=8, seed=seed)
+    envs = make_vec_env(humans, num_envs)
+    envs.seed(seed)
     model = PPO("MlpPolicy", envs, n_steps=128, batch_size=256, learning_rate=3e-4, gamma=0.99, ent_coef=0.01,
                 seed=seed, verbose=0)
     return model.learn(total_timesteps=steps)
 
 
 def main() -> None:
-    """Train, optionally save, and print the test success rate."""
+    """Train, optionally save, and print the test outcome rates."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--humans", type=int, default=1)
-    parser.add_argument("--steps", type=int, default=60_000)
+    parser.add_argument("--steps", type=int, default=300_000)
     parser.add_argument("--cases", type=int, default=100)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default=None, help="save the model (.zip)")
@@ -94,8 +142,9 @@ def main() -> None:
     model = train(args.humans, args.steps, args.seed)
     if args.out:
         model.save(args.out)
-    print(f"PPO, {args.steps} steps, {args.humans} human(s): success {evaluate(model, args.humans, args.cases):.3f} "
-          f"on {args.cases} test cases")
+    rates = evaluate(model, args.humans, args.cases)
+    print(f"PPO, {args.steps} steps, {args.humans} human(s), seed {args.seed}, {args.cases} test cases: "
+          + ", ".join(f"{k} {v:.3f}" for k, v in rates.items()))
 
 
 if __name__ == "__main__":

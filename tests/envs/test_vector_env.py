@@ -3,6 +3,7 @@
 import gymnasium as gym
 import numpy as np
 import pytest
+from gymnasium.utils.env_checker import check_env
 from gymnasium.vector import AutoresetMode
 from gymnasium.wrappers.vector import RecordEpisodeStatistics
 
@@ -103,7 +104,7 @@ def test_robot_centric_wrapper_gives_the_rows_the_planner_reads():
     from aemcarl.models.transform import robot_centric
 
     env = RobotCentric(gym.make("aemcarl/CrowdNav-v0", human_num=3))
-    gym.utils.env_checker.check_env(env.unwrapped)
+    check_env(env.unwrapped)
     rows, _ = env.reset(seed=1000)
     assert env.observation_space.contains(rows) and rows.shape == (3, 14)
     raw = env.unwrapped._observation()
@@ -111,3 +112,29 @@ def test_robot_centric_wrapper_gives_the_rows_the_planner_reads():
     np.testing.assert_allclose(rows[:, :13], expected, rtol=1e-6)
     rows, *_ = env.step(0)
     assert rows.dtype == np.float32 and not rows[:, 13].any()
+
+
+def test_cases_drawn_ahead_give_the_same_episodes():
+    """Prefetching (the default from 15 humans and 8 envs) changes when cases are drawn, never which."""
+    runs = []
+    for prefetch in (False, True):
+        envs = BatchedCrowdEnv(8, human_num=16, action_type="continuous", prefetch=prefetch)
+        assert envs.prefetch is prefetch
+        obs, _ = envs.reset(seed=2000)
+        trace = []
+        for _ in range(60):
+            goal = obs["robot"][:, 5:7] - obs["robot"][:, 0:2]
+            obs, reward, terminated, truncated, info = envs.step(goal / np.linalg.norm(goal, axis=1, keepdims=True))
+            trace.append((obs["humans"].copy(), reward.copy(), terminated | truncated, info["seed"].copy()))
+        envs.close()
+        runs.append(trace)
+    assert sum(int(done.sum()) for _, _, done, _ in runs[0]) > 8  # resets happened
+    for (h0, r0, d0, s0), (h1, r1, d1, s1) in zip(*runs, strict=True):
+        np.testing.assert_array_equal(h0, h1)
+        np.testing.assert_array_equal(r0, r1)
+        np.testing.assert_array_equal(d0, d1)
+        np.testing.assert_array_equal(s0, s1)
+
+
+def test_prefetch_is_on_by_default_for_large_crowds_only():
+    assert BatchedCrowdEnv(8, human_num=20).prefetch and not BatchedCrowdEnv(8, human_num=5).prefetch

@@ -28,6 +28,11 @@ from aemcarl.sim.dynamics import event_name, terminated_truncated
 from aemcarl.sim.scenarios import PHASE_OFFSETS, case_seed
 
 RESET_OPTIONS = ("phase", "case")
+PREFETCH_FROM_HUMANS = 15
+PREFETCH_FROM_ENVS = 8
+"""By default cases are drawn ahead by a helper process from this crowd size and batch on: there CrowdNav's
+rejection sampling costs more than the batched step it would stall (measured: ~0.6 ms per case at 20 humans,
+~13 us per env-step at B = 64)."""
 
 
 class BatchedCrowdEnv(VectorEnv):
@@ -39,6 +44,8 @@ class BatchedCrowdEnv(VectorEnv):
             `reset(seed=...)` / `reset(options={"phase": ..., "case": ...})` starts). When a finite stream
             runs out, envs idle (`info["active"]` False) and their steps are ignored.
         preset, config, phase, action_type, overrides: as for `CrowdNavEnv`.
+        prefetch: draw upcoming cases in a helper process (the same cases; default: from 15 humans and
+            8 envs on, see `PREFETCH_FROM_HUMANS`).
 
     Info keys (each with its `_key` mask): `event` (names), `d_min`, `time` (episode time at the end of
     the step), `seed` (of the episode the step belonged to), `active`, and for ended envs `final_obs`,
@@ -50,11 +57,14 @@ class BatchedCrowdEnv(VectorEnv):
 
     def __init__(
         self, num_envs: int, seeds: Iterable[int] | None = None, preset: str = "crowdnav",
-        config: SimConfig | None = None, phase: str = "train", action_type: str = "discrete", **overrides: Any,
+        config: SimConfig | None = None, phase: str = "train", action_type: str = "discrete",
+        prefetch: bool | None = None, **overrides: Any,
     ) -> None:
         if not isinstance(num_envs, int) or num_envs < 1:
             raise ConfigError(f"num_envs must be an integer >= 1, got {num_envs!r}")
         self.cfg = env_config(preset, config, overrides)
+        self.prefetch = (self.cfg.human_num >= PREFETCH_FROM_HUMANS and num_envs >= PREFETCH_FROM_ENVS
+                         if prefetch is None else bool(prefetch))
         self.num_envs = num_envs
         self.phase = phase
         self.action_type = action_type
@@ -64,12 +74,16 @@ class BatchedCrowdEnv(VectorEnv):
         self.action_space = batch_space(self.single_action_space, num_envs)
         self.slots = human_slots(self.cfg)
         self._seeds: Iterator[int] = iter(seeds) if seeds is not None else count(PHASE_OFFSETS[phase])
+        self._driver: EpisodeDriver | None = None
         self._restart(self._seeds)
         self.episode_seeds = np.full(num_envs, -1)
         self.active = np.zeros(num_envs, dtype=bool)
 
     def _restart(self, seeds: Iterator[int]) -> None:
-        self._driver = EpisodeDriver(self.cfg, ((seed, seed) for seed in seeds), self.num_envs, self.phase)
+        if self._driver is not None:
+            self._driver.close()
+        self._driver = EpisodeDriver(self.cfg, ((seed, seed) for seed in seeds), self.num_envs, self.phase,
+                                     prefetch=self.num_envs if self.prefetch else 0)
         self.sim = self._driver.sim
 
     def _start(self, envs: list[int]) -> None:
@@ -132,4 +146,5 @@ class BatchedCrowdEnv(VectorEnv):
         return self.observations(), result.reward, terminated, truncated, info
 
     def close_extras(self, **kwargs: Any) -> None:
-        """Nothing to release: one in-process simulator."""
+        """Stop the case-drawing helper process, if any."""
+        self._driver.close()

@@ -34,7 +34,7 @@ def _clear(px, py, r, agents, count, disc, use_pos, use_goal):
     return True
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def place_humans(
     u, kinds, agents, progress, randomize, radius0, v_pref0, circle_radius, square_width, disc,
 ):

@@ -220,7 +220,7 @@ def _solve_world(
     return out
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def orca_velocities(
     pos, vel, radius, max_speed, pref, present, solve, time_step, neighbor_dist, max_neighbors, time_horizon,
 ):

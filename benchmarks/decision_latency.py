@@ -3,7 +3,10 @@
     python benchmarks/decision_latency.py --policy sarl --humans 5 [--json] [--checkpoint PATH]
 
 CrowdNav's SARL `predict()`, measured once on a 2-core machine of this project (a dated figure, not a
-same-run ratio): 57 ms at 5 humans, 270 ms at 20.
+same-run ratio): 57 ms at 5 humans, 270 ms at 20. Beside the time: the decision network's FLOPs
+(FlopCounterMode over the candidates' forward), the single-thread fp32 matmul rate measured in the
+same run and median / floor (benchmarks/floor.py). Targets: AEMCARL <= 3x at 20 humans, <= 4x at 5;
+SARL <= 2x.
 """
 
 from __future__ import annotations
@@ -14,6 +17,8 @@ import time
 
 import numpy as np
 import torch
+
+from floor import floor_ms, flops, matmul_gflops
 
 from aemcarl.policies.loading import load_policy
 from aemcarl.policies.registry import build_value_policy
@@ -37,6 +42,7 @@ def main() -> None:
     except Exception:  # timing does not need trained weights
         policy = build_value_policy(args.policy, cfg)
         policy.model.eval()
+    gflops = matmul_gflops()
     sim = CrowdSim(cfg)
     times, case = [], 0
     sim.reset([sample_episode(cfg, "test", case)[1]])
@@ -51,14 +57,23 @@ def main() -> None:
             case += 1
             sim.reset([sample_episode(cfg, "test", case)[1]])
     ms = np.array(times) * 1000
-    out = {"policy": args.policy, "humans": args.humans, "median_ms": float(np.median(ms)),
+    count = 0
+    if isinstance(policy, ValuePolicy):
+        sim.reset([sample_episode(cfg, "test", 0)[1]])
+        look = policy.look_ahead(sim)
+        count = flops(lambda: policy.candidate_values(look))
+    out = {"mflop": count / 1e6, "matmul_gflops": gflops,
+           "median_over_floor": float(np.median(ms)) / floor_ms(count, gflops) if count else None,"policy": args.policy, "humans": args.humans, "median_ms": float(np.median(ms)),
            "p90_ms": float(np.percentile(ms, 90)), "decisions": len(ms), "threads": torch.get_num_threads(),
            "lookahead": policy.lookahead_model if isinstance(policy, ValuePolicy) else None}
     if args.json:
         print(json.dumps(out))
     else:
-        print(f"| policy | humans | median ms | p90 ms |\n|---|---|---|---|\n"
-              f"| {args.policy} | {args.humans} | {out['median_ms']:.2f} | {out['p90_ms']:.2f} |")
+        ratio = f"{out['median_over_floor']:.1f}" if out["median_over_floor"] else "-"
+        print(f"single-thread fp32 matmul: {gflops:.1f} GFLOP/s (this run)\n"
+              f"| policy | humans | median ms | p90 ms | MFLOP | median / floor |\n|---|---|---|---|---|---|\n"
+              f"| {args.policy} | {args.humans} | {out['median_ms']:.2f} | {out['p90_ms']:.2f} | "
+              f"{out['mflop']:.0f} | {ratio} |")
 
 
 if __name__ == "__main__":

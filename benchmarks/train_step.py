@@ -4,6 +4,9 @@
 
 The two dominate a training's wall clock (see a run manifest's `timers`): the gradient steps
 (`train_batches` per episode) and the value network over every candidate of `num_envs` envs.
+Beside each time: the operation's FLOPs (torch's FlopCounterMode; a gradient step counts forward and
+backward), the machine's single-thread fp32 matmul rate measured in the same run, and time / floor
+(benchmarks/floor.py). Targets: AEMCARL step <= 4x, forward <= 3x; SARL <= 2x at each.
 """
 
 from __future__ import annotations
@@ -15,6 +18,8 @@ import time
 import numpy as np
 import torch
 from torch import nn
+
+from floor import floor_ms, flops, matmul_gflops
 
 from aemcarl.policies.registry import build_value_policy
 from aemcarl.sim import CrowdSim, make_config, sample_episode
@@ -52,12 +57,15 @@ def measure(policy_name: str, humans: int, batch: int, candidates: int, repeats:
 
     model.train()
     step_ms = _median_ms(step, repeats)
+    step_flops = flops(step)
     many, many_mask = all_rows[:candidates], all_mask[:candidates]
     model.eval()
     with torch.no_grad():
         forward_ms = _median_ms(lambda: model(many, many_mask), repeats)
+        forward_flops = flops(lambda: model(many, many_mask))
     return {"policy": policy_name, "humans": humans, "batch": batch, "step_ms": step_ms,
-            "candidates": candidates, "forward_ms": forward_ms}
+            "step_mflop": step_flops / 1e6, "candidates": candidates, "forward_ms": forward_ms,
+            "forward_mflop": forward_flops / 1e6}
 
 
 def main() -> None:
@@ -70,14 +78,23 @@ def main() -> None:
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     torch.set_num_threads(1)
+    gflops = matmul_gflops()
     rows = [measure(p, args.humans, args.batch, args.candidates, args.repeats) for p in args.policy]
+    for r in rows:
+        r["matmul_gflops"] = gflops
+        r["step_over_floor"] = r["step_ms"] / floor_ms(r["step_mflop"] * 1e6, gflops)
+        r["forward_over_floor"] = r["forward_ms"] / floor_ms(r["forward_mflop"] * 1e6, gflops)
     if args.json:
         print(json.dumps(rows))
         return
-    print(f"| policy | humans | gradient step ms (batch {args.batch}) | forward ms ({args.candidates} states) |")
-    print("|---|---|---|---|")
+    print(f"single-thread fp32 matmul: {gflops:.1f} GFLOP/s (this run)")
+    print(f"| policy | humans | step ms (batch {args.batch}) | step MFLOP | step / floor | "
+          f"forward ms ({args.candidates} states) | forward MFLOP | forward / floor |")
+    print("|---|---|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r['policy']} | {r['humans']} | {r['step_ms']:.2f} | {r['forward_ms']:.2f} |")
+        print(f"| {r['policy']} | {r['humans']} | {r['step_ms']:.2f} | {r['step_mflop']:.0f} | "
+              f"{r['step_over_floor']:.1f} | {r['forward_ms']:.2f} | {r['forward_mflop']:.0f} | "
+              f"{r['forward_over_floor']:.1f} |")
 
 
 if __name__ == "__main__":

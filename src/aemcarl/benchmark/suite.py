@@ -46,7 +46,7 @@ from aemcarl.errors import ConfigError, unknown_name
 from aemcarl.sim.config import PRESETS, SCENARIOS, SimConfig, make_config
 from aemcarl.sim.scenarios import case_seed
 
-SHIPPED_SUITES = ("paper", "realcrowd", "quick")
+SHIPPED_SUITES = ("paper", "realcrowd", "quick", "deployable")
 _KIND_NAMES = {int: "an integer (or a list of them)", bool: "true or false (or a list)", str: "a string (or a list)"}
 
 

@@ -24,17 +24,28 @@ HEADLINE = ("aemcarl", "sarl", "lm_sarl", "rgl_linear", "mp_rgl_multistep", "g_g
 
 def table() -> str:
     """One row per checkpoint and crowd size, from the manifests' test_metrics_by_humans."""
-    lines = ["| policy | preset | humans | success | collision | timeout | nav time (s) | train min | trained by |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| policy | preset | lookahead | humans | success | collision | timeout | nav time (s) | train min | "
+             "kept by validation | trained by |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for manifest_path in sorted(ROOT.glob("*/*.json")):
         m = json.loads(manifest_path.read_text())
         for humans, t in sorted(m.get("test_metrics_by_humans", {}).items(), key=lambda kv: int(kv[0])):
             preset = m.get("train", {}).get("sim_preset", "?")
-            lines.append(f"| {m['policy']} | {preset} | {humans} | {t['success_rate']:.3f} | "
-                         f"{t['collision_rate']:.3f} | {t['timeout_rate']:.3f} | {t['nav_time']:.2f} | "
-                         f"{m.get('train_seconds', 0) / 60:.0f} | "
+            lines.append(f"| {m['policy']} | {preset} | {m.get('lookahead', '?')} | {humans} | "
+                         f"{t['success_rate']:.3f} | {t['collision_rate']:.3f} | {t['timeout_rate']:.3f} | "
+                         f"{t['nav_time']:.2f} | {m.get('train_seconds', 0) / 60:.0f} | {validation_rule(m)} | "
                          f"`{m.get('command', '')}` @ {m.get('commit', '')[:8]} |")
     return "\n".join(lines)
+
+
+def validation_rule(manifest: dict) -> str:
+    """Which validation chose the checkpoint: the set's name, its cases and crowd, the episode it picked."""
+    rl = manifest.get("train", {}).get("rl", {})
+    name = rl.get("validation", "training_crowd")
+    if name == "training_crowd":
+        humans = rl.get("val_humans") or manifest.get("sim", {}).get("human_num", "?")
+        name = f"{rl.get('val_cases', '?')} val cases at {humans} humans"
+    return f"{name}, episode {manifest.get('best_episode', '?')}"
 
 
 def headline() -> str:

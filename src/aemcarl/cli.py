@@ -371,7 +371,8 @@ def cmd_train(args: argparse.Namespace) -> int:
     il = dataclasses.replace(base.il, **{k: v for k, v in (("episodes", args.il_episodes), ("epochs", args.il_epochs))
                                          if v is not None})
     rl_fields = {"episodes": args.episodes, "train_batches": args.train_batches, "num_envs": args.num_envs,
-                 "val_interval": args.val_interval, "val_cases": args.val_cases, "val_humans": args.val_humans}
+                 "val_interval": args.val_interval, "val_cases": args.val_cases, "val_humans": args.val_humans,
+                 "validation": args.validation}
     rl = dataclasses.replace(base.rl, **{k: v for k, v in rl_fields.items() if v is not None})
     optim = dataclasses.replace(base.optim, **{k: v for k, v in (("name", args.optimizer), ("learning_rate", args.lr))
                                                if v is not None})
@@ -672,6 +673,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--val-interval", type=positive_int, default=None,
                    help="episodes between validations (default 1000)")
     p.add_argument("--val-cases", type=positive_int, default=None, help="validation cases (default 100)")
+    p.add_argument("--validation", default=None,
+                   help="validation set choosing the kept checkpoint: training_crowd (CrowdNav's), crowds "
+                        "(50 val cases at 5/10/15/20 humans) or mix (crowds + square crossing + social force)")
     p.add_argument("--val-humans", type=count_int, default=None,
                    help="humans in validation (default: as in training)")
     p.add_argument("--optimizer", default=None, help="adam or sgd (default adam)")

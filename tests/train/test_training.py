@@ -120,3 +120,30 @@ def test_model_predictive_training_learns_the_humans_next_states(tmp_path):
     trainer.fit()
     assert trainer.memory.human_targets is not None and trainer.memory.human_targets.abs().sum() > 0
     assert spy.last < 0.5 * before
+
+
+def test_validation_sets_cover_the_crowds_they_name(tmp_path):
+    import dataclasses
+
+    from aemcarl.evaluate.metrics import summarize
+    from aemcarl.evaluate.runner import run_episodes
+
+    config = dataclasses.replace(TINY, rl=dataclasses.replace(TINY.rl, validation="crowds"))
+    trainer = Trainer(config, tmp_path / "run", show_progress=False)
+    metrics = trainer.validate(cases=3)
+    assert set(metrics["parts"]) == {"5h", "10h", "15h", "20h"}
+    per_crowd = []
+    trainer.model.eval()
+    for humans in (5, 10, 15, 20):  # the same episodes evaluate plays, val seeds only
+        records, _ = run_episodes(trainer.policy, trainer.sim_cfg, "val", range(3), human_num=humans)
+        per_crowd += records
+        assert metrics["parts"][f"{humans}h"]["success_rate"] == summarize(records)["success_rate"]
+    assert metrics["success_rate"] == pytest.approx(summarize(per_crowd)["success_rate"])
+    mix = Trainer(dataclasses.replace(TINY, rl=dataclasses.replace(TINY.rl, validation="mix")), tmp_path / "mix",
+                  show_progress=False).validate(cases=2)
+    assert {"10h train_scenario=square_crossing", "10h human_policy=social_force"} <= set(mix["parts"])
+
+
+def test_an_unknown_validation_set_is_a_config_error():
+    with pytest.raises(ConfigError, match="unknown validation set 'all'"):
+        TrainConfig(rl=RLConfig(validation="all"))

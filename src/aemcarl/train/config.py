@@ -51,10 +51,44 @@ class RLConfig:
     """Validation cases (seeds 0..99)."""
     val_humans: int | None = None
     """Humans in the validation cases (default: the training crowd; CADRL trains with 1 human)."""
+    validation: str = "training_crowd"
+    """Named validation set choosing the kept checkpoint (`VALIDATION_SETS`): `training_crowd` (CrowdNav's
+    rule: `val_cases` at the training crowd), `crowds` (50 val cases at each of 5, 10, 15, 20 humans) or
+    `mix` (crowds plus square crossing and social-force humans)."""
     num_envs: int = 16
     """Episodes explored at once on the batched simulator (CrowdNav: 1)."""
     checkpoint_interval: int = 250
     """Episodes between resumable checkpoints."""
+
+
+@dataclass(frozen=True)
+class ValidationPart:
+    """Some validation cases in one setting (always the val seeds: case k is CrowdNav's val case k)."""
+
+    cases: int | None = None
+    """Cases 0..cases-1 (None: `rl.val_cases`)."""
+    human_num: int | None = None
+    """Crowd size (None: `rl.val_humans`, else the training crowd)."""
+    sim_overrides: tuple[tuple[str, object], ...] = ()
+    """Simulator fields changed for this part, e.g. (("human_policy", "social_force"),)."""
+
+    @property
+    def label(self) -> str:
+        """Short name of the setting, for the manifest."""
+        parts = [f"{self.human_num if self.human_num is not None else 'train'}h"]
+        parts += [f"{key}={value}" for key, value in self.sim_overrides]
+        return " ".join(parts)
+
+
+_CROWDS = tuple(ValidationPart(50, n) for n in (5, 10, 15, 20))
+VALIDATION_SETS: dict[str, tuple[ValidationPart, ...]] = {
+    "training_crowd": (ValidationPart(),),
+    "crowds": _CROWDS,
+    "mix": (*_CROWDS, ValidationPart(50, 10, (("train_scenario", "square_crossing"),)),
+            ValidationPart(50, 10, (("human_policy", "social_force"),))),
+}
+"""Validation sets by name. The kept checkpoint maximises (success rate, discounted return) over all
+of a set's episodes, each case weighing the same; validation never plays test seeds."""
 
 
 @dataclass(frozen=True)
@@ -107,6 +141,8 @@ class TrainConfig:
         from aemcarl.sim.scenarios import case_seed
 
         case_seed("val", self.rl.val_cases - 1)  # validation cases exist: checked before hours of training
+        if self.rl.validation not in VALIDATION_SETS:
+            raise unknown_name("validation set", self.rl.validation, VALIDATION_SETS)
         for name in ("val_interval", "checkpoint_interval", "target_update", "val_cases"):
             if getattr(self.rl, name) < 1:
                 raise ConfigError(f"rl.{name} must be >= 1, got {getattr(self.rl, name)!r}")

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import copy
 import csv
+import dataclasses
 import json
 import sys
 import time
@@ -41,7 +42,7 @@ from aemcarl.sim.driver import DEFAULT_BATCH
 from aemcarl.sim.scenarios import PHASE_OFFSETS
 from aemcarl.sim.simulator import CrowdSim, sample_seeded
 from aemcarl.sim.state import CrowdState
-from aemcarl.train.config import TrainConfig
+from aemcarl.train.config import VALIDATION_SETS, TrainConfig
 from aemcarl.train.explore import Actor, Episode, explore
 from aemcarl.train.memory import ReplayMemory
 
@@ -138,8 +139,6 @@ class RunDir:
 
     def write_config(self, config: TrainConfig, sim_cfg: SimConfig, command: str) -> None:
         """Write the resolved configs, command, commit and machine."""
-        import dataclasses
-
         save_json({"train": config.to_dict(), "sim": dataclasses.asdict(sim_cfg), "command": command,
                    "commit": git_commit(), "version": __version__, "machine": machine()}, self.config_path)
 
@@ -276,19 +275,33 @@ class Trainer:
         return act
 
     def validate(self, cases: int | None = None) -> dict:
-        """Greedy episodes on the val cases, played as `evaluate` plays them: outcome rates, mean discounted return."""
+        """Greedy episodes on the validation set, played as `evaluate` plays them.
+
+        Returns the outcome rates and mean discounted return over all of the set's episodes, and for a set
+        of several parts the same per part (`parts`). `cases` overrides the size of every part.
+        """
         start = time.perf_counter()
         self.model.eval()
         self.policy.epsilon = 0.0
-        cases = self.config.rl.val_cases if cases is None else cases
-        humans = self.config.rl.val_humans if self.config.rl.val_humans is not None else self.train_humans
-        records, _ = run_episodes(self.policy, self.sim_cfg, "val", range(cases), DEFAULT_BATCH, self.config.gamma,
-                                  human_num=humans)
-        summary = summarize(records)
+        keys = ("success_rate", "collision_rate", "timeout_rate", "discounted_return")
+        every, parts = [], {}
+        for part in VALIDATION_SETS[self.config.rl.validation]:
+            count = cases if cases is not None else part.cases if part.cases is not None else self.config.rl.val_cases
+            humans = part.human_num if part.human_num is not None else (
+                self.config.rl.val_humans if self.config.rl.val_humans is not None else self.train_humans)
+            cfg = dataclasses.replace(self.sim_cfg, **dict(part.sim_overrides)) if part.sim_overrides else self.sim_cfg
+            records, _ = run_episodes(self.policy, cfg, "val", range(count), DEFAULT_BATCH, self.config.gamma,
+                                      human_num=humans)
+            every += records
+            summary = summarize(records)
+            parts[part.label] = {key: float(summary[key]) for key in keys}
+        summary = summarize(every)
         self.model.train()
         self.timers.validation += time.perf_counter() - start
-        keys = ("success_rate", "collision_rate", "timeout_rate", "discounted_return")
-        return {key: float(summary[key]) for key in keys}
+        metrics = {key: float(summary[key]) for key in keys}
+        if len(parts) > 1:
+            metrics["parts"] = parts
+        return metrics
 
     # ------------------------------------------------------------------- phases
     def imitation(self) -> None:
@@ -400,8 +413,6 @@ class Trainer:
     # ---------------------------------------------------------------- output
     def manifest(self, test_metrics: dict | None = None) -> dict:
         """What a shipped checkpoint says about itself."""
-        import dataclasses
-
         return {
             "policy": self.config.policy, "command": self.command, "commit": self.commit, "version": __version__,
             "train_seconds": self._elapsed(), "machine": machine(), "train": self.config.to_dict(),

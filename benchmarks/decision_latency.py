@@ -18,12 +18,11 @@ import time
 import numpy as np
 import torch
 
-from floor import floor_ms, flops, matmul_gflops
-
 from aemcarl.policies.loading import load_policy
 from aemcarl.policies.registry import build_value_policy
 from aemcarl.policies.value_planner import ValuePolicy
 from aemcarl.sim import CrowdSim, make_config, sample_episode
+from floor import floor_ms, flops, matmul_gflops
 
 
 def main() -> None:

@@ -19,10 +19,9 @@ import numpy as np
 import torch
 from torch import nn
 
-from floor import floor_ms, flops, matmul_gflops
-
 from aemcarl.policies.registry import build_value_policy
 from aemcarl.sim import CrowdSim, make_config, sample_episode
+from floor import floor_ms, flops, matmul_gflops
 
 
 def _median_ms(fn, repeats: int) -> float:

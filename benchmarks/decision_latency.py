@@ -62,7 +62,8 @@ def main() -> None:
         look = policy.look_ahead(sim)
         count = flops(lambda: policy.candidate_values(look))
     out = {"mflop": count / 1e6, "matmul_gflops": gflops,
-           "median_over_floor": float(np.median(ms)) / floor_ms(count, gflops) if count else None,"policy": args.policy, "humans": args.humans, "median_ms": float(np.median(ms)),
+           "median_over_floor": float(np.median(ms)) / floor_ms(count, gflops) if count else None,
+           "policy": args.policy, "humans": args.humans, "median_ms": float(np.median(ms)),
            "p90_ms": float(np.percentile(ms, 90)), "decisions": len(ms), "threads": torch.get_num_threads(),
            "lookahead": policy.lookahead_model if isinstance(policy, ValuePolicy) else None}
     if args.json:

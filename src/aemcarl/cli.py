@@ -278,6 +278,9 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     print(f"nav time (s, successes)     {_fmt_ci(summary, 'nav_time', 2)}")
     print(f"discounted return           {_fmt_ci(summary, 'discounted_return')}")
     print(f"danger frequency (per step) {_fmt_ci(summary, 'danger_frequency')}")
+    print(f"time within 0.5 m (s)       {_fmt_ci(summary, 'near_time', 2)}")
+    print(f"froze > 5 s (share)         {_fmt_ci(summary, 'freezing_rate')} "
+          f"(of which timed out {summary['frozen_timeout_rate']:.3f})")
     print(f"min separation (m)          {_fmt_ci(summary, 'min_separation')}")
     print(f"path length (m, successes)  {_fmt_ci(summary, 'path_length', 2)}")
     if "gru_usage" in summary:

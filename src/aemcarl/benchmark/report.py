@@ -16,7 +16,8 @@ from aemcarl.benchmark.suite import Cell, PolicyEntry, Suite
 from aemcarl.evaluate.metrics import summarize
 
 METRICS = ("success_rate", "collision_rate", "timeout_rate", "nav_time", "discounted_return", "danger_frequency",
-           "min_separation", "path_length", "intrusion_share", "jerk")
+           "min_separation", "path_length", "intrusion_share", "jerk", "freezing_rate", "frozen_timeout_rate",
+           "near_time")
 """Summary metrics, in table order (defined in aemcarl.evaluate.metrics and docs/metrics.md)."""
 
 LABELS = {"orca": "ORCA", "rvo": "RVO", "linear": "Linear", "lm_sarl_linear": "LM-SARL-Linear",
@@ -198,15 +199,16 @@ def markdown_tables(rows: list[dict], with_paper: bool = True) -> str:
         for humans in crowds:
             crowd = "recorded pedestrians" if humans is None else f"{humans} humans"
             parts.append(f"Extended metrics, {crowd}:\n")
-            parts.append("| method | collision | timeout | time (s) | return | danger freq | min sep (m) | "
-                         "path (m) | intrusion | jerk (m/s^3) |")
-            parts.append("|---" * 10 + "|")
+            parts.append("| method | collision | timeout | froze > 5 s | time (s) | return | danger freq | "
+                         "min sep (m) | path (m) | intrusion | within 0.5 m (s) | jerk (m/s^3) |")
+            parts.append("|---" * 12 + "|")
             for r in (r for r in group if r["humans"] == humans):
                 parts.append(
                     f"| {label(r['policy'])} | {r['collision_rate']:.3f} | {r['timeout_rate']:.3f} | "
+                    f"{_fmt(r.get('freezing_rate', math.nan), 3)} | "
                     f"{_fmt(r['nav_time'])} | {_fmt(r['discounted_return'], 3)} | {_fmt(r['danger_frequency'], 3)} | "
                     f"{_fmt(r['min_separation'], 3)} | {_fmt(r['path_length'])} | {_fmt(r['intrusion_share'], 3)} | "
-                    f"{_fmt(r['jerk'])} |")
+                    f"{_fmt(r.get('near_time', math.nan))} | {_fmt(r['jerk'])} |")
             parts.append("")
         usage = [r for r in group if "gru_usage" in r]
         if usage:

@@ -13,6 +13,11 @@ boundary to boundary, during step t):
 - `path_length`: robot path length (m), mean over successful episodes.
 - `intrusion_share`: share of steps with d_min_t < 0.45 m (personal space, clearance), pooled like danger.
 - `jerk`: per episode the mean norm of the robot's jerk (m/s^3) from its velocity sequence, mean over episodes.
+- `freezing_rate`: share of episodes in which the robot went more than 5 s without getting 0.1 m closer
+  to its goal than it had already been (the freezing-robot problem; Wilson interval). A timeout is
+  then never silent: `frozen_timeout_rate` is the share of episodes that froze and timed out.
+- `near_time`: seconds per episode with d_min_t < 0.5 m (time within half a metre of a person), mean
+  over episodes.
 
 Means use a Student-t interval over episodes; pooled step ratios use a ratio estimator with a
 normal interval over episodes.
@@ -29,6 +34,12 @@ import numpy as np
 Z95 = 1.959963984540054
 PERSONAL_SPACE = 0.45
 """Clearance (m) under which a step intrudes on personal space."""
+NEAR = 0.5
+"""Clearance (m) under which a step counts toward `near_time`."""
+FREEZE_SECONDS = 5.0
+"""A robot that goes longer than this without progress toward its goal has frozen."""
+PROGRESS_MARGIN = 0.1
+"""Metres closer to the goal than ever before that count as progress."""
 
 
 @dataclass
@@ -47,6 +58,8 @@ class EpisodeRecord:
     intrusion_steps: int
     jerk: float  # m/s^3
     gru_steps: list[int] | None = None  # AEMCARL: histogram of GRU steps per token (index = steps)
+    stall_time: float = 0.0  # s, the longest span without progress toward the goal (`longest_stall`)
+    near_time: float = 0.0  # s within `NEAR` of a person
 
     def to_dict(self) -> dict:
         """JSON-ready dict (inf separation as null, no GRU histogram unless recorded)."""
@@ -56,6 +69,19 @@ class EpisodeRecord:
         if not math.isfinite(data["min_separation"]):
             data["min_separation"] = None
         return data
+
+
+def longest_stall(distances: Sequence[float], dt: float, margin: float = PROGRESS_MARGIN) -> float:
+    """Longest time (s) over which the robot never got `margin` closer to its goal than it had already been.
+
+    `distances` are the robot's distances to its goal at the start and after each step.
+    """
+    best, since, longest = math.inf, 0, 0
+    for t, distance in enumerate(distances):
+        if distance < best - margin or t == 0:
+            best, since = distance, t
+        longest = max(longest, t - since)
+    return longest * dt
 
 
 def discounted_return(rewards: Sequence[float], dt: float, v_pref: float, gamma: float = 0.9) -> float:
@@ -141,6 +167,12 @@ def summarize(records: list[EpisodeRecord]) -> dict:
     put("min_separation", t_interval(np.array([r.min_separation for r in records])))
     put("path_length", t_interval(np.array([r.path_length for r in records])[success]))
     put("jerk", t_interval(np.array([r.jerk for r in records])))
+    frozen = np.array([r.stall_time > FREEZE_SECONDS for r in records], dtype=bool)
+    for key, hits in (("freezing_rate", frozen), ("frozen_timeout_rate", frozen & (outcomes == "timeout"))):
+        k = int(hits.sum())
+        summary[key] = k / n if n else float("nan")
+        summary[f"{key}_ci"] = list(wilson_interval(k, n))
+    put("near_time", t_interval(np.array([r.near_time for r in records])))
     histograms = [r.gru_steps for r in records if r.gru_steps is not None]
     if histograms:
         width = max(len(h) for h in histograms)

@@ -6,7 +6,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from aemcarl.evaluate.metrics import PERSONAL_SPACE, EpisodeRecord, discounted_return
+from aemcarl.evaluate.metrics import NEAR, PERSONAL_SPACE, EpisodeRecord, discounted_return, longest_stall
 from aemcarl.policies.base import ExplainedPolicy, Policy
 from aemcarl.sim.config import SimConfig
 from aemcarl.sim.driver import DEFAULT_BATCH, EpisodeDriver
@@ -19,8 +19,8 @@ GAMMA = 0.9
 class _Episode:
     """Per-env accumulator of the running episode."""
 
-    def __init__(self, case: int, seed: int, robot_pos: np.ndarray) -> None:
-        self.case, self.seed = case, seed
+    def __init__(self, case: int, seed: int, robot_pos: np.ndarray, goal: np.ndarray) -> None:
+        self.case, self.seed, self.goal = case, seed, goal.copy()
         self.rewards: list[float] = []
         self.d_min: list[float] = []
         self.positions = [robot_pos.copy()]
@@ -32,7 +32,9 @@ class _Episode:
 
 def _record(ep: _Episode, event: int, time: float, dt: float, v_pref: float, gamma: float) -> EpisodeRecord:
     d_min = np.array(ep.d_min)
-    path = np.diff(np.array(ep.positions), axis=0)
+    positions = np.array(ep.positions)
+    path = np.diff(positions, axis=0)
+    to_goal = np.sqrt(((positions - ep.goal) ** 2).sum(-1))
     vel = np.array(ep.velocities)
     jerk = np.diff(vel, n=2, axis=0) / dt**2 if len(vel) > 2 else np.zeros((0, 2))
     return EpisodeRecord(
@@ -43,6 +45,7 @@ def _record(ep: _Episode, event: int, time: float, dt: float, v_pref: float, gam
         path_length=float(np.sqrt((path * path).sum(-1)).sum()),
         danger_steps=int((d_min < 0.2).sum()), intrusion_steps=int((d_min < PERSONAL_SPACE).sum()),
         jerk=float(np.sqrt((jerk * jerk).sum(-1)).mean()) if len(jerk) else 0.0,
+        stall_time=round(longest_stall(to_goal, dt), 10), near_time=round(float((d_min < NEAR).sum()) * dt, 10),
     )
 
 
@@ -70,7 +73,7 @@ def run_episodes(
     def begin(envs: list[int]) -> None:
         for b in envs:
             case, seed = driver.playing[b]
-            running[b] = _Episode(case, seed, driver.sim.state.robot_pos[b])
+            running[b] = _Episode(case, seed, driver.sim.state.robot_pos[b], driver.sim.state.robot_goal[b])
             if keep_trajectories:
                 running[b].trajectory.append(driver.sim.state.snapshot(b))
 

@@ -88,11 +88,24 @@ non_negative_float = _checked(_real, lambda v: v >= 0, "a number >= 0")
 open_unit_float = _checked(_real, lambda v: 0 < v < 1, "a number in (0, 1)")
 
 
+def crowd_size(text: str) -> tuple[int | None, int]:
+    """`--humans N` or `--humans A-B` (each episode's crowd drawn in [A, B]): (A or None, N or B)."""
+    low, dash, high = text.partition("-")
+    try:
+        values = (int(low), int(high)) if dash else (None, int(text))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer N or a range A-B, got {text!r}") from None
+    if values[1] < 0 or (values[0] is not None and not 0 <= values[0] <= values[1]):
+        raise argparse.ArgumentTypeError(f"must be N >= 0 or A-B with 0 <= A <= B, got {text!r}")
+    return values
+
+
 def _sim_arguments(parser: argparse.ArgumentParser) -> None:
     g = parser.add_argument_group("simulation")
     g.add_argument("--preset", default="crowdnav", help=f"config preset: {', '.join(PRESETS)} (default crowdnav)")
     g.add_argument("--scenario", default=None, help=f"scenario: {', '.join(SCENARIOS)} (default: the preset's)")
-    g.add_argument("--humans", type=count_int, default=None, help="number of humans (default: the preset's, 5)")
+    g.add_argument("--humans", type=crowd_size, default=None,
+                   help="number of humans, or A-B to draw each episode's crowd in [A, B] (default: the preset's, 5)")
     g.add_argument("--visible", action="store_true", help="humans see the robot (default: invisible robot)")
     g.add_argument("--kinematics", default=None, help="holonomic or unicycle (default holonomic)")
     g.add_argument("--human-policy", default=None, help=f"{', '.join(human_policies())} (default orca)")
@@ -112,7 +125,9 @@ def sim_overrides(args: argparse.Namespace) -> dict:
         overrides["scenario"] = args.scenario
         overrides["train_scenario"] = args.scenario
     if args.humans is not None:
-        overrides["human_num"] = args.humans
+        overrides["human_num_min"], overrides["human_num"] = args.humans
+        if overrides["human_num_min"] is None:
+            del overrides["human_num_min"]
     if args.visible:
         overrides["robot_visible"] = True
     if args.kinematics is not None:
@@ -136,7 +151,8 @@ def _describe(cfg: SimConfig, policy: Policy | None = None) -> dict:
 
     protocol = {
         "time_step": cfg.time_step, "time_limit": cfg.time_limit, "outcome_order": cfg.outcome_order,
-        "scenario": cfg.scenario, "human_num": cfg.human_num, "human_policy": cfg.human_policy,
+        "scenario": cfg.scenario, "human_num": cfg.human_num, "human_num_min": cfg.human_num_min,
+        "human_policy": cfg.human_policy,
         "robot_visible": cfg.robot_visible, "kinematics": cfg.kinematics, "reward": cfg.reward.kind,
     }
     if cfg.recording:
@@ -222,8 +238,9 @@ def _record_in_manifest(args: argparse.Namespace, cfg: SimConfig, policy: object
     with open(manifest_path.with_suffix(".lock"), "w") as lock:  # several evaluations may record at once
         fcntl.flock(lock, fcntl.LOCK_EX)
         manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else {"policy": args.policy}
-        manifest.setdefault("test_metrics_by_humans", {})[str(cfg.human_num)] = entry
-        if cfg.human_num == 5 and args.phase == "test":
+        crowd = str(cfg.human_num) if cfg.human_num_min is None else f"{cfg.human_num_min}-{cfg.human_num}"
+        manifest.setdefault("test_metrics_by_humans", {})[crowd] = entry
+        if crowd == "5" and args.phase == "test":
             manifest["test_metrics"] = entry
         save_json(manifest, manifest_path)
 
@@ -380,7 +397,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     optim = dataclasses.replace(base.optim, **{k: v for k, v in (("name", args.optimizer), ("learning_rate", args.lr))
                                                if v is not None})
     config = dataclasses.replace(base, policy=policy, sim_overrides=overrides, il=il, rl=rl, optim=optim,
-                                 seed=args.seed, device=args.device)
+                                 seed=args.seed, device=args.device, init_from=args.init_from)
     if args.device == "cuda":
         import torch
 
@@ -669,6 +686,9 @@ def build_parser() -> argparse.ArgumentParser:
     _sim_arguments(p)
     p.add_argument("--out", default=None, help="run directory (default runs/POLICY)")
     p.add_argument("--resume", action="store_true", help="continue the run in --out")
+    p.add_argument("--init-from", default=None,
+                   help="start from these weights (a shipped name or a .pt of the same policy), e.g. to train on "
+                        "denser crowds; add --il-episodes 0 to skip imitation")
     p.add_argument("--il-episodes", type=count_int, default=None, help="ORCA demonstrations (default 3000)")
     p.add_argument("--il-epochs", type=count_int, default=None, help="imitation epochs (default 50)")
     p.add_argument("--episodes", type=count_int, default=None, help="RL episodes (default 10000)")
@@ -679,7 +699,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--val-cases", type=positive_int, default=None, help="validation cases (default 100)")
     p.add_argument("--validation", default=None,
                    help="validation set choosing the kept checkpoint: training_crowd (CrowdNav's), crowds "
-                        "(50 val cases at 5/10/15/20 humans) or mix (crowds + square crossing + social force)")
+                        "(--val-cases at each of 5/10/15/20 humans) or mix (crowds + square crossing + social force)")
     p.add_argument("--val-humans", type=count_int, default=None,
                    help="humans in validation (default: as in training)")
     p.add_argument("--optimizer", default=None, help="adam or sgd (default adam)")

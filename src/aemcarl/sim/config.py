@@ -67,7 +67,10 @@ class SimConfig:
     train_scenario: str = "circle_crossing"
     """Scenario of the train and val phases (CrowdNav's `train_val_sim`)."""
     human_num: int = 5
-    """Number of humans (for `mixed`, the upper bound of its sampled count)."""
+    """Number of humans (for `mixed`, the upper bound of its sampled count; with `human_num_min`, the largest)."""
+    human_num_min: int | None = None
+    """With a value, each episode's crowd size is drawn uniformly in [human_num_min, human_num] from its seed
+    (`aemcarl.sim.scenarios.episode_crowd`; CrowdNav's placement stream is untouched), on padded batches."""
     circle_radius: float = 4.0
     """Radius (m) of the circle-crossing circle; also the robot's start/goal distance from the origin."""
     square_width: float = 10.0
@@ -123,6 +126,10 @@ class SimConfig:
             raise unknown_name("outcome order", self.outcome_order, OUTCOME_ORDERS)
         if not isinstance(self.human_num, int) or isinstance(self.human_num, bool) or self.human_num < 0:
             raise ConfigError(f"human_num must be an integer >= 0, got {self.human_num!r}")
+        if self.human_num_min is not None and not (
+                isinstance(self.human_num_min, int) and 0 <= self.human_num_min <= self.human_num):
+            raise ConfigError(f"human_num_min must be an integer in [0, human_num={self.human_num}], "
+                              f"got {self.human_num_min!r}")
         for name in ("time_step", "time_limit", "human_radius", "human_v_pref", "robot_radius",
                      "robot_v_pref", "circle_radius", "square_width"):
             value = getattr(self, name)

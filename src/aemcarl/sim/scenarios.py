@@ -100,6 +100,16 @@ def crossing_radius(cfg: SimConfig, human_num: int) -> float:
     return cfg.circle_radius
 
 
+CROWD_STREAM = 0x63726F77  # "crow": the crowd-size draw has its own stream, apart from CrowdNav's
+
+
+def episode_crowd(cfg: SimConfig, seed: int) -> int:
+    """The crowd size of the episode with `seed`: `cfg.human_num`, or uniform in [human_num_min, human_num]."""
+    if cfg.human_num_min is None:
+        return cfg.human_num
+    return int(np.random.default_rng([seed, CROWD_STREAM]).integers(cfg.human_num_min, cfg.human_num + 1))
+
+
 def robot_start(cfg: SimConfig, human_num: int | None = None) -> np.ndarray:
     """Robot row: from (0, -R) to (0, R), R the crossing circle's radius."""
     radius = crossing_radius(cfg, cfg.human_num if human_num is None else human_num)
@@ -109,7 +119,7 @@ def robot_start(cfg: SimConfig, human_num: int | None = None) -> np.ndarray:
 def sample_case(seed: int, cfg: SimConfig, scenario: str | None = None, human_num: int | None = None) -> Case:
     """Initial state of the episode with `seed`, drawn in CrowdNav's exact order."""
     scenario = cfg.scenario if scenario is None else scenario
-    human_num = cfg.human_num if human_num is None else human_num
+    human_num = episode_crowd(cfg, seed) if human_num is None else human_num
     if scenario not in ("circle_crossing", "square_crossing", "mixed"):
         raise ConfigError(f"scenario {scenario!r} has no seeded sampler (replay episodes come from a recording)")
     radius = crossing_radius(cfg, human_num) if scenario == "circle_crossing" else cfg.circle_radius

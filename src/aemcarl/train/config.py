@@ -48,13 +48,13 @@ class RLConfig:
     val_interval: int = 1000
     """Episodes between validations on the val cases."""
     val_cases: int = 100
-    """Validation cases (seeds 0..99)."""
+    """Validation cases (seeds 0..99), per part of the validation set."""
     val_humans: int | None = None
     """Humans in the validation cases (default: the training crowd; CADRL trains with 1 human)."""
     validation: str = "training_crowd"
     """Named validation set choosing the kept checkpoint (`VALIDATION_SETS`): `training_crowd` (CrowdNav's
-    rule: `val_cases` at the training crowd), `crowds` (50 val cases at each of 5, 10, 15, 20 humans) or
-    `mix` (crowds plus square crossing and social-force humans)."""
+    rule: `val_cases` at the training crowd), `crowds` (`val_cases` val cases at each of 5, 10, 15, 20
+    humans) or `mix` (crowds plus 10 humans square crossing and 10 social-force humans)."""
     num_envs: int = 16
     """Episodes explored at once on the batched simulator (CrowdNav: 1)."""
     checkpoint_interval: int = 250
@@ -80,12 +80,12 @@ class ValidationPart:
         return " ".join(parts)
 
 
-_CROWDS = tuple(ValidationPart(50, n) for n in (5, 10, 15, 20))
+_CROWDS = tuple(ValidationPart(None, n) for n in (5, 10, 15, 20))
 VALIDATION_SETS: dict[str, tuple[ValidationPart, ...]] = {
     "training_crowd": (ValidationPart(),),
     "crowds": _CROWDS,
-    "mix": (*_CROWDS, ValidationPart(50, 10, (("train_scenario", "square_crossing"),)),
-            ValidationPart(50, 10, (("human_policy", "social_force"),))),
+    "mix": (*_CROWDS, ValidationPart(None, 10, (("train_scenario", "square_crossing"),)),
+            ValidationPart(None, 10, (("human_policy", "social_force"),))),
 }
 """Validation sets by name. The kept checkpoint maximises (success rate, discounted return) over all
 of a set's episodes, each case weighing the same; validation never plays test seeds."""
@@ -123,6 +123,9 @@ class TrainConfig:
     """Torch / exploration seed (episode seeds follow CrowdNav's train offsets)."""
     device: str = "cpu"
     """`cpu` or `cuda`."""
+    init_from: str | None = None
+    """Weights that start the run: a shipped policy name or a `.pt` of the same policy (fine-tuning, e.g. a
+    curriculum from the 5-human circle to denser crowds); with `il.episodes = 0` imitation is skipped."""
     il: ImitationConfig = field(default_factory=ImitationConfig)
     rl: RLConfig = field(default_factory=RLConfig)
     optim: OptimConfig = field(default_factory=OptimConfig)

@@ -33,7 +33,7 @@ from aemcarl import __version__
 from aemcarl.errors import ConfigError
 from aemcarl.evaluate.metrics import summarize
 from aemcarl.evaluate.runner import run_episodes
-from aemcarl.io import git_commit, machine, save_json, save_torch, save_weights
+from aemcarl.io import git_commit, load_weights, machine, save_json, save_torch, save_weights
 from aemcarl.policies.orca import OrcaPolicy
 from aemcarl.policies.registry import build_value_policy, learned_spec, planning_config
 from aemcarl.policies.value_planner import ValuePolicy
@@ -165,6 +165,8 @@ class Trainer:
                                                       reward=self.sim_cfg.reward)
         self.policy.rng = np.random.default_rng(config.seed)
         self.model: nn.Module = self.policy.model
+        if config.init_from is not None and not resume:
+            load_weights(self.model, self._init_path(config), config.policy)
         self.target = copy.deepcopy(self.model)
         dim = self.policy.state_rows(self._probe_state())[0].shape[-1]
         humans = self.sim_cfg.human_num if self.train_humans is None else self.train_humans
@@ -304,6 +306,18 @@ class Trainer:
         return metrics
 
     # ------------------------------------------------------------------- phases
+    @staticmethod
+    def _init_path(config: TrainConfig) -> Path:
+        """The weights `init_from` names: a `.pt` file, or the shipped checkpoint of a policy name."""
+        from aemcarl.policies.loading import shipped_checkpoint
+
+        path = Path(config.init_from)
+        if path.suffix != ".pt":
+            path = shipped_checkpoint(config.init_from)
+        if not path.is_file():
+            raise ConfigError(f"init_from {config.init_from!r}: no such checkpoint (a .pt file or a shipped name)")
+        return path
+
     def imitation(self) -> None:
         """Demonstrations by ORCA, then `il.epochs` passes of MSE on their discounted returns."""
         il = self.config.il

@@ -333,7 +333,7 @@ class Trainer:
         optimizer = torch.optim.SGD(self.model.parameters(), lr=il.learning_rate, momentum=0.9)
         self.optimizer, rl_optimizer = optimizer, self.optimizer
         n, batch = len(self.memory), self.config.rl.batch_size
-        for epoch in range(il.epochs):
+        for epoch in range(il.epochs if n else 0):  # no demonstrations (--il-episodes 0): nothing to fit
             order = torch.randperm(n, generator=self.generator)
             losses = []
             for i in range(0, n, batch):

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 from aemcarl.errors import ConfigError, unknown_name
 
-SCENARIOS = ("circle_crossing", "square_crossing", "mixed", "replay")
+SCENARIOS = ("circle_crossing", "square_crossing", "mixed", "replay", "lively")
 ORCA_BACKENDS = ("numba", "rvo2")
 KINEMATICS = ("holonomic", "unicycle")
 OUTCOME_ORDERS = ("timeout_first", "collision_first")
@@ -63,7 +63,7 @@ class SimConfig:
     outcome_order: str = "timeout_first"
     """`timeout_first` (CrowdNav: a collision on the last step reads as timeout) or `collision_first`."""
     scenario: str = "circle_crossing"
-    """Test scenario: circle_crossing, square_crossing, mixed or replay."""
+    """Test scenario: circle_crossing, square_crossing, mixed, replay or lively (standing people and groups)."""
     train_scenario: str = "circle_crossing"
     """Scenario of the train and val phases (CrowdNav's `train_val_sim`)."""
     human_num: int = 5

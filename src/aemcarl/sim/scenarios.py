@@ -120,6 +120,8 @@ def sample_case(seed: int, cfg: SimConfig, scenario: str | None = None, human_nu
     """Initial state of the episode with `seed`, drawn in CrowdNav's exact order."""
     scenario = cfg.scenario if scenario is None else scenario
     human_num = episode_crowd(cfg, seed) if human_num is None else human_num
+    if scenario == "lively":
+        return lively_case(seed, cfg, human_num)
     if scenario not in ("circle_crossing", "square_crossing", "mixed"):
         raise ConfigError(f"scenario {scenario!r} has no seeded sampler (replay episodes come from a recording)")
     radius = crossing_radius(cfg, human_num) if scenario == "circle_crossing" else cfg.circle_radius
@@ -165,3 +167,82 @@ def _crowded_message(scenario: str, humans: int, placed: int, seed: int, cfg: Si
     return (f"scenario {scenario}: could not place {humans} humans (seed {seed}, {placed} placed) within "
             f"placement_draws={cfg.placement_draws:,} draws of CrowdNav's rejection rule; use {room}, "
             f"fewer humans, or a larger placement_draws")
+
+
+LIVELY_STREAM = 0x6C697665  # "live": the lively scenario's own stream (it is not CrowdNav's)
+STANDING_SHARE = 0.25
+"""Expected share of a lively crowd that stands (goal = start: they wait, and step aside when pushed)."""
+GROUP_SHARE = 0.4
+"""Expected share of a lively crowd that walks in groups of 2 to 4."""
+GROUP_SPACING = 0.8
+"""Metres between neighbours of a group, side by side."""
+PLACEMENT_TRIES = 200
+"""Draws per human before a lively crowd gives that human up (the case then holds fewer)."""
+
+
+def lively_case(seed: int, cfg: SimConfig, human_num: int) -> Case:
+    """A crowd a robot meets: people crossing alone, groups of 2-4 walking side by side, people standing.
+
+    On the crossing circle (`crossing_radius`): a single crosser starts at a random angle and heads for
+    the opposite side; a group shares one start angle and one destination, its members side by side
+    `GROUP_SPACING` apart, all at the group's speed; a standing person is anywhere inside 0.8 R, goal =
+    start. Radii ~ U(0.25, 0.4) m, walking speeds ~ U(0.5, 1.5) m/s. No two people (nor the robot's
+    start and goal) are closer than their radii plus `discomfort_dist`, at the start or at the goal;
+    a person who cannot be placed in `PLACEMENT_TRIES` draws is left out. Seeded by its own stream.
+    """
+    rng = np.random.default_rng([seed, LIVELY_STREAM])
+    radius = crossing_radius(cfg, human_num)
+    robot = robot_start(cfg, human_num)
+    disc = cfg.reward.discomfort_dist
+    placed: list[np.ndarray] = []
+    keep_clear = np.array([robot[[0, 1, 4]], robot[[2, 3, 4]]])  # (x, y, r): the robot's start and goal
+
+    def clear(rows: np.ndarray) -> bool:
+        """Whether rows (k, 6) keep clear of the robot's start and goal and of everyone placed."""
+        for ends in (rows[:, 0:2], rows[:, 2:4]):
+            gap = np.hypot(*(ends[:, None, :] - keep_clear[None, :, :2]).transpose(2, 0, 1))
+            if (gap < keep_clear[None, :, 2] + rows[:, 4:5] + disc).any():
+                return False
+        if placed:
+            others = np.array(placed)
+            for a, b in ((slice(0, 2), slice(0, 2)), (slice(2, 4), slice(2, 4))):
+                gap = np.hypot(*(rows[:, None, a] - others[None, :, b]).transpose(2, 0, 1))
+                if (gap < rows[:, 4:5] + others[None, :, 4] + disc).any():
+                    return False
+        return True
+
+    remaining = human_num
+    while remaining > 0:
+        role = rng.random()
+        size = min(int(rng.integers(2, 5)), remaining) if STANDING_SHARE <= role < STANDING_SHARE + GROUP_SHARE else 1
+        for _ in range(PLACEMENT_TRIES):
+            speed = rng.uniform(0.5, 1.5)
+            radii = rng.uniform(0.25, 0.4, size)
+            if role < STANDING_SHARE:
+                angle, distance = rng.uniform(0, 2 * np.pi), 0.8 * radius * np.sqrt(rng.random())
+                start = distance * np.array([np.cos(angle), np.sin(angle)])
+                rows = [np.array([*start, *start, radii[0], speed])]
+            else:
+                angle = rng.uniform(0, 2 * np.pi)
+                heading = np.array([np.cos(angle), np.sin(angle)])
+                side = np.array([-heading[1], heading[0]]) * GROUP_SPACING
+                jitter = rng.uniform(-0.5, 0.5, 2)
+                offsets = (np.arange(size) - (size - 1) / 2)[:, None] * side
+                starts = radius * heading + jitter + offsets
+                goals = -radius * heading - jitter + offsets
+                rows = [np.array([*starts[i], *goals[i], radii[i], speed]) for i in range(size)]
+            if clear(np.array(rows)) and _apart(rows, disc):
+                placed.extend(rows)
+                break
+        remaining -= size
+    humans = np.array(placed).reshape(-1, 6)
+    return Case(robot=robot, humans=humans)
+
+
+def _apart(rows: list[np.ndarray], disc: float) -> bool:
+    """Whether the members of one group keep clear of each other at the start."""
+    for i, a in enumerate(rows):
+        for b in rows[i + 1:]:
+            if np.hypot(*(a[0:2] - b[0:2])) < a[4] + b[4] + disc:
+                return False
+    return True

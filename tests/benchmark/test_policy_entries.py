@@ -81,3 +81,19 @@ def test_a_suite_benchmarks_a_user_checkpoint_and_a_deployable_lookahead(user_ch
 def test_a_bare_name_round_trips():
     assert PolicyEntry.from_value("sarl", "here").to_value() == "sarl"
     assert load_suite("quick").policy_names() == ("orca", "sarl", "aemcarl")
+
+
+def test_a_human_policy_axis_multiplies_the_crowd_cells_and_keys_them():
+    suite = suite_from_dict({"name": "t", "cases": 2, "policies": ["orca"], "humans": [5, 10],
+                             "scenarios": ["circle_crossing", "replay"], "recordings": ["eth_univ"],
+                             "human_policies": ["orca", "social_force"]})
+    cells = suite.cells()
+    assert len(cells) == 2 * 2 + 1  # replay keeps its recorded pedestrians
+    assert {c.key for c in cells if c.humans == 5} == {"orca|circle_crossing|5|invisible|orca",
+                                                        "orca|circle_crossing|5|invisible|social_force"}
+    sf = next(c for c in cells if c.human_policy == "social_force")
+    assert sf.sim_config("paper").human_policy == "social_force"
+    assert suite_from_dict({"name": "t", "cases": 2, "policies": ["orca"]}).cells()[0].key == (
+        "orca|circle_crossing|5|invisible")  # without the axis, keys are as before
+    with pytest.raises(ConfigError, match="zombies"):
+        suite_from_dict({"name": "t", "cases": 2, "policies": ["orca"], "human_policies": ["zombies"]})

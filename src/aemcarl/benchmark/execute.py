@@ -64,7 +64,8 @@ def weights_fingerprint(policy: str | PolicyEntry) -> str | None:
 def episode_row(cell: Cell, record: EpisodeRecord, weights: str | None = None) -> dict:
     """One line of episodes.jsonl: the cell and the weights that played it, then the episode's record."""
     return {"cell": cell.key, "policy": cell.policy, "scenario": cell.scenario, "recording": cell.recording,
-            "humans": cell.humans, "visible": cell.visible, "weights": weights, **record.to_dict()}
+            "humans": cell.humans, "visible": cell.visible, "human_policy": cell.human_policy, "weights": weights,
+            **record.to_dict()}
 
 
 def record_of(row: dict) -> EpisodeRecord:

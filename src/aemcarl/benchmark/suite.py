@@ -13,6 +13,7 @@ A suite is a TOML file (the shipped ones live beside this module: `paper`, `real
     recordings = []                  # shipped names or obsmat.txt paths (replay only)
     humans = [5, 10, 15, 20]         # ignored by replay cells: a recording brings its own pedestrians
     visible = [false, true]
+    human_policies = []              # crowds' human models (orca, social_force, linear); [] = the preset's
 
     [render]                         # side-by-side trajectories of chosen cases for all policies
     cases = [0, 7]
@@ -20,7 +21,8 @@ A suite is a TOML file (the shipped ones live beside this module: `paper`, `real
     visible = false
     gif = true
 
-The cells of a suite are the product policies x scenarios (x recordings) x humans x visible.
+The cells of a suite are the product policies x scenarios (x recordings) x humans x visible
+(x human_policies, when given; replay cells keep their recorded pedestrians).
 
 A policy may be a table instead of a name, to benchmark a user's checkpoint or class, or one
 policy several ways (`name` labels its rows and must be unique; every other key is optional):
@@ -46,7 +48,7 @@ from aemcarl.errors import ConfigError, unknown_name
 from aemcarl.sim.config import PRESETS, SCENARIOS, SimConfig, make_config
 from aemcarl.sim.scenarios import case_seed
 
-SHIPPED_SUITES = ("paper", "realcrowd", "quick", "deployable")
+SHIPPED_SUITES = ("paper", "realcrowd", "quick", "deployable", "robust")
 _KIND_NAMES = {int: "an integer (or a list of them)", bool: "true or false (or a list)", str: "a string (or a list)"}
 
 
@@ -121,6 +123,8 @@ class Cell:
     recording: str | None
     humans: int | None  # None: the recording's own pedestrians
     visible: bool
+    human_policy: str | None = None
+    """The crowd's human model (None: the preset's, or the policy entry's own)."""
 
     @property
     def policy(self) -> str:
@@ -132,7 +136,8 @@ class Cell:
         """Stable text key (episodes.jsonl, summary rows, comparisons)."""
         where = f"{self.scenario}:{self.recording}" if self.recording else self.scenario
         crowd = "recorded" if self.humans is None else str(self.humans)
-        return f"{self.policy}|{where}|{crowd}|{'visible' if self.visible else 'invisible'}"
+        key = f"{self.policy}|{where}|{crowd}|{'visible' if self.visible else 'invisible'}"
+        return key if self.human_policy is None else f"{key}|{self.human_policy}"
 
     def sim_config(self, preset: str) -> SimConfig:
         """The simulator config of this cell."""
@@ -142,7 +147,9 @@ class Cell:
             overrides["human_num"] = self.humans
         if self.recording is not None:
             overrides["recording"] = self.recording
-        for key in ("human_policy", "kinematics"):
+        if self.human_policy is not None:
+            overrides["human_policy"] = self.human_policy
+        for key in ("human_policy", "kinematics"):  # a policy's own setting wins
             if getattr(self.entry, key) is not None:
                 overrides[key] = getattr(self.entry, key)
         return make_config(preset, **overrides)
@@ -162,6 +169,7 @@ class Suite:
     recordings: tuple[str, ...] = ()
     humans: tuple[int, ...] = (5,)
     visible: tuple[bool, ...] = (False,)
+    human_policies: tuple[str, ...] = ()
     description: str = ""
     render: RenderSpec = field(default_factory=RenderSpec)
 
@@ -170,6 +178,7 @@ class Suite:
         for key, kind, values in (("cases", int, [self.cases]), ("first_case", int, [self.first_case]),
                                   ("humans", int, self.humans), ("visible", bool, self.visible),
                                   ("scenarios", str, self.scenarios), ("recordings", str, self.recordings),
+                                  ("human_policies", str, self.human_policies),
                                   ("phase", str, [self.phase]), ("preset", str, [self.preset])):
             for value in values:
                 if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
@@ -196,8 +205,9 @@ class Suite:
         for entry in self.policy_entries():
             if entry.policy not in POLICY_NAMES and plugin_factory(entry.policy) is None:
                 raise unknown_name("policy", entry.policy, POLICY_NAMES, where=f"suite {self.name!r}")
-            cell = Cell(entry, self.scenarios[0], self.recordings[0] if self.recordings else None, None, False)
-            cell.sim_config(self.preset)  # a bad human_policy or kinematics fails here, in one line
+            for model in self.human_policies or (None,):  # a bad human model or kinematics fails here, in one line
+                Cell(entry, self.scenarios[0], self.recordings[0] if self.recordings else None, None, False,
+                     model).sim_config(self.preset)
 
     def policy_entries(self) -> tuple[PolicyEntry, ...]:
         """The suite's policies; "available" means ORCA, RVO and every policy with a shipped checkpoint."""
@@ -220,13 +230,14 @@ class Suite:
     def cells(self) -> list[Cell]:
         """Every (policy, scenario, recording, humans, visible) of the suite, in a stable order."""
         settings = []
+        crowds = self.human_policies or (None,)
         for scenario in self.scenarios:
             if scenario == "replay":
-                settings += [(scenario, rec, None) for rec in self.recordings]
+                settings += [(scenario, rec, None, None) for rec in self.recordings]
             else:
-                settings += [(scenario, None, h) for h in self.humans]
-        return [Cell(entry, scenario, rec, humans, visible)
-                for entry, (scenario, rec, humans), visible
+                settings += [(scenario, None, h, model) for model in crowds for h in self.humans]
+        return [Cell(entry, scenario, rec, humans, visible, model)
+                for entry, (scenario, rec, humans, model), visible
                 in itertools.product(self.policy_entries(), settings, self.visible)]
 
     def to_dict(self) -> dict:
@@ -292,7 +303,7 @@ def suite_from_dict(data: dict, default_name: str = "suite") -> Suite:
             raise unknown_name("key in [render]", key, render_keys, where=f"suite {data['name']!r}")
     if "cases" in render:
         render["cases"] = tuple(render["cases"])
-    for key in ("scenarios", "recordings", "humans", "visible"):
+    for key in ("scenarios", "recordings", "humans", "visible", "human_policies"):
         if key in data:
             value = data[key]
             data[key] = tuple(value) if isinstance(value, list) else (value,)

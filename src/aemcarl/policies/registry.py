@@ -59,6 +59,8 @@ LEARNED: dict[str, LearnedPolicySpec] = {
     "sodarl": LearnedPolicySpec("sodarl", AngularGridValue),
     "aemcarl": LearnedPolicySpec("aemcarl", AEMCARLValue, reward="adaptive"),
     "aemcarl_vanilla": LearnedPolicySpec("aemcarl_vanilla", AEMCARLValue),
+    # Trained on mixed crowd sizes (and scenes), for the robust suite; the network is AEMCARL's.
+    "aemcarl_robust": LearnedPolicySpec("aemcarl_robust", AEMCARLValue, reward="adaptive"),
     # Deployable: plans with constant-velocity humans, as a robot without the simulator's oracle must.
     "aemcarl_linear": LearnedPolicySpec(
         "aemcarl_linear", AEMCARLValue, reward="adaptive", lookahead="constant_velocity"

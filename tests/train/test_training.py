@@ -147,3 +147,30 @@ def test_validation_sets_cover_the_crowds_they_name(tmp_path):
 def test_an_unknown_validation_set_is_a_config_error():
     with pytest.raises(ConfigError, match="unknown validation set 'all'"):
         TrainConfig(rl=RLConfig(validation="all"))
+
+
+def test_training_on_mixed_crowd_sizes_stores_padded_episodes(tmp_path):
+    import dataclasses
+
+    config = dataclasses.replace(TINY, sim_overrides={"human_num": 6, "human_num_min": 1},
+                                 il=ImitationConfig(episodes=12, epochs=1),
+                                 rl=dataclasses.replace(TINY.rl, episodes=16, num_envs=8))
+    trainer = Trainer(config, tmp_path / "run", show_progress=False)
+    trainer.fit()  # slots grow mid-episode when a larger crowd starts in another env
+    assert len(trainer.progress.rl_done) == 16 and trainer.memory.rows.shape[1] == 6
+    filled = trainer.memory.mask[: len(trainer.memory)]
+    assert filled.all(dim=1).sum() == 0 and filled.any(dim=1).any()  # some states padded, none empty
+
+
+def test_init_from_starts_with_the_given_weights(tmp_path):
+    import dataclasses
+
+    from aemcarl.policies.loading import shipped_checkpoint
+
+    config = dataclasses.replace(TINY, sim_overrides={}, init_from="sarl", il=ImitationConfig(episodes=0))
+    trainer = Trainer(config, tmp_path / "run", show_progress=False)
+    shipped = torch.load(shipped_checkpoint("sarl"), weights_only=True)["state_dict"]
+    for key, value in trainer.model.state_dict().items():
+        assert torch.equal(value, shipped[key])
+    with pytest.raises(ConfigError, match="init_from 'nope.pt'"):
+        Trainer(dataclasses.replace(config, init_from="nope.pt"), tmp_path / "other", show_progress=False)

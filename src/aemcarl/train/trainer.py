@@ -93,6 +93,21 @@ def epsilon_at(config: TrainConfig, episode: int) -> float:
     return rl.epsilon_start + (rl.epsilon_end - rl.epsilon_start) / rl.epsilon_decay * episode
 
 
+def _stack_padded(steps: list[torch.Tensor], fill: float | bool) -> torch.Tensor:
+    """Stack per-step (N_t, ...) tensors, padding to the largest N_t with `fill`.
+
+    The batch's human slots grow when a larger crowd starts in another env (mixed crowd sizes), so one
+    episode's early steps can have fewer (padding) slots than its late ones.
+    """
+    width = max(step.shape[0] for step in steps)
+    if all(step.shape[0] == width for step in steps):
+        return torch.stack(steps)
+    out = torch.full((len(steps), width, *steps[0].shape[1:]), fill, dtype=steps[0].dtype, device=steps[0].device)
+    for t, step in enumerate(steps):
+        out[t, : step.shape[0]] = step
+    return out
+
+
 def discounted_returns(rewards: list[float], discount: float) -> torch.Tensor:
     """sum_{t >= i} discount^(t - i) r_t for each step i (IL targets)."""
     out, running = [], 0.0
@@ -253,7 +268,7 @@ class Trainer:
     def _store(self, episode: Episode, imitation: bool) -> None:
         if episode.outcome == "timeout":  # CrowdNav stores successes and collisions only
             return
-        rows, masks = torch.stack(episode.rows), torch.stack(episode.masks)
+        rows, masks = _stack_padded(episode.rows, 0.0), _stack_padded(episode.masks, True)
         if imitation:
             values = discounted_returns(episode.rewards, self.discount)
         else:
@@ -262,7 +277,7 @@ class Trainer:
                 next_values = self.target(rows[1:], masks[1:]) if len(rows) > 1 else torch.zeros(0)
             values = rewards.clone()
             values[:-1] += self.discount * next_values
-        targets = torch.stack(episode.human_targets) if self.predicts else None
+        targets = _stack_padded(episode.human_targets, 0.0) if self.predicts else None
         self.memory.push(rows, masks, values, targets)
 
     def _timed_actor(self, epsilons: Callable[[np.ndarray], np.ndarray]) -> Actor:

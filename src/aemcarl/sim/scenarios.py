@@ -156,8 +156,8 @@ def sample_case(seed: int, cfg: SimConfig, scenario: str | None = None, human_nu
             warnings.warn(f"{scenario}: placing {len(kinds)} humans for seed {seed} has taken {drawn:,} draws "
                           f"({int(progress[0])} placed); it gives up at placement_draws={cfg.placement_draws:,}",
                           SlowPlacementWarning, stacklevel=2)
-        # the same stream, continued, in bounded chunks
-        u = np.concatenate([u[used:], rng.random_sample(min(4 * len(u), 1 << 20))])
+        # the same stream, continued, in bounded chunks (doubling: a 4x growth drew far more than it used)
+        u = np.concatenate([u[used:], rng.random_sample(max(2048, min(len(u), 1 << 20)))])
 
 
 def _crowded_message(scenario: str, humans: int, placed: int, seed: int, cfg: SimConfig) -> str:

@@ -102,3 +102,26 @@ def test_the_linear_predictor_moves_a_human_exactly_v_dt():
     step = constant_velocity(sim.state, cfg.time_step)
     np.testing.assert_allclose(step.pos[0, 0], [1.0 + 0.6 * 0.2, 2.0 - 0.8 * 0.2])
     np.testing.assert_allclose(step.vel[0, 0], [0.6, -0.8])
+
+
+def test_aemcarl_mp_plans_with_its_predictor_and_trains_it(tmp_path):
+    import dataclasses
+
+    from aemcarl.evaluate.runner import run_episodes
+    from aemcarl.policies.registry import build_value_policy
+    from aemcarl.train.config import ImitationConfig, RLConfig, TrainConfig
+    from aemcarl.train.trainer import Trainer
+
+    cfg = make_config("paper", human_num=3)
+    policy = build_value_policy("aemcarl_mp", cfg)
+    policy.model.eval()
+    assert policy.lookahead_model == "learned" and policy.model.predicts_humans
+    records, _ = run_episodes(policy, cfg, "test", range(2))
+    assert all(r.gru_steps is not None for r in records)  # AEMCARL's GRU insight comes through
+    config = TrainConfig(policy="aemcarl_mp", sim_preset="paper", sim_overrides={"human_num": 2},
+                         il=ImitationConfig(episodes=16, epochs=2),
+                         rl=RLConfig(episodes=8, train_batches=2, num_envs=4, val_interval=8, val_cases=2,
+                                     checkpoint_interval=4, target_update=4))
+    trainer = Trainer(dataclasses.replace(config), tmp_path / "run", show_progress=False)
+    trainer.fit()
+    assert trainer.memory.human_targets is not None and len(trainer.progress.rl_done) == 8

@@ -156,22 +156,29 @@ class HumanPredictor(nn.Module):
         return torch.cat([position, velocity], dim=-1)
 
 
-class ModelPredictiveRGL(HumanPredicting):
-    """MP-RGL: an RGL value network and a learned human predictor, trained together.
+class ModelPredictive(HumanPredicting):
+    """A value network and a learned human predictor (MP-RGL's), trained together.
 
     `forward` is the value (what the planner and the TD loss use); `predictor` gives the humans'
-    next states that the planner looks ahead with.
+    next states the planner looks ahead with (a robot can run it: no simulator oracle).
+
+    Args:
+        value_net: the value network (default RGL's, which makes MP-RGL; AEMCARL's makes AEMCARL-MP).
     """
 
-    def __init__(self) -> None:
+    def __init__(self, value_net: AttentionNetwork | None = None) -> None:
         super().__init__()
-        self.value_net = RGLValue()
+        self.value_net = value_net if value_net is not None else RGLValue()
         self.predictor = HumanPredictor()
 
     @property
     def last_attention(self) -> torch.Tensor | None:
-        """The value network's robot row of its relation matrix."""
+        """The value network's attention over the humans in its last call."""
         return self.value_net.last_attention
+
+    def insight(self, attention: bool = False) -> dict[str, torch.Tensor]:
+        """The value network's (attention weights; AEMCARL's GRU steps per token)."""
+        return self.value_net.insight(attention)
 
     def forward(self, rows: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:  # noqa: D102
         return self.value_net(rows, mask)
@@ -186,3 +193,10 @@ class ModelPredictiveRGL(HumanPredicting):
         error = (self.predict(rows, mask, time_step) - targets) ** 2
         keep = (~mask).to(error.dtype)[..., None]
         return (error * keep).sum() / keep.sum().clamp(min=1) / error.shape[-1]
+
+
+class ModelPredictiveRGL(ModelPredictive):
+    """MP-RGL: RGL's value network with the learned predictor (the shipped mp_rgl_* checkpoints)."""
+
+    def __init__(self) -> None:
+        super().__init__(RGLValue())

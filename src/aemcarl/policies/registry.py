@@ -12,7 +12,7 @@ from aemcarl.errors import unknown_name
 from aemcarl.models.aemcarl import AEMCARLValue, FixedSteps
 from aemcarl.models.angular import AngularGridValue
 from aemcarl.models.crowdnav import CADRL, LSTMRL, SARL
-from aemcarl.models.graph import GCNValue, ModelPredictiveRGL, RGLValue
+from aemcarl.models.graph import GCNValue, ModelPredictive, ModelPredictiveRGL, RGLValue
 from aemcarl.models.rows import JOINT_DIM, LOCAL_MAP_DIM, WORLD_HUMAN_DIM, WORLD_ROBOT_DIM
 from aemcarl.policies.value_planner import FeatureSpec, ValuePolicy
 from aemcarl.sim.config import RewardConfig, SimConfig
@@ -61,6 +61,11 @@ LEARNED: dict[str, LearnedPolicySpec] = {
     "aemcarl_vanilla": LearnedPolicySpec("aemcarl_vanilla", AEMCARLValue),
     # Trained on mixed crowd sizes (and scenes), for the robust suite; the network is AEMCARL's.
     "aemcarl_robust": LearnedPolicySpec("aemcarl_robust", AEMCARLValue, reward="adaptive"),
+    # Deployable: AEMCARL planning with its own learned human predictor (trained with it, as MP-RGL).
+    "aemcarl_mp": LearnedPolicySpec(
+        "aemcarl_mp", lambda: ModelPredictive(AEMCARLValue()), reward="adaptive", lookahead="learned",
+        planning_depth=1,
+    ),
     # Deployable: plans with constant-velocity humans, as a robot without the simulator's oracle must.
     "aemcarl_linear": LearnedPolicySpec(
         "aemcarl_linear", AEMCARLValue, reward="adaptive", lookahead="constant_velocity"

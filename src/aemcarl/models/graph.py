@@ -164,6 +164,7 @@ class ModelPredictive(HumanPredicting):
 
     Args:
         value_net: the value network (default RGL's, which makes MP-RGL; AEMCARL's makes AEMCARL-MP).
+
     """
 
     def __init__(self, value_net: AttentionNetwork | None = None) -> None:

@@ -30,7 +30,8 @@ def table() -> str:
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for manifest_path in sorted(ROOT.glob("*/*.json")):
         m = json.loads(manifest_path.read_text())
-        for humans, t in sorted(m.get("test_metrics_by_humans", {}).items(), key=lambda kv: [int(x) for x in kv[0].split("-")]):
+        by_crowd = m.get("test_metrics_by_humans", {})
+        for humans, t in sorted(by_crowd.items(), key=lambda kv: [int(x) for x in kv[0].split("-")]):
             preset = m.get("train", {}).get("sim_preset", "?")
             lines.append(f"| {m['policy']} | {preset} | {m.get('lookahead', '?')} | {humans} | "
                          f"{t['success_rate']:.3f} | {t['collision_rate']:.3f} | {t['timeout_rate']:.3f} | "

@@ -113,12 +113,27 @@ def load_recording(name_or_path: str) -> Recording:
     return Recording(name, tracks, float(t.max()), low, high)
 
 
+START_TRIES = 100
+"""Start times drawn for a replay episode before its robot start counts as always crowded."""
+
+
+def _clear_of_pedestrians(rec: Recording, point: np.ndarray, t: float, clearance: float) -> bool:
+    """Whether no pedestrian present at time `t` is within `clearance` of `point`."""
+    for times, xy in rec.tracks.values():
+        if len(times) > 1 and times[0] <= t <= times[-1]:
+            x, y = np.interp(t, times, xy[:, 0]), np.interp(t, times, xy[:, 1])
+            if np.hypot(x - point[0], y - point[1]) < clearance:
+                return False
+    return True
+
+
 def sample_replay_case(seed: int, cfg: SimConfig) -> Case:
     """A seeded crossing of the recorded scene: start and goal 8-12 m apart, on opposite sides of it.
 
     The robot's start and goal lie inside the walkable area (5th-95th percentile box of all
-    recorded positions) on a random line through it; the episode starts at a random time, and its
-    humans are every pedestrian present at some moment of the episode window.
+    recorded positions) on a random line through it; the episode starts at a random time at which
+    nobody stands within robot + human radius + discomfort distance of the robot's start (redrawn
+    otherwise), and its humans are every pedestrian present at some moment of the episode window.
     """
     rec = load_recording(cfg.recording)  # type: ignore[arg-type]
     rng = np.random.RandomState(seed)
@@ -137,7 +152,14 @@ def sample_replay_case(seed: int, cfg: SimConfig) -> Case:
     else:
         raise ScenarioError(f"recording {rec.name!r}: its walkable area is too small for an 8-12 m crossing")
     window = cfg.time_limit
-    start_time = float(rng.uniform(0, max(rec.duration - window, 0.0)))
+    clearance = cfg.robot_radius + cfg.human_radius + cfg.reward.discomfort_dist
+    for _ in range(START_TRIES):  # the first draw almost always; redrawn while someone stands on the start
+        start_time = float(rng.uniform(0, max(rec.duration - window, 0.0)))
+        if _clear_of_pedestrians(rec, start, start_time, clearance):
+            break
+    else:
+        raise ScenarioError(f"recording {rec.name!r}: the robot's start {start.round(2).tolist()} is crowded at "
+                            f"every start time drawn (seed {seed})")
     ids = np.array(
         [pid for pid, (times, _) in rec.tracks.items()
          if len(times) > 1 and times[0] <= start_time + window and times[-1] >= start_time],

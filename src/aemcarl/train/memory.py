@@ -35,12 +35,15 @@ class ReplayMemory:
 
     def push(self, rows: torch.Tensor, mask: torch.Tensor, values: torch.Tensor,
              human_targets: torch.Tensor | None = None) -> None:
-        """Append T transitions: rows (T, N', D) with N' <= N, mask (T, N'), values (T,), targets (T, N', 4)."""
+        """Append T transitions: rows (T, N', D), mask (T, N'), values (T,), targets (T, N', 4).
+
+        A state with more humans than the memory's slots (a replayed recording, a crowd range) widens
+        every stored state with padding first.
+        """
         rows, mask, values = rows.cpu(), mask.cpu(), values.cpu()
         count, humans = rows.shape[0], rows.shape[1]
         if humans > self.rows.shape[1]:
-            raise ConfigError(f"the replay memory holds {self.rows.shape[1]} humans per state, got a state with "
-                              f"{humans}: train with a crowd no larger than the one the memory was built for")
+            self._widen(humans)
         index = (self.cursor + torch.arange(count)) % self.capacity
         self.rows[index] = 0
         self.rows[index, :humans] = rows
@@ -54,6 +57,15 @@ class ReplayMemory:
             self.human_targets[index, :humans] = human_targets.cpu()
         self.cursor = int((self.cursor + count) % self.capacity)
         self.size = min(self.size + count, self.capacity)
+
+    def _widen(self, slots: int) -> None:
+        """Give every state `slots` human slots (the new ones padding)."""
+        extra = slots - self.rows.shape[1]
+        self.rows = torch.cat([self.rows, self.rows.new_zeros(self.capacity, extra, self.rows.shape[2])], dim=1)
+        self.mask = torch.cat([self.mask, self.mask.new_ones(self.capacity, extra)], dim=1)
+        if self.human_targets is not None:
+            self.human_targets = torch.cat([self.human_targets, self.human_targets.new_zeros(self.capacity, extra, 4)],
+                                           dim=1)
 
     def sample(self, batch_size: int, generator: torch.Generator | None = None) -> Batch:
         """A uniform minibatch, drawn with replacement (an index can appear twice in one batch)."""
@@ -73,6 +85,8 @@ class ReplayMemory:
     def load_state_dict(self, state: dict) -> None:
         """Restore `state_dict`."""
         n = state["size"]
+        if state["rows"].shape[1] > self.rows.shape[1]:  # it had been widened before it was saved
+            self._widen(state["rows"].shape[1])
         self.rows[:n], self.mask[:n], self.values[:n] = state["rows"], state["mask"], state["values"]
         if self.human_targets is not None:
             self.human_targets[:n] = state["human_targets"]

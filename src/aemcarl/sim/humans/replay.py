@@ -39,6 +39,9 @@ class ReplayHumans:
         """The recording one time step later."""
         pos, vel, mask = np.zeros_like(state.human_pos), np.zeros_like(state.human_vel), state.human_mask.copy()
         for b in range(state.batch_size):
+            if b not in self._episodes:  # an env never started (fewer episodes than envs): it idles unchanged
+                pos[b], vel[b] = state.human_pos[b], state.human_vel[b]
+                continue
             t = float(state.time[b]) + self.cfg.time_step
             pos[b], vel[b], mask[b] = self.state_at(b, t, state.human_num)
         return HumanStep(pos, vel, mask)

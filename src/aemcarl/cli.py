@@ -86,6 +86,7 @@ count_int = _checked(_integer, lambda v: v >= 0, "an integer >= 0")
 positive_float = _checked(_real, lambda v: v > 0, "a number > 0")
 non_negative_float = _checked(_real, lambda v: v >= 0, "a number >= 0")
 open_unit_float = _checked(_real, lambda v: 0 < v < 1, "a number in (0, 1)")
+unit_float = _checked(_real, lambda v: 0 <= v <= 1, "a number in [0, 1]")
 
 
 def crowd_size(text: str) -> tuple[int | None, int]:
@@ -391,6 +392,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     il = dataclasses.replace(base.il, **{k: v for k, v in (("episodes", args.il_episodes), ("epochs", args.il_epochs))
                                          if v is not None})
     rl_fields = {"episodes": args.episodes, "train_batches": args.train_batches, "num_envs": args.num_envs,
+                 "epsilon_start": args.epsilon_start, "epsilon_end": args.epsilon_end,
                  "val_interval": args.val_interval, "val_cases": args.val_cases, "val_humans": args.val_humans,
                  "validation": args.validation}
     rl = dataclasses.replace(base.rl, **{k: v for k, v in rl_fields.items() if v is not None})
@@ -694,6 +696,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--episodes", type=count_int, default=None, help="RL episodes (default 10000)")
     p.add_argument("--train-batches", type=count_int, default=None, help="gradient steps per episode (default 25)")
     p.add_argument("--num-envs", type=positive_int, default=None, help="episodes explored at once (default 16)")
+    p.add_argument("--epsilon-start", type=unit_float, default=None,
+                   help="exploration rate at the first RL episode (default 0.5; lower it to fine-tune)")
+    p.add_argument("--epsilon-end", type=unit_float, default=None,
+                   help="exploration rate after the decay (default 0.1)")
     p.add_argument("--val-interval", type=positive_int, default=None,
                    help="episodes between validations (default 1000)")
     p.add_argument("--val-cases", type=positive_int, default=None, help="validation cases (default 100)")

@@ -1,7 +1,7 @@
 """Train Stable-Baselines3's PPO on aemcarl's batched crowd env, then evaluate it on the seeded test cases.
 
     pip install 'aemcarl[sb3]'
-    python examples/sb3_ppo.py --humans 1 --steps 300000 --out runs/ppo.zip
+    python examples/sb3_ppo.py --humans 0-1 --steps 500000 --out runs/ppo.zip
 
 PPO sees the planner's robot-centric rows (`RobotCentricVector`, flattened) and picks one of
 CrowdNav's 81 (speed, heading) actions *relative to the goal direction* (`GoalFrameActionsVector`:
@@ -13,9 +13,9 @@ step that ends in a collision (a crash forfeits the progress still to make). Eva
 env's own reward and outcomes on CrowdNav's test cases, through the single env and the same
 wrappers.
 
-Measured: `python examples/sb3_ppo.py --humans 1 --steps 300000` (seed 0) reaches the success
-rate printed in the README's Gymnasium section; `tests/examples/test_sb3.py` runs the learning
-test (slow-marked) and a CI smoke test on a few thousand steps.
+`--humans` is a crowd size or a range A-B (each episode draws its crowd in [A, B]). Measured figures
+are in the README's Gymnasium section; `tests/examples/test_sb3.py` runs the learning test
+(slow-marked) and a CI smoke test on a few thousand steps.
 """
 
 from __future__ import annotations
@@ -90,19 +90,25 @@ class SB3CrowdVecEnv(VecEnv):
         return [indices] if isinstance(indices, int) else list(indices)
 
 
-def make_vec_env(humans: int, num_envs: int = 8, progress: bool = True) -> SB3CrowdVecEnv:
+def crowd(humans: int | str) -> dict[str, int]:
+    """Env keywords of a crowd size N or a range "A-B"."""
+    low, _, high = str(humans).partition("-")
+    return {"human_num": int(high), "human_num_min": int(low)} if high else {"human_num": int(low)}
+
+
+def make_vec_env(humans: int | str, num_envs: int = 8, progress: bool = True) -> SB3CrowdVecEnv:
     """The training envs: `num_envs` CrowdNav train episodes at a time, rows in, goal-frame actions out."""
-    env = BatchedCrowdEnv(num_envs, human_num=humans, action_type="continuous")
+    env = BatchedCrowdEnv(num_envs, action_type="continuous", **crowd(humans))
     return SB3CrowdVecEnv(RobotCentricVector(GoalFrameActionsVector(env)), progress)
 
 
-def make_env(humans: int) -> gym.Env:
+def make_env(humans: int | str) -> gym.Env:
     """One env with the same observations and actions (for evaluation on seeded test cases)."""
-    env = gym.make("aemcarl/CrowdNav-v0", human_num=humans, action_type="continuous")
+    env = gym.make("aemcarl/CrowdNav-v0", action_type="continuous", **crowd(humans))
     return gym.wrappers.FlattenObservation(RobotCentric(GoalFrameActions(env)))
 
 
-def evaluate(model: Any, humans: int, cases: int) -> dict[str, float]:
+def evaluate(model: Any, humans: int | str, cases: int) -> dict[str, float]:
     """Outcome rates of the greedy policy on test cases 0..cases-1 (the env's own reward and outcomes)."""
     env = make_env(humans)
     counts = {"success": 0, "collision": 0, "timeout": 0}
@@ -117,7 +123,7 @@ def evaluate(model: Any, humans: int, cases: int) -> dict[str, float]:
     return {event: n / cases for event, n in counts.items()}
 
 
-def train(humans: int, steps: int, seed: int = 0, num_envs: int = 8) -> Any:
+def train(humans: int | str, steps: int, seed: int = 0, num_envs: int = 8) -> Any:
     """PPO (SB3 defaults but for the rollout size) on the batched env with the progress reward."""
     import torch
     from stable_baselines3 import PPO
@@ -133,7 +139,7 @@ def train(humans: int, steps: int, seed: int = 0, num_envs: int = 8) -> Any:
 def main() -> None:
     """Train, optionally save, and print the test outcome rates."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--humans", type=int, default=1)
+    parser.add_argument("--humans", default="0-1", help="crowd size N or range A-B (default 0-1)")
     parser.add_argument("--steps", type=int, default=300_000)
     parser.add_argument("--cases", type=int, default=100)
     parser.add_argument("--seed", type=int, default=0)
@@ -143,7 +149,7 @@ def main() -> None:
     if args.out:
         model.save(args.out)
     rates = evaluate(model, args.humans, args.cases)
-    print(f"PPO, {args.steps} steps, {args.humans} human(s), seed {args.seed}, {args.cases} test cases: "
+    print(f"PPO, {args.steps} steps, humans {args.humans}, seed {args.seed}, {args.cases} test cases: "
           + ", ".join(f"{k} {v:.3f}" for k, v in rates.items()))
 
 

@@ -36,6 +36,7 @@ def test_the_adapter_hands_sb3_terminal_observations_and_progress_rewards():
 
 
 @pytest.mark.slow
-def test_ppo_learns_to_reach_the_goal_past_one_human():
-    model = sb3_ppo.train(humans=1, steps=500_000, seed=0)
-    assert sb3_ppo.evaluate(model, humans=1, cases=100)["success"] >= 0.90
+def test_ppo_learns_to_reach_the_goal_in_an_easy_crowd():
+    """The issue's easy setting: 0-1 humans per episode (drawn per seed), 100 test cases."""
+    model = sb3_ppo.train(humans="0-1", steps=500_000, seed=0)
+    assert sb3_ppo.evaluate(model, humans="0-1", cases=100)["success"] >= 0.90

@@ -110,7 +110,7 @@ CASES = [
     (["train", "--policy", "sarl", "--lr", "nan"], "--lr: must be a finite number"),
     (["train", "--policy", "sarl", "--lr", "inf"], "--lr: must be a finite number"),
     (["train", "--policy", "sarl", "--epsilon-start", "2"], "--epsilon-start: must be a number in [0, 1]"),
-    (["train", "--policy", "sarl", "--humans", "9-3"], "--humans: must be an integer >= 0 or a range A-B"),
+    (["train", "--policy", "sarl", "--humans", "9-3"], "--humans: must be a range A-B with 0 <= A <= B"),
     (["train", "--policy", "sarl", "--validation", "all"], "unknown validation set 'all'"),
     (["export", "--policy", "sarl", "--out", "m.onnx", "--check-states", "0"],
      "--check-states: must be an integer >= 1"),

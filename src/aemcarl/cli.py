@@ -91,18 +91,22 @@ unit_float = _checked(_real, lambda v: 0 <= v <= 1, "a number in [0, 1]")
 
 def crowd_size(text: str) -> tuple[int | None, int]:
     """`--humans N` or `--humans A-B` (each episode's crowd drawn in [A, B]): (A or None, N or B)."""
-    rule = "an integer >= 0 or a range A-B with 0 <= A <= B"
     try:
-        values: tuple[int | None, int] = (None, int(text))
+        count = int(text)
     except ValueError:
         low, dash, high = text.partition("-")
         try:
-            values = (int(low), int(high)) if dash else (None, int(text))
+            values = (int(low), int(high)) if dash else None
         except ValueError:
+            values = None
+        if values is None:
             raise argparse.ArgumentTypeError(f"expected an integer N or a range A-B, got {text!r}") from None
-    if values[1] < 0 or (values[0] is not None and not 0 <= values[0] <= values[1]):
-        raise argparse.ArgumentTypeError(f"must be {rule}, got {text!r}")
-    return values
+        if not 0 <= values[0] <= values[1]:
+            raise argparse.ArgumentTypeError(f"must be a range A-B with 0 <= A <= B, got {text!r}") from None
+        return values
+    if count < 0:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}")
+    return None, count
 
 
 def _sim_arguments(parser: argparse.ArgumentParser) -> None:

@@ -18,8 +18,8 @@ ROOT = REPO / "src" / "aemcarl" / "checkpoints"
 BEGIN, END = "<!-- checkpoint table: python scripts/checkpoint_table.py -->", "<!-- end checkpoint table -->"
 HEADLINE_BEGIN = "<!-- headline table: python scripts/checkpoint_table.py --readme -->"
 HEADLINE_END = "<!-- end headline table -->"
-HEADLINE = ("aemcarl", "aemcarl_linear", "sarl", "lm_sarl", "rgl_linear", "mp_rgl_multistep", "g_gcnrl",
-            "aemcarl_vanilla")
+HEADLINE = ("aemcarl", "aemcarl_robust", "aemcarl_linear", "sarl", "lm_sarl", "rgl_linear", "mp_rgl_multistep",
+            "g_gcnrl", "aemcarl_vanilla")
 """The policies of the README's table (the rest are on docs/checkpoints.md)."""
 
 

@@ -109,7 +109,7 @@ def parity(policy: ValuePolicy, model: bytes, states: int = 1000, crowds: tuple[
     Each state's 81 candidates are looked ahead (constant velocity), valued by both, and planned:
     returns the max |value difference| and in how many states both choose the same action.
     """
-    planner = OnnxPlanner(model, policy.gamma)
+    planner = OnnxPlanner(model)
     worst, same, seen = 0.0, 0, 0
     batch = 8
     for i, humans in enumerate(crowds):

@@ -179,8 +179,7 @@ class Navigator:
                               "learned predictor: use backend 'torch'")
         from aemcarl.deploy.export import onnx_bytes
 
-        model = onnx_bytes(policy, about)
-        return cls(OnnxPlanner(model, policy.gamma), cfg, about)
+        return cls(OnnxPlanner(onnx_bytes(policy, about)), cfg, about)
 
     @classmethod
     def _from_onnx(cls, path: Path, lookahead: str, kinematics: str | None) -> Navigator:
@@ -188,15 +187,12 @@ class Navigator:
             raise ConfigError(f"no ONNX model at {str(path)!r}: export one with `aemcarl export`")
         if lookahead != "constant_velocity":
             raise ConfigError("an exported ONNX model plans with lookahead 'constant_velocity' only")
-        model = path.read_bytes()
-        meta = onnx_metadata(model)
-        cfg = SimConfig.from_dict(meta["sim"])
-        if kinematics is not None:
-            cfg = dataclasses.replace(cfg, kinematics=kinematics)
-            if kinematics != meta["sim"]["kinematics"]:
-                raise ConfigError(f"{path}: exported for {meta['sim']['kinematics']} kinematics (the network's rows "
-                                  "depend on them): export again with --kinematics")
-        return cls(OnnxPlanner(model, meta["gamma"]), cfg, {**meta["provenance"], "backend": "onnx"})
+        planner = OnnxPlanner(path.read_bytes())
+        meta = planner.metadata
+        if kinematics is not None and kinematics != meta["sim"]["kinematics"]:
+            raise ConfigError(f"{path}: exported for {meta['sim']['kinematics']} kinematics (the network's rows "
+                              "depend on them): export again with --kinematics")
+        return cls(planner, SimConfig.from_dict(meta["sim"]), {**meta["provenance"], "backend": "onnx"})
 
     def _warm_up(self) -> None:
         """Compile the lookahead kernels and run the first forwards now, not on the first control step."""
@@ -237,26 +233,18 @@ class _TorchPlanner:
         self.policy = policy
 
     def choose(self, state: CrowdState, actions: np.ndarray, cfg: SimConfig, reward: Reward) -> int:
-        """The torch policy's own choice (its learned predictor, else constant velocity)."""
-        policy = self.policy
-        look = policy.predicted_lookahead(state) if policy.lookahead_model == "learned" else \
-            lookahead(state, actions, cfg, reward)
-        return int(policy.choose(state, look)[0])
+        """The torch policy's own choice, as its `act` makes it (constant velocity, or its learned predictor)."""
+        return int(self.policy.choose(state, self.policy.observed_lookahead(state))[0])
 
 
 class OnnxPlanner:
     """An exported value network (see `aemcarl.deploy.export`) in onnxruntime, one thread."""
 
-    def __init__(self, model: bytes, gamma: float) -> None:
-        try:
-            import onnxruntime
-        except ImportError:
-            raise ConfigError("the onnx backend needs onnxruntime: pip install 'aemcarl[deploy]'") from None
-        options = onnxruntime.SessionOptions()
-        options.intra_op_num_threads = 1  # a robot's control loop shares its cores with perception
-        options.inter_op_num_threads = 1
-        self.session = onnxruntime.InferenceSession(model, options, providers=["CPUExecutionProvider"])
-        self.gamma = gamma
+    def __init__(self, model: bytes) -> None:
+        self.session = _session(model, threads=1)  # a robot's control loop shares its cores with perception
+        self.metadata = _metadata(self.session)
+        """The planner settings the model carries (`sim`, `gamma`, `provenance`)."""
+        self.gamma = self.metadata["gamma"]
 
     def values(self, robot: np.ndarray, humans: np.ndarray, mask: np.ndarray) -> np.ndarray:
         """(K,) V(s'_a) of K candidate robot states (K, 9) among the people's next rows (N, 5)."""
@@ -311,14 +299,25 @@ def provenance(name: str, lookahead_model: str, backend: str, manifest: dict) ->
             **{key: manifest.get(key) for key in ("commit", "command", "version")}}
 
 
-def onnx_metadata(model: bytes) -> dict:
-    """The planner settings an exported model carries (its `aemcarl` metadata entry)."""
+def _session(model: bytes, threads: int | None = None) -> Any:
+    """An onnxruntime CPU session of `model` (`threads` intra- and inter-op threads, else its default)."""
     try:
         import onnxruntime
     except ImportError:
-        raise ConfigError("reading an ONNX model needs onnxruntime: pip install 'aemcarl[deploy]'") from None
-    session = onnxruntime.InferenceSession(model, providers=["CPUExecutionProvider"])
+        raise ConfigError("the onnx backend needs onnxruntime: pip install 'aemcarl[deploy]'") from None
+    options = onnxruntime.SessionOptions()
+    if threads is not None:
+        options.intra_op_num_threads = options.inter_op_num_threads = threads
+    return onnxruntime.InferenceSession(model, options, providers=["CPUExecutionProvider"])
+
+
+def _metadata(session: Any) -> dict:
     meta = session.get_modelmeta().custom_metadata_map
     if ONNX_METADATA_KEY not in meta:
         raise ConfigError("this ONNX model was not exported by `aemcarl export` (no aemcarl metadata)")
     return json.loads(meta[ONNX_METADATA_KEY])
+
+
+def onnx_metadata(model: bytes) -> dict:
+    """The planner settings an exported model carries (its `aemcarl` metadata entry)."""
+    return _metadata(_session(model))

@@ -20,7 +20,6 @@ import torch
 
 from aemcarl.errors import ConfigError
 from aemcarl.models.transform import from_robot_frame
-from aemcarl.policies.base import state_from_observation
 from aemcarl.policies.value_planner import ValuePolicy
 from aemcarl.sim.humans.base import HumanStep
 from aemcarl.sim.simulator import CrowdSim, Lookahead, lookahead
@@ -58,6 +57,10 @@ class ModelPredictivePolicy(ValuePolicy):
     def predicted_lookahead(self, state: CrowdState) -> Lookahead:
         """Every candidate's outcome and reward, with the predicted humans (no simulator behind `state`)."""
         return lookahead(state, self.actions, self.cfg, self.reward_fn, self.predict_humans(state))
+
+    def observed_lookahead(self, state: CrowdState) -> Lookahead:
+        """A plain observation's lookahead: the learned predictor's humans."""
+        return self.predicted_lookahead(state)
 
     def look_ahead(self, sim: CrowdSim) -> Lookahead:
         """The simulator's lookahead with the predicted humans instead of its own (they are not queried)."""
@@ -113,7 +116,3 @@ class ModelPredictivePolicy(ValuePolicy):
         """(B,) action indices, planned with the predictor (the simulator's humans are not queried)."""
         return self.choose(sim.state, self.look_ahead(sim))
 
-    def act(self, observation: dict) -> np.ndarray:
-        """(2,) action for a plain observation."""
-        state = state_from_observation(observation)
-        return self.actions[self.choose(state, self.predicted_lookahead(state))[0]]

@@ -181,8 +181,11 @@ class ValuePolicy:
         """(B, 2) actions for every env of `sim`."""
         return self.actions[self.act_indices(sim)]
 
+    def observed_lookahead(self, state: CrowdState) -> Lookahead:
+        """The lookahead of a state with no simulator behind it: constant-velocity humans (MP-RGL: its predictor)."""
+        return lookahead(state, self.actions, self.cfg, self.reward_fn)
+
     def act(self, observation: dict) -> np.ndarray:
-        """(2,) action for a plain observation (constant-velocity lookahead: no simulator behind it)."""
+        """(2,) action for a plain observation (`observed_lookahead`: no simulator behind it)."""
         state = state_from_observation(observation)
-        look = lookahead(state, self.actions, self.cfg, self.reward_fn)
-        return self.actions[self.choose(state, look)[0]]
+        return self.actions[self.choose(state, self.observed_lookahead(state))[0]]

@@ -26,6 +26,7 @@ from aemcarl.sim.scenarios import CASE_FIELDS, case_seed
 
 if TYPE_CHECKING:
     from aemcarl.policies.base import Policy
+    from aemcarl.train.config import TrainConfig
 
 
 class Parser(argparse.ArgumentParser):
@@ -83,6 +84,17 @@ def _checked(parse: Callable[[str], float], ok: Callable[[float], bool], rule: s
 
 positive_int = _checked(_integer, lambda v: v >= 1, "an integer >= 1")
 count_int = _checked(_integer, lambda v: v >= 0, "an integer >= 0")
+
+
+def seed_list(text: str) -> list[int]:
+    """`0,1,2`: distinct integer seeds >= 0, in the order given."""
+    try:
+        seeds = [int(part) for part in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected seeds like 0,1,2, got {text!r}") from None
+    if any(seed < 0 for seed in seeds) or len(set(seeds)) != len(seeds):
+        raise argparse.ArgumentTypeError(f"expected distinct seeds >= 0 like 0,1,2, got {text!r}")
+    return seeds
 positive_float = _checked(_real, lambda v: v > 0, "a number > 0")
 non_negative_float = _checked(_real, lambda v: v >= 0, "a number >= 0")
 open_unit_float = _checked(_real, lambda v: 0 < v < 1, "a number in (0, 1)")
@@ -370,7 +382,6 @@ def cmd_train(args: argparse.Namespace) -> int:
     import shlex
 
     from aemcarl.train.config import TRAIN_PRESETS
-    from aemcarl.train.trainer import Trainer
 
     base = TRAIN_PRESETS.get(args.preset)
     if base is None:
@@ -402,27 +413,48 @@ def cmd_train(args: argparse.Namespace) -> int:
     rl_fields = {"episodes": args.episodes, "train_batches": args.train_batches, "num_envs": args.num_envs,
                  "epsilon_start": args.epsilon_start, "epsilon_end": args.epsilon_end,
                  "val_interval": args.val_interval, "val_cases": args.val_cases, "val_humans": args.val_humans,
-                 "validation": args.validation}
+                 "validation": args.validation, "sync_interval": args.sync_interval, "staleness": args.staleness}
     rl = dataclasses.replace(base.rl, **{k: v for k, v in rl_fields.items() if v is not None})
     optim = dataclasses.replace(base.optim, **{k: v for k, v in (("name", args.optimizer), ("learning_rate", args.lr))
                                                if v is not None})
     config = dataclasses.replace(base, policy=policy, sim_overrides=overrides, il=il, rl=rl, optim=optim,
-                                 seed=args.seed, device=args.device, init_from=args.init_from)
+                                 seed=args.seed or 0, device=args.device, init_from=args.init_from)
     if args.device == "cuda":
         import torch
 
         if not torch.cuda.is_available():
             raise ConfigError("--device cuda: no CUDA device is available here")
+    if args.seeds is not None and args.seed is not None:
+        raise ConfigError("--seed and --seeds: give one of them")
     out = Path(args.out or f"runs/{policy}")
     command = "aemcarl " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else "aemcarl train"
-    trainer = Trainer(config, out, resume=args.resume, command=command, show_progress=not args.no_progress)
+    runs = [(config, out)] if args.seeds is None else [
+        (dataclasses.replace(config, seed=seed), out / f"seed{seed}") for seed in args.seeds]
+    for config, run_dir in runs:
+        if args.seeds is not None:
+            print(f"seed {config.seed} -> {run_dir}", flush=True)
+        _train_one(args, config, run_dir, command)
+    return 0
+
+
+def _train_one(args: argparse.Namespace, config: TrainConfig, out: Path, command: str) -> None:
+    """Train (or resume) one run, then test its kept checkpoint on `--test-cases` test cases."""
+    import dataclasses
+
+    from aemcarl.train.trainer import Trainer
+
+    policy = config.policy
+    trainer = Trainer(config, out, resume=args.resume, command=command, show_progress=not args.no_progress,
+                            workers=args.workers, ray=args.ray, ray_address=args.ray_address)
     _first_compile_notice()
     summary = trainer.fit()
     timers = summary["timers"]
-    print(f"trained {policy} in {summary['seconds'] / 60:.1f} min "
+    print(f"trained {policy} (seed {config.seed}) in {summary['seconds'] / 60:.1f} min, "
+          f"{summary['cpu_utilisation']:.2f} cores busy on average "
           f"(exploration {timers['simulation'] / 60:.1f} min of which lookahead+network "
           f"{timers['lookahead'] / 60:.1f}, gradient steps {timers['gradient'] / 60:.1f}, "
-          f"imitation fit {timers['imitation_fit'] / 60:.1f}, validation {timers['validation'] / 60:.1f}); "
+          f"imitation fit {timers['imitation_fit'] / 60:.1f}, validation {timers['validation'] / 60:.1f}, "
+          f"learner waiting {timers['waiting'] / 60:.1f}); "
           f"best on validation at episode {summary['best_episode']}: {out / 'best.pt'}")
     if args.test_cases:
         from aemcarl.evaluate.metrics import summarize
@@ -439,7 +471,6 @@ def cmd_train(args: argparse.Namespace) -> int:
         print(f"test ({args.test_cases} cases): success {metrics['success_rate']:.3f}, "
               f"collision {metrics['collision_rate']:.3f}, timeout {metrics['timeout_rate']:.3f}, "
               f"nav time {metrics['nav_time']:.2f} s")
-    return 0
 
 
 def cmd_benchmark(args: argparse.Namespace) -> int:
@@ -718,7 +749,20 @@ def build_parser() -> argparse.ArgumentParser:
                    help="humans in validation (default: as in training)")
     p.add_argument("--optimizer", default=None, help="adam or sgd (default adam)")
     p.add_argument("--lr", type=positive_float, default=None, help="RL learning rate (default 0.001)")
-    p.add_argument("--seed", type=count_int, default=0, help="torch / exploration seed (default 0)")
+    p.add_argument("--sync-interval", type=positive_int, default=None,
+                   help="episodes per exploration round, played with one set of weights (default 50)")
+    p.add_argument("--staleness", type=count_int, default=None,
+                   help="rounds the acting weights lag the learner (default 1: explorers and learner overlap; 0: "
+                        "they take turns)")
+    p.add_argument("--workers", type=count_int, default=1,
+                   help="explorer processes beside the learner (default 1: both cores busy; 0: one process). "
+                        "The run is the same for any number")
+    p.add_argument("--ray", action="store_true", help="explorers as Ray actors on a local Ray instance (127.0.0.1)")
+    p.add_argument("--ray-address", default=None,
+                   help="explorers as actors of this Ray cluster; the learner stays here")
+    p.add_argument("--seed", type=count_int, default=None, help="torch / exploration seed (default 0)")
+    p.add_argument("--seeds", type=seed_list, default=None,
+                   help="train these seeds one after another (e.g. 0,1,2), each in OUT/seedS")
     p.add_argument("--device", default="cpu", help="cpu or cuda (default cpu)")
     p.add_argument("--test-cases", type=count_int, default=500, help="test cases run on the best checkpoint (0: none)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -59,6 +59,21 @@ class RLConfig:
     """Episodes explored at once on the batched simulator (CrowdNav: 1)."""
     checkpoint_interval: int = 250
     """Episodes between resumable checkpoints."""
+    sync_interval: int = 50
+    """Episodes per exploration round. An explorer plays a whole round with one set of weights; the learner
+    then stores the round's episodes in order, each followed by its `train_batches` gradient steps."""
+    staleness: int = 1
+    """Rounds by which the acting weights lag the learner: round r is played with the weights learned up to
+    the end of round r - 1 - staleness. With 1, the explorers play the next round while the learner learns
+    this one (both cores busy) and an episode is acted on by weights 1 to 2 rounds old; with 0 explorer and
+    learner take turns. The run is a function of the config and seed only, whatever the number of
+    explorers or where they run."""
+
+    def epsilon_at(self, episode: int) -> float:
+        """Exploration rate of RL episode `episode`: linear from epsilon_start to epsilon_end over epsilon_decay."""
+        if episode >= self.epsilon_decay:
+            return self.epsilon_end
+        return self.epsilon_start + (self.epsilon_end - self.epsilon_start) / self.epsilon_decay * episode
 
 
 @dataclass(frozen=True)
@@ -146,9 +161,11 @@ class TrainConfig:
         case_seed("val", self.rl.val_cases - 1)  # validation cases exist: checked before hours of training
         if self.rl.validation not in VALIDATION_SETS:
             raise unknown_name("validation set", self.rl.validation, VALIDATION_SETS)
-        for name in ("val_interval", "checkpoint_interval", "target_update", "val_cases"):
+        for name in ("val_interval", "checkpoint_interval", "target_update", "val_cases", "sync_interval"):
             if getattr(self.rl, name) < 1:
                 raise ConfigError(f"rl.{name} must be >= 1, got {getattr(self.rl, name)!r}")
+        if self.rl.staleness < 0:
+            raise ConfigError(f"rl.staleness must be >= 0, got {self.rl.staleness!r}")
         if self.rl.num_envs < 1 or self.rl.batch_size < 1:
             raise ConfigError("rl.num_envs and rl.batch_size must be >= 1")
 

@@ -6,10 +6,12 @@ Where this keeps or changes CrowdNav's semantics:
   episode is stored (a terminal step's target is its reward); timeouts are not stored; the IL
   transitions stay in the memory when RL starts; the episode seeds continue CrowdNav's train
   counter (IL cases 0..2999, RL from 3000).
-- Changed: `num_envs` episodes are explored at once on the batched simulator, and each finished
-  episode is followed by its `train_batches` gradient steps, so the acting policy is at most
-  `num_envs` episodes stale (CrowdNav: 1); the checkpoint kept is the best on validation
-  (success rate, then discounted return), where CrowdNav keeps the last.
+- Changed: RL episodes are played in rounds of `sync_interval` episodes, `num_envs` at once on the
+  batched simulator, by explorers that run beside the learner (a worker process by default, so both
+  cores work); the learner stores a round's episodes in order, each followed by its `train_batches`
+  gradient steps, while the next round is played with weights one round older (`staleness`), so the
+  acting policy is 1 to 2 rounds stale (CrowdNav: 1 episode). The checkpoint kept is the best on
+  validation (success rate, then discounted return), where CrowdNav keeps the last.
 """
 
 from __future__ import annotations
@@ -20,7 +22,6 @@ import dataclasses
 import json
 import sys
 import time
-from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -35,15 +36,16 @@ from aemcarl.evaluate.metrics import summarize
 from aemcarl.evaluate.runner import run_episodes
 from aemcarl.io import git_commit, load_weights, machine, save_json, save_torch, save_weights
 from aemcarl.policies.orca import OrcaPolicy
-from aemcarl.policies.registry import build_value_policy, learned_spec, planning_config
+from aemcarl.policies.registry import build_value_policy, learned_spec
 from aemcarl.policies.value_planner import ValuePolicy
-from aemcarl.sim.config import SimConfig, make_config
+from aemcarl.sim.config import SimConfig
 from aemcarl.sim.driver import DEFAULT_BATCH
 from aemcarl.sim.scenarios import PHASE_OFFSETS
 from aemcarl.sim.simulator import CrowdSim, sample_seeded
 from aemcarl.sim.state import CrowdState
 from aemcarl.train.config import VALIDATION_SETS, TrainConfig
-from aemcarl.train.explore import Actor, Episode, explore
+from aemcarl.train.explore import PlayedEpisode, Round, explore, training_crowd, training_sim_config
+from aemcarl.train.explorers import explorer_pool
 from aemcarl.train.memory import ReplayMemory
 
 LOG_FIELDS = ("time", "phase", "epoch", "episode", "epsilon", "loss", "success_rate", "collision_rate",
@@ -53,13 +55,21 @@ LOG_FIELDS = ("time", "phase", "epoch", "episode", "epsilon", "loss", "success_r
 
 @dataclass
 class Timers:
-    """Seconds spent per part of training."""
+    """Seconds spent per part of training (exploration ones as the explorers measured them)."""
 
     simulation: float = 0.0
+    """Exploration rounds, wall seconds summed over the explorers (lookahead included) and the demonstrations."""
     lookahead: float = 0.0
+    """Of which in the policy's decisions (lookahead and candidate values)."""
     gradient: float = 0.0
     validation: float = 0.0
     imitation_fit: float = 0.0
+    waiting: float = 0.0
+    """Learner idle, waiting for a round from the explorers."""
+    learner_cpu: float = 0.0
+    """CPU seconds of the learner's process."""
+    explorer_cpu: float = 0.0
+    """CPU seconds of the explorers' processes (0 when they play in the learner's)."""
 
     def as_dict(self) -> dict:
         """Seconds by part."""
@@ -83,29 +93,6 @@ class Progress:
     """Losses since the last log row."""
     log_bytes: int = 0
     """Length of log.csv when this checkpoint was written: a resumed run cuts what a killed one logged after it."""
-
-
-def epsilon_at(config: TrainConfig, episode: int) -> float:
-    """Linear decay from epsilon_start to epsilon_end over epsilon_decay episodes."""
-    rl = config.rl
-    if episode >= rl.epsilon_decay:
-        return rl.epsilon_end
-    return rl.epsilon_start + (rl.epsilon_end - rl.epsilon_start) / rl.epsilon_decay * episode
-
-
-def _stack_padded(steps: list[torch.Tensor], fill: float | bool) -> torch.Tensor:
-    """Stack per-step (N_t, ...) tensors, padding to the largest N_t with `fill`.
-
-    The batch's human slots grow when a larger crowd starts in another env (mixed crowd sizes), so one
-    episode's early steps can have fewer (padding) slots than its late ones.
-    """
-    width = max(step.shape[0] for step in steps)
-    if all(step.shape[0] == width for step in steps):
-        return torch.stack(steps)
-    out = torch.full((len(steps), width, *steps[0].shape[1:]), fill, dtype=steps[0].dtype, device=steps[0].device)
-    for t, step in enumerate(steps):
-        out[t, : step.shape[0]] = step
-    return out
 
 
 def discounted_returns(rewards: list[float], discount: float) -> torch.Tensor:
@@ -162,19 +149,24 @@ class Trainer:
     """Owns the model, target network, memory and optimizer of one run."""
 
     def __init__(self, config: TrainConfig, run_dir: Path, resume: bool = False, command: str = "",
-                 show_progress: bool = True) -> None:
+                 show_progress: bool = True, workers: int = 1, ray: bool = False,
+                 ray_address: str | None = None) -> None:
+        """Set up (or reopen, with `resume`) the run in `run_dir`.
+
+        `workers` explorer processes play the RL rounds beside the learner (0: in this process; with `ray`
+        or `ray_address`, Ray actors). The run is the same for any of them.
+        """
         torch.set_num_threads(1)
         self.config = config
         self.command = command
         self.show_progress = show_progress
+        self.workers, self.ray, self.ray_address = workers, ray, ray_address
+        if workers < 0:
+            raise ConfigError(f"workers must be >= 0, got {workers!r}")
         self.run = RunDir(run_dir, config, resume)
-        overrides = dict(config.sim_overrides)
-        reward = overrides.pop("reward", None)
-        self.sim_cfg = make_config(config.sim_preset, reward=reward, **overrides)
-        if reward is None:  # train with the policy's own reward (AEMCARL: adaptive)
-            self.sim_cfg = planning_config(config.policy, self.sim_cfg)
+        self.sim_cfg = training_sim_config(config)
         self.spec = learned_spec(config.policy)
-        self.train_humans = None if self.spec.multiagent_training else 1
+        self.train_humans = training_crowd(config)
         torch.manual_seed(config.seed)
         self.policy: ValuePolicy = build_value_policy(config.policy, self.sim_cfg, config.device, config.gamma,
                                                       reward=self.sim_cfg.reward)
@@ -191,8 +183,13 @@ class Trainer:
         self.generator = torch.Generator().manual_seed(config.seed)
         self.progress = Progress()
         self.timers = Timers()
+        self.versions: dict[int, dict[str, np.ndarray]] = {}
+        """Weights after each recent round (-1: before RL), kept while a round still to play acts with them."""
         self._base_seconds = 0.0
         self._started: float | None = None
+        self._cpu_mark: float | None = None
+        self.explorer_kind = "inline" if workers == 0 and not (ray or ray_address) else "ray" if (
+            ray or ray_address) else "process"
         self._writer = None
         self.discount = config.gamma ** (self.sim_cfg.time_step * self.sim_cfg.robot_v_pref)
         if resume and self.run.checkpoint.exists():
@@ -220,7 +217,21 @@ class Trainer:
         started = self._started
         return self._base_seconds + (time.perf_counter() - started if started is not None else 0.0)
 
+    def _account_cpu(self) -> None:
+        """Add the learner's CPU seconds since the last call to its timer."""
+        now = time.process_time()
+        if self._cpu_mark is not None:
+            self.timers.learner_cpu += now - self._cpu_mark
+        self._cpu_mark = now
+
+    def cpu_utilisation(self) -> float:
+        """Cores kept busy on average: CPU seconds of all the run's processes / wall seconds."""
+        self._account_cpu()
+        seconds = self._elapsed()
+        return (self.timers.learner_cpu + self.timers.explorer_cpu) / seconds if seconds > 0 else 0.0
+
     def _save_checkpoint(self) -> None:
+        self._account_cpu()
         self.progress.seconds = self._elapsed()
         self.progress.timers = self.timers.as_dict()
         self.progress.log_bytes = self.run.log.stat().st_size if self.run.log.exists() else 0
@@ -229,6 +240,7 @@ class Trainer:
             "optimizer": self.optimizer.state_dict(), "memory": self.memory.state_dict(),
             "progress": self.progress.__dict__, "torch_rng": torch.get_rng_state(),
             "generator": self.generator.get_state(), "policy_rng": self.policy.rng.bit_generator.state,
+            "versions": self.versions,
         }, self.run.checkpoint)
 
     def _load_checkpoint(self) -> None:
@@ -244,6 +256,7 @@ class Trainer:
         torch.set_rng_state(blob["torch_rng"])
         self.generator.set_state(blob["generator"])
         self.policy.rng.bit_generator.state = blob["policy_rng"]
+        self.versions = blob.get("versions", {})
 
     # --------------------------------------------------------------- learning
     def _loss(self, rows: torch.Tensor, mask: torch.Tensor, values: torch.Tensor,
@@ -265,31 +278,22 @@ class Trainer:
         self.optimizer.step()
         return loss.item()
 
-    def _store(self, episode: Episode, imitation: bool) -> None:
+    def _store(self, episode: PlayedEpisode, imitation: bool) -> None:
         if episode.outcome == "timeout":  # CrowdNav stores successes and collisions only
             return
-        rows, masks = _stack_padded(episode.rows, 0.0), _stack_padded(episode.masks, True)
+        device = self.policy.device
+        # copies (torch.tensor): arrays from a Ray actor are read-only
+        rows, masks = torch.tensor(episode.rows, device=device), torch.tensor(episode.masks, device=device)
         if imitation:
-            values = discounted_returns(episode.rewards, self.discount)
+            values = discounted_returns(episode.rewards.tolist(), self.discount)
         else:
-            rewards = torch.tensor(episode.rewards, dtype=torch.float32, device=rows.device)
+            rewards = torch.tensor(episode.rewards, device=device)
             with torch.no_grad():
                 next_values = self.target(rows[1:], masks[1:]) if len(rows) > 1 else torch.zeros(0)
             values = rewards.clone()
             values[:-1] += self.discount * next_values
-        targets = _stack_padded(episode.human_targets, 0.0) if self.predicts else None
+        targets = torch.tensor(episode.human_targets) if self.predicts else None
         self.memory.push(rows, masks, values, targets)
-
-    def _timed_actor(self, epsilons: Callable[[np.ndarray], np.ndarray]) -> Actor:
-        def act(sim: CrowdSim, index: np.ndarray) -> np.ndarray:
-            start = time.perf_counter()
-            self.policy.epsilon = epsilons(index)
-            self.model.eval()  # decisions without dropout noise; gradient steps train with it
-            actions = self.policy.act_batch(sim)
-            self.model.train()
-            self.timers.lookahead += time.perf_counter() - start
-            return actions
-        return act
 
     def validate(self, cases: int | None = None) -> dict:
         """Greedy episodes on the validation set, played as `evaluate` plays them.
@@ -342,7 +346,7 @@ class Trainer:
         start = time.perf_counter()
         for ep in explore(self.sim_cfg, lambda sim, _i: demonstrator.act_batch(sim), self.policy, items,
                           self.config.rl.num_envs * 4, "train", self.train_humans):
-            self._store(ep, imitation=True)
+            self._store(ep.played(), imitation=True)
         self.timers.simulation += time.perf_counter() - start
         start = time.perf_counter()
         optimizer = torch.optim.SGD(self.model.parameters(), lr=il.learning_rate, momentum=0.9)
@@ -365,69 +369,102 @@ class Trainer:
         self.optimizer = rl_optimizer
         self.timers.imitation_fit += time.perf_counter() - start
         self.target.load_state_dict(self.model.state_dict())
+        self.versions = {-1: self._snapshot()}
         self.progress.phase = "rl"
         self._save_checkpoint()
 
-    def segments(self) -> Iterator[list[tuple[int, int]]]:
-        """The RL episodes `(index, seed)` still to play, in checkpoint-interval segments.
+    def rounds(self) -> list[list[tuple[int, int]]]:
+        """The RL episodes `(index, seed)` of every round, in order.
 
-        Each segment is explored to its end (no episode in flight) before its checkpoint is written,
-        so a run resumed from any checkpoint plays exactly what the uninterrupted run plays.
+        Rounds are `sync_interval` episodes, cut also at every checkpoint, so a checkpoint always falls
+        between rounds and a run resumed from it plays exactly what the uninterrupted run plays.
         """
         rl = self.config.rl
-        done = set(self.progress.rl_done)
         offset = PHASE_OFFSETS["train"] + self.config.il.episodes
-        for start in range(0, rl.episodes, rl.checkpoint_interval):
-            items = [(k, offset + k) for k in range(start, min(start + rl.checkpoint_interval, rl.episodes))
-                     if k not in done]
-            if items:
-                yield items
+        cuts = sorted({*range(0, rl.episodes, rl.sync_interval), *range(0, rl.episodes, rl.checkpoint_interval),
+                       rl.episodes})
+        return [[(k, offset + k) for k in range(a, b)] for a, b in zip(cuts, cuts[1:], strict=False)]
+
+    def _snapshot(self) -> dict[str, np.ndarray]:
+        """The model's weights as arrays (what explorers are sent)."""
+        return {key: value.detach().cpu().numpy().copy() for key, value in self.model.state_dict().items()}
+
+    def _acting_version(self, index: int) -> int:
+        """The weights round `index` is played with: those learned up to round index - 1 - staleness."""
+        return max(index - 1 - self.config.rl.staleness, -1)
 
     def reinforcement(self) -> None:
-        """Epsilon-greedy exploration, `train_batches` gradient steps per finished episode."""
-        rl = self.config.rl
+        """Rounds played by the explorers, learned in order: `train_batches` gradient steps per episode."""
+        plan = self.rounds()
         done = set(self.progress.rl_done)
+        learned = sum(1 for items in plan if items[-1][0] in done)
+        if -1 not in self.versions and not self.versions:  # a run started from an older checkpoint format
+            self.versions = {-1: self._snapshot()}
         if not self.progress.validations:
             self._validation_point(0)
-        actor = self._timed_actor(lambda index: np.array([epsilon_at(self.config, int(k)) for k in index]))
-        window, losses = self.progress.window, self.progress.losses
-        bar = self._bar(rl.episodes, len(done))
-        clock = time.perf_counter()
-        episodes = (ep for items in self.segments()
-                    for ep in explore(self.sim_cfg, actor, self.policy, items, rl.num_envs, "train", self.train_humans))
-        for ep in episodes:
-            self.timers.simulation += time.perf_counter() - clock
+        bar = self._bar(self.config.rl.episodes, len(self.progress.rl_done))
+        pool = explorer_pool(self.config, self.workers, self.ray, self.ray_address)
+        self.explorer_kind = pool.kind
+        try:
+            in_flight: list[int] = []
+            upcoming = learned
+            while learned < len(plan):
+                while (upcoming < len(plan) and len(in_flight) <= self.config.rl.staleness
+                       and self._acting_version(upcoming) in self.versions):
+                    pool.submit(upcoming, plan[upcoming], self.versions[self._acting_version(upcoming)])
+                    in_flight.append(upcoming)
+                    upcoming += 1
+                start = time.perf_counter()
+                played = pool.result(in_flight.pop(0))
+                self.timers.waiting += time.perf_counter() - start
+                self._learn_round(played, bar)
+                learned += 1
+                self.versions[played.index] = self._snapshot()
+                oldest_needed = self._acting_version(learned)
+                self.versions = {v: w for v, w in self.versions.items() if v >= oldest_needed}
+                count = len(self.progress.rl_done)
+                if count % self.config.rl.checkpoint_interval == 0 and count < self.config.rl.episodes:
+                    self._save_checkpoint()
+        finally:
+            pool.close()
+            if bar is not None:
+                bar.close()
+        self._validation_point(len(self.progress.rl_done))
+        self.progress.phase = "done"
+        self._save_checkpoint()
+
+    def _learn_round(self, played: Round, bar: tqdm | None) -> None:
+        """Store a round's episodes in order, each followed by its gradient steps; log, validate, update the target."""
+        rl = self.config.rl
+        self.timers.simulation += played.seconds
+        self.timers.lookahead += played.lookahead
+        if self.workers or self.ray or self.ray_address:
+            self.timers.explorer_cpu += played.cpu_seconds
+        window, losses, done = self.progress.window, self.progress.losses, self.progress.rl_done
+        for ep in played.episodes:
             self._store(ep, imitation=False)
             start = time.perf_counter()
             if len(self.memory) >= rl.batch_size:
                 losses.extend(self._gradient_step(rl.batch_size) for _ in range(rl.train_batches))
             self.timers.gradient += time.perf_counter() - start
-            done.add(ep.index)
-            self.progress.rl_done = sorted(done)
+            done.append(ep.index)
             window[:] = (window + [ep.outcome])[-100:]
             count = len(done)
             if count % rl.target_update == 0:
                 self.target.load_state_dict(self.model.state_dict())
             if count % 50 == 0:
-                self._log({"phase": "rl", "episode": count, "epsilon": epsilon_at(self.config, ep.index),
+                self._log({"phase": "rl", "episode": count, "epsilon": rl.epsilon_at(ep.index),
                            "success_rate": window.count("success") / len(window),
                            "collision_rate": window.count("collision") / len(window),
                            "loss": float(np.mean(losses)) if losses else float("nan")})
                 losses.clear()
             if count % rl.val_interval == 0 and count < rl.episodes:
                 self._validation_point(count)
-            if count % rl.checkpoint_interval == 0:
-                self._save_checkpoint()
             if bar is not None:
                 bar.update(1)
                 bar.set_postfix(success=f"{window.count('success') / len(window):.2f}",
-                                eps=f"{epsilon_at(self.config, ep.index):.2f}")
-            clock = time.perf_counter()
-        if bar is not None:
-            bar.close()
-        self._validation_point(len(done))
-        self.progress.phase = "done"
-        self._save_checkpoint()
+                                eps=f"{rl.epsilon_at(ep.index):.2f}")
+        done.sort()
 
     def _validation_point(self, episode: int) -> None:
         metrics = self.validate()
@@ -447,7 +484,8 @@ class Trainer:
             "train_seconds": self._elapsed(), "machine": machine(), "train": self.config.to_dict(),
             "sim": dataclasses.asdict(self.sim_cfg), "lookahead": self.spec.lookahead,
             "best_episode": self.progress.best_episode, "validations": self.progress.validations,
-            "timers": self.timers.as_dict(), "test_metrics": test_metrics or {},
+            "timers": self.timers.as_dict(), "cpu_utilisation": round(self.cpu_utilisation(), 3),
+            "explorers": {"kind": self.explorer_kind, "workers": self.workers}, "test_metrics": test_metrics or {},
         }
 
     def _bar(self, total: int, initial: int) -> tqdm | None:
@@ -474,6 +512,7 @@ class Trainer:
         """Run (or finish) the whole schedule; returns the progress summary."""
         self._base_seconds = self.progress.seconds
         self._started = time.perf_counter()
+        self._cpu_mark = time.process_time()
         from torch.utils.tensorboard import SummaryWriter
 
         self._writer = SummaryWriter(str(self.run.path / "tb"))
@@ -490,4 +529,5 @@ class Trainer:
         if self._writer is not None:
             self._writer.close()
         return {"seconds": self.progress.seconds, "timers": self.timers.as_dict(),
+                "cpu_utilisation": self.cpu_utilisation(),
                 "best_episode": self.progress.best_episode, "validations": self.progress.validations}

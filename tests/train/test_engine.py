@@ -1,0 +1,75 @@
+"""The training engine: explorers beside the learner give the same run wherever they play."""
+
+import json
+import os
+import signal
+
+import pytest
+import torch
+
+from aemcarl.train.config import ImitationConfig, RLConfig, TrainConfig
+from aemcarl.train.explorers import ProcessPool, explorer_pool
+from aemcarl.train.trainer import Trainer
+
+# 24 RL episodes in rounds of 6: four rounds, so the explorers run ahead of the learner.
+TINY = TrainConfig(
+    policy="sarl", sim_overrides={"human_num": 2}, il=ImitationConfig(episodes=30, epochs=2),
+    rl=RLConfig(episodes=24, train_batches=3, num_envs=4, val_interval=12, val_cases=4, checkpoint_interval=12,
+                target_update=6, sync_interval=6),
+)
+
+
+def _run(tmp_path, name, **explorers):
+    trainer = Trainer(TINY, tmp_path / name, show_progress=False, **explorers)
+    summary = trainer.fit()
+    blob = torch.load(tmp_path / name / "checkpoint.pt", weights_only=False)
+    log = [line.split(",")[1:] for line in (tmp_path / name / "log.csv").read_text().splitlines()]  # no time
+    return blob, log, summary
+
+
+def _same_run(a, b):
+    (blob_a, log_a, _), (blob_b, log_b, _) = a, b
+    for key in blob_a["model"]:
+        assert torch.equal(blob_a["model"][key], blob_b["model"][key]), key
+    for key in ("rows", "mask", "values"):
+        assert torch.equal(blob_a["memory"][key], blob_b["memory"][key]), key
+    assert blob_a["progress"]["rl_done"] == blob_b["progress"]["rl_done"] == list(range(24))
+    assert log_a == log_b
+
+
+def test_one_or_two_worker_processes_give_the_in_process_run_bit_for_bit(tmp_path):
+    inline = _run(tmp_path, "inline", workers=0)
+    one = _run(tmp_path, "one", workers=1)
+    _same_run(inline, one)
+    _same_run(inline, _run(tmp_path, "two", workers=2))
+    timers = one[2]["timers"]
+    assert timers["explorer_cpu"] > 0 and timers["learner_cpu"] > 0 and inline[2]["timers"]["explorer_cpu"] == 0
+    manifest = json.loads((tmp_path / "one" / "best.json").read_text())
+    assert manifest["explorers"] == {"kind": "process", "workers": 1} and manifest["cpu_utilisation"] > 0
+
+
+def test_a_ray_explorer_gives_the_same_run_as_a_local_one(tmp_path):
+    pytest.importorskip("ray")
+    _same_run(_run(tmp_path, "local", workers=1), _run(tmp_path, "ray", workers=1, ray=True))
+
+
+def test_rounds_cut_at_checkpoints_and_act_with_weights_one_round_old(tmp_path):
+    trainer = Trainer(TINY, tmp_path / "run", show_progress=False)
+    rounds = trainer.rounds()
+    assert [len(r) for r in rounds] == [6, 6, 6, 6]
+    assert [k for r in rounds for k, _ in r] == list(range(24))
+    assert [trainer._acting_version(r) for r in range(4)] == [-1, -1, 0, 1]  # staleness 1
+
+
+def test_a_dead_worker_is_an_error_not_a_hang():
+    pool = explorer_pool(TINY, workers=1)
+    assert isinstance(pool, ProcessPool)
+    try:
+        process = pool.links[0][0]
+        os.kill(process.pid, signal.SIGKILL)
+        process.join()
+        with pytest.raises(RuntimeError, match="explorer process 0 died"):
+            pool.submit(0, [(0, 3030)], {})
+            pool.result(0)
+    finally:
+        pool.close()

@@ -86,6 +86,11 @@ positive_int = _checked(_integer, lambda v: v >= 1, "an integer >= 1")
 count_int = _checked(_integer, lambda v: v >= 0, "an integer >= 0")
 
 
+def seeds_or_all(text: str) -> list[int] | str:
+    """`all` or a `seed_list`."""
+    return "all" if text == "all" else seed_list(text)
+
+
 def seed_list(text: str) -> list[int]:
     """`0,1,2`: distinct integer seeds >= 0, in the order given."""
     try:
@@ -267,12 +272,7 @@ def _record_in_manifest(args: argparse.Namespace, cfg: SimConfig, policy: object
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
-    """Evaluate a robot policy on seeded cases and print metrics with 95% intervals."""
-    from tqdm import tqdm
-
-    from aemcarl.evaluate.metrics import summarize
-    from aemcarl.evaluate.parallel import run_episodes_parallel
-    from aemcarl.evaluate.runner import run_episodes
+    """Evaluate a robot policy on seeded cases and print metrics with 95% intervals (or across training seeds)."""
     from aemcarl.policies.registry import SCRIPTED
     from aemcarl.sim.simulator import sample_episode
 
@@ -281,23 +281,12 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     out_path = _checked_out_path(args.out)
     if args.record and args.policy in SCRIPTED:
         raise ConfigError(f"--record needs a learned policy with a checkpoint, not {args.policy!r}")
+    if args.seeds is not None:
+        return _evaluate_seeds(args, cfg, out_path)
     policy, manifest = _make_policy(args, cfg)  # in this process too: a bad name or checkpoint fails here, at once
     sample_episode(cfg, args.phase, 0)  # so does a scenario that cannot be built (recording, crowd), before the bar
     _first_compile_notice()
-    started = time.perf_counter()
-    workers = min(args.workers, max(1, args.cases // args.batch))
-    bar = tqdm(total=args.cases, desc=f"evaluate {args.policy}", unit="ep", file=sys.stderr, mininterval=1.0,
-               disable=args.no_progress)
-    if workers > 1:
-        records = run_episodes_parallel(args.policy, cfg, args.phase, range(args.cases), workers, args.checkpoint,
-                                        args.safety_space, args.batch, progress=bar.update,
-                                        lookahead=args.lookahead)
-    else:
-        records, _ = run_episodes(policy, cfg, args.phase, range(args.cases), batch_size=args.batch,
-                                  progress=lambda _record: bar.update(1))
-    bar.close()
-    summary = summarize(records)
-    elapsed = time.perf_counter() - started
+    records, summary, elapsed, workers = _play_cases(args, cfg, policy, args.policy)
     if args.record:
         _record_in_manifest(args, cfg, policy, summary)
     result = {"policy": args.policy, "phase": args.phase, "protocol": _describe(cfg, policy),
@@ -328,6 +317,93 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     if out_path is not None:
         print(f"wrote {out_path}")
     return 0
+
+
+def _play_cases(args: argparse.Namespace, cfg: SimConfig, policy: Policy, name: str) -> tuple[list, dict, float, int]:
+    """Play `--cases` cases of `--phase` with `policy` (named `name`, for worker processes): records, summary."""
+    from tqdm import tqdm
+
+    from aemcarl.evaluate.metrics import summarize
+    from aemcarl.evaluate.parallel import run_episodes_parallel
+    from aemcarl.evaluate.runner import run_episodes
+
+    started = time.perf_counter()
+    workers = min(args.workers, max(1, args.cases // args.batch))
+    bar = tqdm(total=args.cases, desc=f"evaluate {name}", unit="ep", file=sys.stderr, mininterval=1.0,
+               disable=args.no_progress)
+    if workers > 1:
+        records = run_episodes_parallel(name, cfg, args.phase, range(args.cases), workers, args.checkpoint,
+                                        args.safety_space, args.batch, progress=bar.update,
+                                        lookahead=args.lookahead)
+    else:
+        records, _ = run_episodes(policy, cfg, args.phase, range(args.cases), batch_size=args.batch,
+                                  progress=lambda _record: bar.update(1))
+    bar.close()
+    return records, summarize(records), time.perf_counter() - started, workers
+
+
+SEED_METRICS = ("success_rate", "collision_rate", "timeout_rate", "nav_time", "discounted_return",
+                "danger_frequency", "near_time", "freezing_rate")
+"""What `evaluate --seeds` reports per seed and as mean / standard deviation over the seeds."""
+
+
+def _evaluate_seeds(args: argparse.Namespace, cfg: SimConfig, out_path: Path | None) -> int:
+    """`evaluate --seeds`: the same cases played by each shipped training seed (NAME@SEED); mean, std, each."""
+    from aemcarl.policies.loading import shipped_seeds, split_seed
+
+    base, seed = split_seed(args.policy)
+    if seed is not None or args.checkpoint is not None or args.record:
+        raise ConfigError("--seeds evaluates the shipped seeds of a policy NAME: drop the @SEED, --checkpoint "
+                          "and --record")
+    available = shipped_seeds(base)
+    seeds = available if args.seeds == "all" else args.seeds
+    if not seeds:
+        raise ConfigError(f"--seeds: {base!r} ships no seeds (NAME@SEED checkpoints)")
+    missing = [s for s in seeds if s not in available]
+    if missing:
+        raise ConfigError(f"--seeds: {base!r} has no seed {missing[0]} (shipped: {', '.join(map(str, available))})")
+    _first_compile_notice()
+    per_seed: dict[str, dict] = {}
+    episodes: dict[str, list] = {}
+    protocol = ""
+    for s in seeds:
+        name = f"{base}@{s}"
+        policy, _ = load_policy_for(args, cfg, name)
+        records, summary, _, _ = _play_cases(args, cfg, policy, name)
+        protocol = _describe(cfg, policy)
+        per_seed[str(s)] = {key: float(summary[key]) for key in SEED_METRICS}
+        episodes[str(s)] = [r.to_dict() for r in records]
+    table = {key: np.array([per_seed[str(s)][key] for s in seeds]) for key in SEED_METRICS}
+    mean = {key: float(np.nanmean(v)) for key, v in table.items()}
+    std = {key: float(np.nanstd(v, ddof=1)) if len(seeds) > 1 else 0.0 for key, v in table.items()}
+    result = {"policy": base, "phase": args.phase, "cases": args.cases, "protocol": protocol, "seeds": per_seed,
+              "mean": mean, "std": std, "episodes": episodes}
+    if out_path is not None:
+        if out_path.suffix.lower() != ".json":
+            raise ConfigError(f"--out {str(out_path)!r}: --seeds writes JSON (one summary per seed)")
+        save_json(result, out_path)
+    if args.json:
+        print(json.dumps(result, default=float))
+        return 0
+    print(f"policy {base}, seeds {', '.join(map(str, seeds))}, on {args.cases} {args.phase} cases; protocol {protocol}")
+    print("| metric | mean | std | " + " | ".join(f"seed {s}" for s in seeds) + " |")
+    print("|---|---|---|" + "---|" * len(seeds))
+    for key in SEED_METRICS:
+        print(f"| {key} | {mean[key]:.3f} | {std[key]:.3f} | "
+              + " | ".join(f"{per_seed[str(s)][key]:.3f}" for s in seeds) + " |")
+    if out_path is not None:
+        print(f"wrote {out_path}")
+    return 0
+
+
+def load_policy_for(args: argparse.Namespace, cfg: SimConfig, name: str) -> tuple[Policy, dict]:
+    """`name` built as the evaluate flags ask (safety space, lookahead), one torch thread."""
+    import torch
+
+    from aemcarl.policies.loading import load_policy
+
+    torch.set_num_threads(1)
+    return load_policy(name, cfg, None, args.safety_space, lookahead=args.lookahead)
 
 
 OUT_FORMATS = (".json", ".csv")
@@ -554,10 +630,8 @@ def cmd_export(args: argparse.Namespace) -> int:
         raise ConfigError(f"--out must end in .onnx, got {args.out!r}")
     policy, manifest, _ = load_value_policy(args.checkpoint or args.policy, args.kinematics,
                                             expect=args.policy if args.checkpoint else None)
-    if policy.lookahead_model == "learned":
-        raise ConfigError(f"{policy.name!r} plans with its learned predictor, which `export` does not cover yet: "
-                          "export a one-step value policy")
-    export_onnx(policy, out, provenance(policy.name, "constant_velocity", "onnx", manifest))
+    lookahead_model = "learned" if policy.lookahead_model == "learned" else "constant_velocity"
+    export_onnx(policy, out, provenance(policy.name, lookahead_model, "onnx", manifest))
     check = parity(policy, out.read_bytes(), states=args.check_states)
     print(f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB, policy {policy.name}); checked on {check['states']} "
           f"simulated states: max |value difference| {check['max_value_difference']:.2e}, "
@@ -658,6 +732,9 @@ def build_parser() -> argparse.ArgumentParser:
                            help="processes playing the cases (default: the cores; results do not depend on it)")
             p.add_argument("--out", default=None, help="also write the result to FILE.json or FILE.csv (per episode)")
             p.add_argument("--no-progress", action="store_true", help="no progress bar")
+            p.add_argument("--seeds", type=seeds_or_all, default=None,
+                           help="play the cases with each shipped training seed of --policy (0,1,2 or all): "
+                                "mean, standard deviation and each seed")
         p.set_defaults(func=func)
 
     p = sub.add_parser("benchmark", help="run a benchmark suite: tables, figures, videos (resumable)")

@@ -10,6 +10,7 @@ from aemcarl.cli import main
 from aemcarl.deploy import Navigator, RobotState
 from aemcarl.deploy.export import onnx_bytes, parity
 from aemcarl.deploy.navigator import load_value_policy, onnx_metadata, provenance
+from aemcarl.errors import ConfigError
 from aemcarl.policies.loading import shipped_checkpoint
 from aemcarl.policies.registry import LEARNED
 
@@ -52,6 +53,29 @@ def test_the_onnx_navigator_decides_as_the_torch_one(aemcarl_onnx, tmp_path):
         np.testing.assert_array_equal(onnx_nav.act(robot, humans), torch_nav.act(robot, humans))
 
 
+def test_a_learned_predictor_exports_in_the_same_graph_and_decides_as_torch(tmp_path):
+    """mp_rgl_onestep's predictor moves the observed people inside the graph (lookahead `learned`)."""
+    policy, manifest, _ = load_value_policy("mp_rgl_onestep")
+    model = onnx_bytes(policy, provenance("mp_rgl_onestep", "learned", "onnx", manifest))
+    check = parity(policy, model, states=200, crowds=(5, 20))
+    assert check["same_action"] == check["states"] == 200 and check["max_value_difference"] <= 1e-4
+    path = tmp_path / "mp.onnx"
+    path.write_bytes(model)
+    assert onnx_metadata(model)["lookahead"] == "learned"
+    onnx_nav = Navigator.from_checkpoint(path, lookahead="learned")
+    torch_nav = Navigator.from_checkpoint("mp_rgl_onestep", lookahead="learned")
+    same_by_backend = Navigator.from_checkpoint("mp_rgl_onestep", lookahead="learned", backend="onnx")
+    robot = RobotState(position=(0.5, -3.0), velocity=(0.2, 0.5), goal=(0.0, 4.0))
+    rng = np.random.default_rng(1)
+    for people in (0, 1, 6, 25):
+        humans = np.c_[rng.uniform(-4, 4, (people, 2)), rng.uniform(-1, 1, (people, 2)), np.full(people, 0.3)]
+        expected = torch_nav.act(robot, humans)
+        np.testing.assert_array_equal(onnx_nav.act(robot, humans), expected)
+        np.testing.assert_array_equal(same_by_backend.act(robot, humans), expected)
+    with pytest.raises(ConfigError, match="plans with lookahead 'learned'"):
+        Navigator.from_checkpoint(path)
+
+
 def test_the_onnx_navigator_runs_without_torch(aemcarl_onnx, tmp_path):
     path = tmp_path / "aemcarl.onnx"
     path.write_bytes(aemcarl_onnx[1])
@@ -75,7 +99,7 @@ def test_cli_export_writes_and_checks(tmp_path, capsys):
 
 @pytest.mark.parametrize(("argv", "message"), [
     (["export", "--policy", "sarl", "--out", "model.pt"], "--out must end in .onnx"),
-    (["export", "--policy", "mp_rgl_multistep", "--out", "m.onnx"], "learned predictor"),
+    (["export", "--policy", "mp_rgl_multistep", "--out", "m.onnx"], "searches 2 steps deep with its predictor"),
     (["export", "--policy", "nope", "--out", "m.onnx"], "unknown learned policy"),
 ])
 def test_cli_export_bad_input(argv, message, capsys):

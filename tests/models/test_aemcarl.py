@@ -7,6 +7,7 @@ from torch import nn
 from aemcarl.cli import main
 from aemcarl.io import CheckpointMismatch, load_weights, save_weights
 from aemcarl.models.aemcarl import HEM, AdaptiveHalting, AEMCARLValue, FixedSteps, GatedMLPCell
+from aemcarl.models.common import dropout
 from aemcarl.policies.registry import build_value_policy
 from aemcarl.sim import make_config
 
@@ -113,16 +114,37 @@ def test_split_gate_layers_equal_the_plain_gru_of_eq3():
     torch.testing.assert_close(cell(s, zero, h_is_zero=True), plain(s, zero))
 
 
-def test_robot_query_shortcut_equals_the_full_encoder():
+def test_encoder_equals_torchs_transformer_encoder_and_its_robot_query_shortcut():
+    """Same weights (same state-dict keys) and outputs as nn.TransformerEncoder, with and without padding."""
     torch.manual_seed(0)
     model = AEMCARLValue().eval()
+    reference = nn.TransformerEncoder(nn.TransformerEncoderLayer(50, 2, 150, 0.1, batch_first=True), 3,
+                                      enable_nested_tensor=False).eval()
+    reference.load_state_dict(model.tfm.state_dict())  # strict: the keys are torch's
     rows = torch.randn(5, 4, 13)
     mask = torch.tensor([[False] * 4, [False, False, True, True], [False] * 4, [False, True, True, True], [False] * 4])
     with torch.no_grad():
         for padding in (None, torch.cat([torch.zeros(5, 1, dtype=torch.bool), mask], 1)):
             y = model.hem(torch.cat([torch.zeros(5, 1, 13), rows], 1))
-            full = model.tfm(y, src_key_padding_mask=padding)[:, 0]
-            torch.testing.assert_close(model._robot_feature(y, padding), full, atol=1e-5, rtol=1e-5)
+            full = reference(y, src_key_padding_mask=padding)
+            ours = model.tfm(y, padding)
+            torch.testing.assert_close(ours[padding is None or ~padding], full[padding is None or ~padding],
+                                       atol=1e-5, rtol=1e-5)
+            torch.testing.assert_close(model._robot_feature(y, padding), full[:, 0], atol=1e-5, rtol=1e-5)
+
+
+def test_cheap_dropout_drops_p_of_the_elements_and_keeps_the_mean():
+    torch.manual_seed(0)
+    x = torch.ones(200, 1000)
+    out = dropout(x, 0.1, training=True)
+    dropped = float((out == 0).float().mean())
+    assert abs(dropped - 0.1) < 0.003  # 200k draws: 5 standard deviations
+    assert abs(float(out.mean()) - 1.0) < 0.005
+    assert torch.equal(dropout(x, 0.1, training=False), x) and torch.equal(dropout(x, 0.0, training=True), x)
+    torch.manual_seed(1)
+    again = dropout(x, 0.1, training=True)
+    torch.manual_seed(0)
+    assert torch.equal(dropout(x, 0.1, training=True), out) and not torch.equal(again, out)  # seeded
 
 
 def test_a_checkpoint_of_another_model_is_refused(tmp_path, capsys):

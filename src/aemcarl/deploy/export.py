@@ -7,6 +7,16 @@ The exported graph maps what the planner's lookahead produces to candidate value
     mask   (N,)    bool     True = padding slot
     values (K,)    float32  V(s'_a)
 
+A model-predictive policy (a learned human predictor, planning depth 1: `aemcarl_mp`,
+`mp_rgl_onestep`) exports its predictor in the same graph, which then reads the people as observed now:
+
+    humans   (N, 5)  float32  people now (px, py, vx, vy, radius)
+    observer (9,)    float32  the robot's full state now
+
+and moves them one step with the predictor before valuing the candidates among them (in the
+lookahead the predicted people only enter the network's rows; the collision sweep and the reward
+use their current velocities, as in torch).
+
 K and N are dynamic. The rows the network reads (robot-centric, local maps, distance order) are
 built in the graph by the same torch code the simulator path uses, so a robot runtime needs the
 lookahead (numpy) and onnxruntime only. AEMCARL's adaptive halting is exported in its dense form
@@ -30,7 +40,9 @@ import torch
 from torch import nn
 
 from aemcarl.deploy.navigator import ONNX_METADATA_KEY, OnnxPlanner
+from aemcarl.errors import ConfigError
 from aemcarl.io import atomic_write
+from aemcarl.models.transform import from_robot_frame
 from aemcarl.policies.base import planned_values
 from aemcarl.policies.value_planner import FeatureSpec, ValuePolicy, features
 from aemcarl.sim.dynamics import is_terminal
@@ -57,6 +69,42 @@ class CandidateValues(nn.Module):
         return self.model(rows, row_mask)
 
 
+class PredictedCandidateValues(nn.Module):
+    """A model-predictive network end to end: predicted people, then candidate values.
+
+    Its predictor moves the observed people one step; the value network scores the K candidates
+    among the predicted people.
+
+    Shape:
+        robot (K, 9), humans (N, 5) now, mask (N,), observer (9,) the robot now -> values (K,)
+    """
+
+    def __init__(self, model: nn.Module, spec: FeatureSpec, unicycle: bool, time_step: float) -> None:
+        super().__init__()
+        self.values = CandidateValues(model, spec, unicycle)
+        self.time_step = time_step
+
+    def forward(self, robot: torch.Tensor, humans: torch.Tensor, mask: torch.Tensor,  # noqa: D102
+                observer: torch.Tensor) -> torch.Tensor:
+        values = self.values
+        rows, row_mask = features(observer[None], humans[None], mask[None], values.spec, values.unicycle)
+        local = values.model.predict(rows, row_mask, self.time_step)
+        world = from_robot_frame(observer[None], local)[0]
+        world = torch.where(mask[:, None], humans[:, :4], world)  # padding slots stay as they are
+        return values(robot, torch.cat([world, humans[:, 4:5]], dim=-1), mask)
+
+
+def _exported_module(policy: ValuePolicy) -> tuple[nn.Module, str]:
+    """The module to export for `policy` and the lookahead it carries."""
+    if policy.lookahead_model != "learned":
+        return CandidateValues(policy.model, policy.spec, policy.unicycle).eval(), "constant_velocity"
+    depth = getattr(policy, "depth", 1)
+    if depth != 1:
+        raise ConfigError(f"{policy.name!r} searches {depth} steps deep with its predictor, which one graph "
+                          "cannot hold: export a depth-1 policy (aemcarl_mp, mp_rgl_onestep) or plan with torch")
+    return PredictedCandidateValues(policy.model, policy.spec, policy.unicycle, policy.cfg.time_step).eval(), "learned"
+
+
 @contextmanager
 def _quiet_logs() -> Iterator[None]:
     loggers = [logging.getLogger(name) for name in ("torch.onnx", "onnxscript", "torch.export", "torch._export")]
@@ -74,22 +122,29 @@ def onnx_bytes(policy: ValuePolicy, provenance: dict) -> bytes:
     """The serialized ONNX model of `policy`'s network (see the module docstring), metadata included."""
     import onnx
 
-    module = CandidateValues(policy.model, policy.spec, policy.unicycle).eval()
+    module, lookahead_model = _exported_module(policy)
     candidates, people = torch.export.Dim("candidates", min=1), torch.export.Dim("people", min=1)
     example = (torch.zeros(len(policy.actions), 9), torch.zeros(3, 5), torch.zeros(3, dtype=torch.bool))
     example[0][:, 4] = example[1][:, 4] = 0.3
     example[0][:, 7] = 1.0
+    example[1][:, 0] = torch.tensor([1.0, -1.0, 0.5])
+    names = ["robot", "humans", "mask"]
+    shapes: dict = {"robot": {0: candidates}, "humans": {0: people}, "mask": {0: people}}
+    inputs = {"robot": "(K, 9) float32", "humans": "(N, 5) float32", "mask": "(N,) bool"}
+    if lookahead_model == "learned":
+        observer = torch.tensor([0.0, -4.0, 0.0, 0.0, 0.3, 0.0, 4.0, 1.0, 0.0])
+        example, names, shapes["observer"] = (*example, observer), [*names, "observer"], None
+        inputs.update(humans="(N, 5) float32, the people now", observer="(9,) float32, the robot now")
     notes = io.StringIO()  # the exporter's notes on axis naming, constant folding and torchvision
     with warnings.catch_warnings(), redirect_stdout(notes), redirect_stderr(notes), _quiet_logs(), torch.no_grad():
         warnings.simplefilter("ignore")
         program = torch.onnx.export(
             module, example, dynamo=True, opset_version=OPSET, verbose=False,
-            input_names=["robot", "humans", "mask"], output_names=["values"],
-            dynamic_shapes={"robot": {0: candidates}, "humans": {0: people}, "mask": {0: people}},
+            input_names=names, output_names=["values"], dynamic_shapes=shapes,
         )
     proto = program.model_proto
     meta = {"sim": dataclasses.asdict(policy.cfg), "gamma": policy.gamma, "provenance": provenance,
-            "inputs": {"robot": "(K, 9) float32", "humans": "(N, 5) float32", "mask": "(N,) bool"}}
+            "lookahead": lookahead_model, "inputs": inputs}
     entry = proto.metadata_props.add()
     entry.key, entry.value = ONNX_METADATA_KEY, json.dumps(meta)
     return onnx.shape_inference.infer_shapes(proto).SerializeToString()
@@ -106,10 +161,12 @@ def export_onnx(policy: ValuePolicy, path: str | Path, provenance: dict) -> Path
 def parity(policy: ValuePolicy, model: bytes, states: int = 1000, crowds: tuple[int, ...] = (5, 10, 20)) -> dict:
     """Torch against onnxruntime on `states` states the policy itself meets (test cases, several crowd sizes).
 
-    Each state's 81 candidates are looked ahead (constant velocity), valued by both, and planned:
+    Each state's 81 candidates are looked ahead (constant velocity, or the policy's learned predictor),
+    valued by both, and planned:
     returns the max |value difference| and in how many states both choose the same action.
     """
     planner = OnnxPlanner(model)
+    predicts = planner.lookahead_model == "learned"
     worst, same, seen = 0.0, 0, 0
     batch = 8
     for i, humans in enumerate(crowds):
@@ -120,11 +177,12 @@ def parity(policy: ValuePolicy, model: bytes, states: int = 1000, crowds: tuple[
         next_case = batch
         while seen < goal:
             state = sim.state
-            look = lookahead(state, policy.actions, cfg, policy.reward_fn)
+            look = policy.observed_lookahead(state) if predicts else lookahead(state, policy.actions, cfg,
+                                                                                policy.reward_fn)
             v_torch = policy.candidate_values(look)
             q_torch = planned_values(look.reward, v_torch, policy.gamma, cfg.time_step, state.robot_v_pref)
             for b in range(min(batch, goal - seen)):
-                values = planner.values(look.robot[b], look.human_rows[b], look.humans.mask[b]).astype(np.float64)
+                values = planner.candidate_values(state, look, b).astype(np.float64)
                 q_onnx = planned_values(look.reward[b : b + 1], values[None], policy.gamma, cfg.time_step,
                                         state.robot_v_pref[b : b + 1])[0]
                 worst = max(worst, float(np.abs(values - v_torch[b]).max()))

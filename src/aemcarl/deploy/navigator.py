@@ -31,7 +31,7 @@ from aemcarl.policies.base import planned_values, state_from_observation
 from aemcarl.sim.actions import action_table
 from aemcarl.sim.config import SimConfig
 from aemcarl.sim.rewards import Reward, make_reward
-from aemcarl.sim.simulator import lookahead
+from aemcarl.sim.simulator import Lookahead, lookahead
 from aemcarl.sim.state import CrowdState
 
 LOOKAHEADS = ("constant_velocity", "learned")
@@ -174,9 +174,6 @@ class Navigator:
         about = provenance(policy.name, lookahead, backend, manifest)
         if backend == "torch":
             return cls(_TorchPlanner(policy), cfg, about)
-        if predicts:
-            raise ConfigError(f"the onnx backend runs one-step value planners; {policy.name!r} plans with its "
-                              "learned predictor: use backend 'torch'")
         from aemcarl.deploy.export import onnx_bytes
 
         return cls(OnnxPlanner(onnx_bytes(policy, about)), cfg, about)
@@ -185,9 +182,10 @@ class Navigator:
     def _from_onnx(cls, path: Path, lookahead: str, kinematics: str | None) -> Navigator:
         if not path.is_file():
             raise ConfigError(f"no ONNX model at {str(path)!r}: export one with `aemcarl export`")
-        if lookahead != "constant_velocity":
-            raise ConfigError("an exported ONNX model plans with lookahead 'constant_velocity' only")
         planner = OnnxPlanner(path.read_bytes())
+        if lookahead != planner.lookahead_model:
+            raise ConfigError(f"{path} plans with lookahead {planner.lookahead_model!r} (fixed at export), "
+                              f"not {lookahead!r}")
         meta = planner.metadata
         if kinematics is not None and kinematics != meta["sim"]["kinematics"]:
             raise ConfigError(f"{path}: exported for {meta['sim']['kinematics']} kinematics (the network's rows "
@@ -245,16 +243,32 @@ class OnnxPlanner:
         self.metadata = _metadata(self.session)
         """The planner settings the model carries (`sim`, `gamma`, `provenance`)."""
         self.gamma = self.metadata["gamma"]
+        self.lookahead_model: str = self.metadata.get("lookahead", "constant_velocity")
+        """`learned`: the graph holds the policy's predictor and reads the people as observed now."""
 
-    def values(self, robot: np.ndarray, humans: np.ndarray, mask: np.ndarray) -> np.ndarray:
-        """(K,) V(s'_a) of K candidate robot states (K, 9) among the people's next rows (N, 5)."""
-        return self.session.run(None, {"robot": robot.astype(np.float32), "humans": humans.astype(np.float32),
-                                       "mask": mask})[0]
+    def values(self, robot: np.ndarray, humans: np.ndarray, mask: np.ndarray,
+               observer: np.ndarray | None = None) -> np.ndarray:
+        """(K,) V(s'_a) of K candidate robot states (K, 9) among the people's next rows (N, 5).
+
+        For a graph with a predictor: `humans` are the people now and `observer` (9,) the robot now.
+        """
+        feed = {"robot": robot.astype(np.float32), "humans": humans.astype(np.float32), "mask": mask}
+        if self.lookahead_model == "learned":
+            if observer is None:
+                raise ValueError("this model predicts the people itself: pass the robot's state now as observer")
+            feed["observer"] = observer.astype(np.float32)
+        return self.session.run(None, feed)[0]
+
+    def candidate_values(self, state: CrowdState, look: Lookahead, b: int = 0) -> np.ndarray:
+        """(K,) values of env `b`'s candidates in `look` (the lookahead of `state`)."""
+        if self.lookahead_model == "learned":
+            return self.values(look.robot[b], state.human_rows()[b], state.human_mask[b], state.robot_rows()[b])
+        return self.values(look.robot[b], look.human_rows[b], look.humans.mask[b])
 
     def choose(self, state: CrowdState, actions: np.ndarray, cfg: SimConfig, reward: Reward) -> int:
         """The best candidate by r(s, a) + gamma V(s'_a), V from onnxruntime."""
-        look = lookahead(state, actions, cfg, reward)
-        values = self.values(look.robot[0], look.human_rows[0], look.humans.mask[0])
+        look = lookahead(state, actions, cfg, reward)  # the robot's candidates and reward; people: see values
+        values = self.candidate_values(state, look)
         q = planned_values(look.reward, values[None].astype(np.float64), self.gamma, cfg.time_step,
                            state.robot_v_pref)
         return int(q[0].argmax())

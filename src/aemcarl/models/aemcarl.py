@@ -22,7 +22,7 @@ import torch
 from torch import nn
 
 from aemcarl.models.base import AttentionNetwork
-from aemcarl.models.common import mlp
+from aemcarl.models.common import EncoderLayer, mlp
 from aemcarl.models.rows import JOINT_DIM, ROBOT_DIM
 
 
@@ -165,6 +165,26 @@ class HEM(nn.Module):
         return (weighted / steps[:, None].to(weighted.dtype)).reshape(*shape, -1)
 
 
+class Encoder(nn.Module):
+    """A stack of `EncoderLayer`s (the keys of torch's `TransformerEncoder`: `layers.0.self_attn...`).
+
+    Shape:
+        x (B, T, E), padding (B, T) True = padding -> (B, T, E); (B, 1, E) with `query_only` (last layer
+        for the first token only)
+    """
+
+    def __init__(self, layers: Sequence[EncoderLayer]) -> None:
+        super().__init__()
+        self.layers = nn.ModuleList(layers)
+
+    def forward(self, x: torch.Tensor, padding: torch.Tensor | None = None, query_only: bool = False) -> torch.Tensor:
+        """Every layer in turn."""
+        *first, last = self.layers
+        for layer in first:
+            x = layer(x, padding)
+        return last(x, padding, query_only=query_only)
+
+
 class AEMCARLValue(AttentionNetwork):
     """AEMCARL value network: V(s) from robot-centric rows, robot token first.
 
@@ -188,8 +208,7 @@ class AEMCARLValue(AttentionNetwork):
         super().__init__()
         self.hem = HEM(GatedMLPCell(JOINT_DIM, gru_dims), halting or AdaptiveHalting())
         width = gru_dims[-1]
-        layer = nn.TransformerEncoderLayer(width, heads, feedforward, dropout, batch_first=True)
-        self.tfm = nn.TransformerEncoder(layer, layers, enable_nested_tensor=False)
+        self.tfm = Encoder([EncoderLayer(width, heads, feedforward, dropout) for _ in range(layers)])
         self.value = mlp(width + ROBOT_DIM, value_dims)
         self._last_tokens: tuple[torch.Tensor, torch.Tensor | None] | None = None
 
@@ -217,20 +236,10 @@ class AEMCARLValue(AttentionNetwork):
     def _robot_feature(self, y: torch.Tensor, padding: torch.Tensor | None) -> torch.Tensor:
         """(B, width) the encoder's output at the robot token.
 
-        At evaluation the last layer is computed for the robot token's query only (the value reads
-        nothing else): same result, a third less encoder work.
+        The last layer is computed for the robot token's query only (the value reads nothing else):
+        same result, a third less encoder work.
         """
-        if self.training or self.tfm.layers[-1].norm_first:
-            return self.tfm(y, src_key_padding_mask=padding)[:, 0]
-        *first, last = self.tfm.layers
-        x = y
-        for layer in first:
-            x = layer(x, src_key_padding_mask=padding)
-        query = x[:, :1]
-        attended = last.self_attn(query, x, x, key_padding_mask=padding, need_weights=False)[0]
-        out = last.norm1(query + attended)
-        out = last.norm2(out + last.linear2(last.activation(last.linear1(out))))
-        return out[:, 0]
+        return self.tfm(y, padding, query_only=True)[:, 0]
 
     @property
     @torch.no_grad()
@@ -243,7 +252,6 @@ class AEMCARLValue(AttentionNetwork):
             return None
         y, padding = self._last_tokens
         first = self.tfm.layers[0]
-        x = first.norm1(y) if first.norm_first else y
-        _, weights = first.self_attn(x[:, :1], x, x, key_padding_mask=padding, need_weights=True)
+        _, weights = first.self_attn(y[:, :1], y, y, key_padding_mask=padding, need_weights=True)
         humans = weights[:, 0, 1:]
         return humans / humans.sum(-1, keepdim=True).clamp(min=1e-12)  # shares among the humans

@@ -34,3 +34,71 @@ def masked_mean(x: torch.Tensor, mask: torch.Tensor | None, dim: int) -> torch.T
         return x.mean(dim)
     keep = (~mask).to(x.dtype).unsqueeze(-1)
     return (x * keep).sum(dim) / keep.sum(dim).clamp(min=1)
+
+
+_INT64 = torch.iinfo(torch.int64)
+
+
+def dropout(x: torch.Tensor, p: float, training: bool) -> torch.Tensor:
+    """Inverted dropout whose mask costs a third of `nn.functional.dropout`'s on a CPU.
+
+    torch draws one random float per element (~4 ns each here, more than the layer's matmul); this
+    draws 64 random bits per four elements and drops an element when its 16 bits fall below
+    round(p * 65536), i.e. with probability p to within 1 / 131072.
+    """
+    if not training or p == 0.0:
+        return x
+    count = x.numel()
+    bits = torch.randint(_INT64.min, _INT64.max, ((count + 3) // 4,), dtype=torch.int64, device=x.device)
+    keep = bits.view(torch.int16)[:count].view(x.shape) >= -32768 + round(p * 65536)
+    return x * keep * (1.0 / (1.0 - p))
+
+
+class EncoderLayer(nn.Module):
+    """torch's post-norm `TransformerEncoderLayer` (ReLU, batch first) in fewer operations, same parameters.
+
+    The same state-dict keys (`self_attn.in_proj_weight`, `linear1`, `norm1`, ...), so weights load
+    either way; the same outputs in `eval()` to float rounding. Training draws its dropout masks with
+    `dropout` above. `query_only` computes the output of the first token only (what a value read off
+    the robot token needs from the last layer).
+
+    Shape:
+        x (B, T, E), padding (B, T) True = padding -> (B, T, E), or (B, 1, E) with `query_only`
+    """
+
+    def __init__(self, width: int, heads: int, feedforward: int, p: float = 0.1) -> None:
+        super().__init__()
+        self.self_attn = nn.MultiheadAttention(width, heads, dropout=p, batch_first=True)
+        self.linear1 = nn.Linear(width, feedforward)
+        self.linear2 = nn.Linear(feedforward, width)
+        self.norm1 = nn.LayerNorm(width)
+        self.norm2 = nn.LayerNorm(width)
+        self.heads, self.p = heads, p
+
+    def forward(self, x: torch.Tensor, padding: torch.Tensor | None = None, query_only: bool = False) -> torch.Tensor:
+        """Self-attention then feed-forward, each added and normalised."""
+        batch, tokens, width = x.shape
+        heads, p, training = self.heads, self.p, self.training
+        attention = self.self_attn
+        per_head = width // heads
+        if query_only:
+            q = nn.functional.linear(x[:, :1], attention.in_proj_weight[:width], attention.in_proj_bias[:width])
+            kv = nn.functional.linear(x, attention.in_proj_weight[width:], attention.in_proj_bias[width:])
+            k, v = kv.split(width, dim=-1)
+            residual = x[:, :1]
+        else:
+            q, k, v = nn.functional.linear(x, attention.in_proj_weight, attention.in_proj_bias).split(width, dim=-1)
+            residual = x
+        queries = q.shape[1]
+        q = q.reshape(batch, queries, heads, per_head).transpose(1, 2) * per_head**-0.5
+        k = k.reshape(batch, tokens, heads, per_head).transpose(1, 2)
+        v = v.reshape(batch, tokens, heads, per_head).transpose(1, 2)
+        scores = q @ k.transpose(-1, -2)  # (B, heads, queries, T)
+        if padding is not None:
+            scores = scores.masked_fill(padding[:, None, None, :], float("-inf"))
+        weights = dropout(torch.softmax(scores, dim=-1), p, training)
+        attended = (weights @ v).transpose(1, 2).reshape(batch, queries, width)
+        attended = nn.functional.linear(attended, attention.out_proj.weight, attention.out_proj.bias)
+        x = self.norm1(residual + dropout(attended, p, training))
+        hidden = dropout(torch.relu(self.linear1(x)), p, training)
+        return self.norm2(x + dropout(self.linear2(hidden), p, training))

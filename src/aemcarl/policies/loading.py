@@ -16,9 +16,28 @@ from aemcarl.policies.registry import LEARNED, POLICY_NAMES, build_value_policy
 from aemcarl.sim.config import RewardConfig, SimConfig
 
 
+def split_seed(name: str) -> tuple[str, int | None]:
+    """`aemcarl@1` -> ("aemcarl", 1); a name without `@` -> (name, None)."""
+    base, at, seed = name.partition("@")
+    if not at:
+        return name, None
+    if not seed.isdigit() or not base:
+        raise ConfigError(f"policy {name!r}: expected NAME@SEED with a seed like 0, 1, 2 (e.g. aemcarl@1)")
+    return base, int(seed)
+
+
 def shipped_checkpoint(name: str) -> Path:
-    """Where the package keeps the pretrained weights of `name`."""
-    return Path(str(resources.files("aemcarl") / "checkpoints" / name / f"{name}.pt"))
+    """Where the package keeps the pretrained weights of `name`: NAME (the seed validation chose) or NAME@SEED."""
+    base, seed = split_seed(name)
+    folder = Path(str(resources.files("aemcarl") / "checkpoints" / base))
+    return folder / f"{base}.pt" if seed is None else folder / "seeds" / f"{base}@{seed}.pt"
+
+
+def shipped_seeds(name: str) -> list[int]:
+    """The seeds of `name` the package ships (`NAME@SEED`), in order; [] when it ships none."""
+    folder = shipped_checkpoint(f"{split_seed(name)[0]}@0").parent
+    seeds = [split_seed(path.stem)[1] for path in folder.glob("*@*.pt")] if folder.is_dir() else []
+    return sorted(seed for seed in seeds if seed is not None)
 
 
 ENTRY_POINT_GROUP = "aemcarl.policies"
@@ -49,8 +68,18 @@ def load_policy(
     """The policy `name` for `cfg` and the manifest of its weights ({} for scripted policies).
 
     `lookahead` overrides how a value policy predicts the people for planning (ground_truth,
-    constant_velocity, learned); None keeps the one it was trained with.
+    constant_velocity, learned); None keeps the one it was trained with. `NAME@SEED` loads the shipped
+    checkpoint of that training seed.
     """
+    base, seed = split_seed(name)
+    if seed is not None:
+        if base not in LEARNED:
+            raise ConfigError(f"policy {name!r}: only learned policies have seeds, and {base!r} is not one")
+        path = shipped_checkpoint(name) if checkpoint is None else Path(checkpoint)
+        if not path.is_file():
+            known = ", ".join(f"{base}@{s}" for s in shipped_seeds(base)) or "none"
+            raise ConfigError(f"policy {name!r}: no shipped checkpoint of seed {seed} (shipped seeds: {known})")
+        return load_policy(base, cfg, path, safety_space, device, lookahead)
     if lookahead is not None and name not in LEARNED:
         raise ConfigError(f"--lookahead applies to learned value policies, not {name!r}")
     if name == "orca":

@@ -33,9 +33,18 @@ def matmul_gflops(size: int = 512, repeats: int = 200) -> float:
 
 
 def flops(fn: Callable[[], object]) -> int:
-    """FLOPs torch counts for one call of `fn` (matmuls, convolutions, attention; elementwise ops are free)."""
-    with FlopCounterMode(display=False) as counter:
-        fn()
+    """FLOPs torch counts for one call of `fn` (matmuls, convolutions, attention; elementwise ops are free).
+
+    Counted with torch's fused transformer fast path off: the counter does not see inside the fused
+    kernel (it would count a transformer encoder layer as free), so the layer is counted decomposed.
+    """
+    fastpath = torch.backends.mha.get_fastpath_enabled()
+    torch.backends.mha.set_fastpath_enabled(False)
+    try:
+        with FlopCounterMode(display=False) as counter:
+            fn()
+    finally:
+        torch.backends.mha.set_fastpath_enabled(fastpath)
     return int(counter.get_total_flops())
 
 

@@ -54,29 +54,26 @@ def dropout(x: torch.Tensor, p: float, training: bool) -> torch.Tensor:
     return x * keep * (1.0 / (1.0 - p))
 
 
-class EncoderLayer(nn.Module):
-    """torch's post-norm `TransformerEncoderLayer` (ReLU, batch first) in fewer operations, same parameters.
+class EncoderLayer(nn.TransformerEncoderLayer):
+    """torch's post-norm `TransformerEncoderLayer` (ReLU, batch first), with a leaner training path.
 
-    The same state-dict keys (`self_attn.in_proj_weight`, `linear1`, `norm1`, ...), so weights load
-    either way; the same outputs in `eval()` to float rounding. Training draws its dropout masks with
-    `dropout` above. `query_only` computes the output of the first token only (what a value read off
-    the robot token needs from the last layer).
+    Inference on every token runs torch's own layer (its fused kernel under `no_grad`). Training, and
+    `query_only` (the output of the first token only: what a value read off the robot token needs from
+    the last layer), run the same computation in fewer operations, with dropout masks from `dropout`
+    above. Same parameters and state-dict keys; the same outputs in `eval()` to float rounding.
 
     Shape:
         x (B, T, E), padding (B, T) True = padding -> (B, T, E), or (B, 1, E) with `query_only`
     """
 
     def __init__(self, width: int, heads: int, feedforward: int, p: float = 0.1) -> None:
-        super().__init__()
-        self.self_attn = nn.MultiheadAttention(width, heads, dropout=p, batch_first=True)
-        self.linear1 = nn.Linear(width, feedforward)
-        self.linear2 = nn.Linear(feedforward, width)
-        self.norm1 = nn.LayerNorm(width)
-        self.norm2 = nn.LayerNorm(width)
+        super().__init__(width, heads, feedforward, p, batch_first=True)
         self.heads, self.p = heads, p
 
     def forward(self, x: torch.Tensor, padding: torch.Tensor | None = None, query_only: bool = False) -> torch.Tensor:
         """Self-attention then feed-forward, each added and normalised."""
+        if not query_only and not (self.training and torch.is_grad_enabled()):
+            return super().forward(x, src_key_padding_mask=padding)
         batch, tokens, width = x.shape
         heads, p, training = self.heads, self.p, self.training
         attention = self.self_attn

@@ -509,19 +509,26 @@ def cmd_train(args: argparse.Namespace) -> int:
     for config, run_dir in runs:
         if args.seeds is not None:
             print(f"seed {config.seed} -> {run_dir}", flush=True)
-        _train_one(args, config, run_dir, command)
+        # --resume over several seeds: a seed not started yet starts, a finished and tested one is skipped
+        resume = args.resume and (args.seeds is None or (run_dir / "config.json").exists())
+        _train_one(args, config, run_dir, command, resume)
     return 0
 
 
-def _train_one(args: argparse.Namespace, config: TrainConfig, out: Path, command: str) -> None:
+def _train_one(args: argparse.Namespace, config: TrainConfig, out: Path, command: str, resume: bool) -> None:
     """Train (or resume) one run, then test its kept checkpoint on `--test-cases` test cases."""
     import dataclasses
 
+    from aemcarl.io import read_manifest
     from aemcarl.train.trainer import Trainer
 
     policy = config.policy
-    trainer = Trainer(config, out, resume=args.resume, command=command, show_progress=not args.no_progress,
-                            workers=args.workers, ray=args.ray, ray_address=args.ray_address)
+    trainer = Trainer(config, out, resume=resume, command=command, show_progress=not args.no_progress,
+                      workers=args.workers, ray=args.ray, ray_address=args.ray_address)
+    tested = read_manifest(out / "best.pt").get("test_metrics", {}).get("cases")
+    if resume and trainer.progress.phase == "done" and tested == (args.test_cases or None):
+        print(f"{out}: trained and tested earlier, skipped")
+        return
     _first_compile_notice()
     summary = trainer.fit()
     timers = summary["timers"]

@@ -73,3 +73,22 @@ def test_a_dead_worker_is_an_error_not_a_hang():
             pool.result(0)
     finally:
         pool.close()
+
+
+def test_train_seeds_one_after_another_each_in_its_folder_and_resume_skips_finished_ones(tmp_path, capsys):
+    from aemcarl.cli import main
+
+    argv = ["train", "--policy", "sarl", "--humans", "2", "--il-episodes", "12", "--il-epochs", "1", "--episodes",
+            "8", "--train-batches", "2", "--num-envs", "4", "--val-cases", "2", "--sync-interval", "4",
+            "--test-cases", "2", "--workers", "0", "--no-progress", "--out", str(tmp_path / "runs")]
+    assert main([*argv, "--seeds", "0,1"]) == 0
+    for seed in (0, 1):
+        manifest = json.loads((tmp_path / "runs" / f"seed{seed}" / "best.json").read_text())
+        assert manifest["train"]["seed"] == seed and manifest["test_metrics"]["cases"] == 2
+    capsys.readouterr()
+    assert main([*argv, "--seeds", "0,1,2", "--resume"]) == 0
+    out = capsys.readouterr().out
+    assert out.count("trained and tested earlier, skipped") == 2 and "trained sarl (seed 2)" in out
+    with pytest.raises(SystemExit) as bad:
+        main([*argv, "--seeds", "0,0"])
+    assert bad.value.code == 2 and "expected distinct seeds" in capsys.readouterr().err

@@ -149,12 +149,14 @@ class Trainer:
     """Owns the model, target network, memory and optimizer of one run."""
 
     def __init__(self, config: TrainConfig, run_dir: Path, resume: bool = False, command: str = "",
-                 show_progress: bool = True, workers: int = 1, ray: bool = False,
+                 show_progress: bool = True, workers: int = 0, ray: bool = False,
                  ray_address: str | None = None) -> None:
         """Set up (or reopen, with `resume`) the run in `run_dir`.
 
         `workers` explorer processes play the RL rounds beside the learner (0: in this process; with `ray`
-        or `ray_address`, Ray actors). The run is the same for any of them.
+        or `ray_address`, Ray actors). The run is the same for any of them. Worker processes are
+        spawned, so a script that asks for them must start training under `if __name__ == "__main__":`
+        (the `aemcarl train` command asks for one by default).
         """
         torch.set_num_threads(1)
         self.config = config

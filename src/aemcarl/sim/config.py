@@ -90,7 +90,8 @@ class SimConfig:
     human_v_pref: float = 1.0
     """Human preferred speed (m/s) when attributes are not randomized."""
     human_policy: str = "orca"
-    """How humans move: orca, social_force, linear or a registered model (replay scenarios replay the recording)."""
+    """How humans move: orca, social_force, linear, mixed (ORCA seeing the robot, ORCA ignoring it and social
+    force in one crowd) or a registered model (replay scenarios replay the recording)."""
     orca_backend: str = "numba"
     """ORCA implementation: `numba` (compiled, all envs in one call) or `rvo2` (the RVO2 library via pyrvo)."""
     robot_radius: float = 0.3

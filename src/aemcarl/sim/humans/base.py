@@ -62,6 +62,7 @@ HUMAN_MODELS: Registry[HumanModel] = Registry("human model", {
     "orca": "aemcarl.sim.humans.orca:OrcaHumans",
     "social_force": "aemcarl.sim.humans.social_force:SocialForceHumans",
     "linear": "aemcarl.sim.humans.linear:LinearHumans",
+    "mixed": "aemcarl.sim.humans.mixed:MixedHumans",
     "replay": "aemcarl.sim.humans.replay:ReplayHumans",
 })
 """Human models by name; `replay` is chosen by the replay scenario, the others by `SimConfig.human_policy`."""

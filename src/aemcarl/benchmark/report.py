@@ -198,6 +198,7 @@ def markdown_tables(rows: list[dict], with_paper: bool = True) -> str:
                              + " | ".join(_fmt(cells[h]["success_rate"], 3) if h in cells else "-" for h in crowds)
                              + " |")
             parts.append("")
+        parts.extend(seed_spread(group, crowds))
         for humans in crowds:
             crowd = "recorded pedestrians" if humans is None else f"{humans} humans"
             parts.append(f"Extended metrics, {crowd}:\n")
@@ -223,6 +224,31 @@ def markdown_tables(rows: list[dict], with_paper: bool = True) -> str:
                 parts.append(f"| {label(r['policy'])} | {crowd} | " + " | ".join(f"{s:.1%}" for s in shares) + " |")
             parts.append("")
     return "\n".join(parts)
+
+
+def seed_spread(group: list[dict], crowds: list) -> list[str]:
+    """Lines of a table of the policies played as several training seeds (NAME@SEED): success mean, std, each."""
+    seeded: dict[str, dict[int, dict]] = {}
+    for r in group:
+        base, at, seed = str(r["policy"]).partition("@")
+        if at and seed.isdigit():
+            seeded.setdefault(base, {}).setdefault(int(seed), {})[r["humans"]] = r["success_rate"]
+    seeded = {base: seeds for base, seeds in seeded.items() if len(seeds) > 1}
+    if not seeded:
+        return []
+    lines = ["Success rate across training seeds (mean +- standard deviation over the seeds, then each seed):\n",
+             "| method | seeds | " + " | ".join(str(h) for h in crowds) + " |", "|---" * (len(crowds) + 2) + "|"]
+    for base, seeds in seeded.items():
+        cells = []
+        for h in crowds:
+            values = [seeds[k][h] for k in sorted(seeds) if h in seeds[k]]
+            if len(values) < 2:
+                cells.append("-")
+                continue
+            each = " / ".join(f"{v:.3f}" for v in values)
+            cells.append(f"{np.mean(values):.3f} +- {np.std(values, ddof=1):.3f} ({each})")
+        lines.append(f"| {label(base)} | {', '.join(map(str, sorted(seeds)))} | " + " | ".join(cells) + " |")
+    return [*lines, ""]
 
 
 def headline(rows: list[dict]) -> str:

@@ -138,10 +138,11 @@ class HEM(nn.Module):
             if dense:  # compute all, keep the running tokens' results
                 h_new = self.cell(s, h, s_part, h_is_zero=step == 1)
                 p = torch.sigmoid(self.halt(h_new)).squeeze(-1)
-                keep = running[:, None]
-                h = torch.where(keep, h_new, h)
-                weighted = weighted + torch.where(keep, p[:, None] * h_new, torch.zeros_like(h_new))
-                cumulative = cumulative + torch.where(running, p, torch.zeros_like(p))
+                live = running.to(h_new.dtype)  # 1 for running tokens, 0 for halted ones: exact masks
+                h = torch.where(running[:, None], h_new, h)
+                p = p * live
+                weighted = weighted + p[:, None] * h_new
+                cumulative = cumulative + p
                 active = running
             elif step == 1 or bool(running.all()):  # everyone still runs: no gathering needed
                 active = running

@@ -1,8 +1,9 @@
 """Print the Markdown tables of the shipped checkpoints' recorded test metrics.
 
 Usage: python scripts/checkpoint_table.py [--docs] [--readme]
-  prints the full table (every checkpoint and crowd size) and the README's headline table;
-  --docs rewrites the full one in docs/checkpoints.md, --readme the headline one in README.md.
+  prints the full table (every checkpoint and crowd size), the seeds table (NAME@SEED: mean, standard
+  deviation and each seed) and the README's headline table; --docs rewrites the full one and the seeds
+  one in docs/checkpoints.md, --readme the headline and seeds ones in README.md.
 """
 
 from __future__ import annotations
@@ -18,7 +19,9 @@ ROOT = REPO / "src" / "aemcarl" / "checkpoints"
 BEGIN, END = "<!-- checkpoint table: python scripts/checkpoint_table.py -->", "<!-- end checkpoint table -->"
 HEADLINE_BEGIN = "<!-- headline table: python scripts/checkpoint_table.py --readme -->"
 HEADLINE_END = "<!-- end headline table -->"
-HEADLINE = ("aemcarl", "aemcarl_robust", "aemcarl_linear", "sarl", "lm_sarl", "rgl_linear", "mp_rgl_multistep",
+SEEDS_BEGIN, SEEDS_END = "<!-- seeds table: python scripts/checkpoint_table.py -->", "<!-- end seeds table -->"
+CROWDS = ("5", "10", "15", "20")
+HEADLINE = ("aemcarl", "aemcarl_robust", "aemcarl_linear", "aemcarl_mp", "sarl", "lm_sarl", "rgl_linear", "mp_rgl_multistep",
             "g_gcnrl", "aemcarl_vanilla")
 """The policies of the README's table (the rest are on docs/checkpoints.md)."""
 
@@ -62,15 +65,44 @@ def headline() -> str:
     return "\n".join(lines)
 
 
+def seeds_table() -> str:
+    """Per policy shipped as seeds: success and collision at each crowd, mean +- std (n - 1), then each seed."""
+    lines = ["| policy | seeds | metric | " + " | ".join(f"{h} humans" for h in CROWDS) + " | trained by |",
+             "|---|---|---|" + "---|" * len(CROWDS) + "---|"]
+    for folder in sorted(path for path in ROOT.glob("*/seeds") if path.is_dir()):
+        manifests = sorted((json.loads(p.read_text()) for p in folder.glob("*@*.json")),
+                           key=lambda m: m.get("train", {}).get("seed", 0))
+        if not manifests:
+            continue
+        seeds = ", ".join(str(m.get("train", {}).get("seed", "?")) for m in manifests)
+        for metric in ("success_rate", "collision_rate"):
+            cells = []
+            for h in CROWDS:
+                values = [m["test_metrics_by_humans"][h][metric] for m in manifests
+                          if h in m.get("test_metrics_by_humans", {})]
+                if len(values) < len(manifests):
+                    cells.append("-")
+                    continue
+                mean = sum(values) / len(values)
+                std = (sum((v - mean) ** 2 for v in values) / (len(values) - 1)) ** 0.5 if len(values) > 1 else 0.0
+                cells.append(f"{mean:.3f} +- {std:.3f} ({' / '.join(f'{v:.3f}' for v in values)})")
+            command = manifests[0].get("command", "")
+            lines.append(f"| {folder.parent.name} | {seeds} | {metric.split('_')[0]} | " + " | ".join(cells)
+                         + f" | `{command}` @ {manifests[0].get('commit', '')[:8]} |")
+    return "\n".join(lines)
+
+
 def main() -> None:
     """Print the tables, or put them between their markers (--docs, --readme)."""
     flags = sys.argv[1:]
     if not flags:
-        print(table(), headline(), sep="\n\n")
+        print(table(), seeds_table(), headline(), sep="\n\n")
     if "--docs" in flags:
         rewrite_section(REPO / "docs" / "checkpoints.md", BEGIN, END, table())
+        rewrite_section(REPO / "docs" / "checkpoints.md", SEEDS_BEGIN, SEEDS_END, seeds_table())
     if "--readme" in flags:
         rewrite_section(REPO / "README.md", HEADLINE_BEGIN, HEADLINE_END, headline())
+        rewrite_section(REPO / "README.md", SEEDS_BEGIN, SEEDS_END, seeds_table())
 
 
 if __name__ == "__main__":

@@ -19,11 +19,13 @@ from aemcarl.io import rewrite_section
 
 REPO = Path(__file__).resolve().parents[1]
 BEGIN, END = "<!-- deployable table: python scripts/deployable_table.py --docs -->", "<!-- end deployable table -->"
-POLICIES = ("aemcarl", "aemcarl_cv", "aemcarl_linear", "rgl_linear", "mp_rgl_multistep")
+POLICIES = ("aemcarl", "aemcarl_cv", "aemcarl_linear", "aemcarl_mp", "rgl_linear", "mp_rgl_multistep")
 LOOKAHEAD = {"aemcarl": "ground truth (oracle)", "aemcarl_cv": "constant velocity",
-             "aemcarl_linear": "constant velocity", "rgl_linear": "constant velocity", "mp_rgl_multistep": "learned"}
-PAIRS = (("aemcarl", "aemcarl_cv"), ("aemcarl", "aemcarl_linear"), ("aemcarl_cv", "rgl_linear"),
-         ("aemcarl_cv", "mp_rgl_multistep"), ("aemcarl_linear", "rgl_linear"), ("aemcarl_linear", "mp_rgl_multistep"))
+             "aemcarl_linear": "constant velocity", "aemcarl_mp": "learned", "rgl_linear": "constant velocity",
+             "mp_rgl_multistep": "learned"}
+PAIRS = (("aemcarl", "aemcarl_cv"), ("aemcarl", "aemcarl_linear"), ("aemcarl", "aemcarl_mp"),
+         ("aemcarl_cv", "rgl_linear"), ("aemcarl_cv", "mp_rgl_multistep"), ("aemcarl_linear", "rgl_linear"),
+         ("aemcarl_linear", "mp_rgl_multistep"), ("aemcarl_mp", "rgl_linear"), ("aemcarl_mp", "mp_rgl_multistep"))
 ALPHA = 0.05
 
 

@@ -76,6 +76,13 @@ def test_a_learned_predictor_exports_in_the_same_graph_and_decides_as_torch(tmp_
         Navigator.from_checkpoint(path)
 
 
+def test_aemcarl_mp_exports_its_predictor_with_adaptive_halting_exactly():
+    policy, manifest, _ = load_value_policy("aemcarl_mp")
+    check = parity(policy, onnx_bytes(policy, provenance("aemcarl_mp", "learned", "onnx", manifest)), states=120,
+                   crowds=(5, 20))
+    assert check["same_action"] == check["states"] == 120 and check["max_value_difference"] <= 1e-4
+
+
 def test_the_onnx_navigator_runs_without_torch(aemcarl_onnx, tmp_path):
     path = tmp_path / "aemcarl.onnx"
     path.write_bytes(aemcarl_onnx[1])

@@ -168,7 +168,7 @@ class Navigator:
         predicts = policy.lookahead_model == "learned"
         if lookahead == "learned" and not predicts:
             raise ConfigError(f"policy {policy.name!r} has no learned human predictor: use lookahead "
-                              "'constant_velocity' (learned: mp_rgl_onestep, mp_rgl_multistep)")
+                              "'constant_velocity' (learned: aemcarl_mp, mp_rgl_onestep, mp_rgl_multistep)")
         if lookahead == "constant_velocity" and predicts:
             raise ConfigError(f"policy {policy.name!r} plans with its learned predictor: use lookahead 'learned'")
         about = provenance(policy.name, lookahead, backend, manifest)

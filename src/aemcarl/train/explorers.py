@@ -9,9 +9,10 @@ r mod n); a worker process serves its rounds one after another.
 from __future__ import annotations
 
 import multiprocessing
+import os
+import queue
 import traceback
 from collections import deque
-from multiprocessing.connection import Connection
 from typing import Protocol
 
 import numpy as np
@@ -66,49 +67,67 @@ class InlinePool:
         self.done.clear()
 
 
-def _serve(conn: Connection, config: dict) -> None:
-    """A worker process: build an explorer, then play the rounds sent to it until told to stop (None)."""
+def _serve(requests: multiprocessing.Queue, results: multiprocessing.Queue, config: dict) -> None:
+    """A worker process: build an explorer, then play the rounds sent to it until told to stop (None).
+
+    It also stops when the learner is gone (killed: the worker is handed to another parent).
+    """
+    learner = os.getppid()
     try:
         explorer = Explorer(TrainConfig.from_dict(config))
-        conn.send(("ready", None))
-        while (request := conn.recv()) is not None:
-            conn.send(("round", explorer.play(*request)))
-    except (EOFError, KeyboardInterrupt, BrokenPipeError):
+        results.put(("ready", None))
+        while True:
+            try:
+                request = requests.get(timeout=1.0)
+            except queue.Empty:
+                if os.getppid() != learner:
+                    return
+                continue
+            if request is None:
+                return
+            results.put(("round", explorer.play(*request)))
+    except KeyboardInterrupt:
         return
     except BaseException:  # noqa: BLE001 - the learner re-raises it with the worker's traceback
-        conn.send(("error", traceback.format_exc()))
+        results.put(("error", traceback.format_exc()))
 
 
 class ProcessPool:
-    """Explorers in worker processes (spawned: safe beside torch's and numba's threads)."""
+    """Explorers in worker processes (spawned: safe beside torch's and numba's threads).
+
+    Requests and rounds travel on queues, whose feeder threads write in the background: neither side
+    ever blocks on a write while the other is blocked on one (a round is far larger than a pipe's buffer).
+    """
 
     kind = "process"
 
     def __init__(self, config: TrainConfig, workers: int) -> None:
         context = multiprocessing.get_context("spawn")
         self.workers = workers
-        self.links: list[tuple[multiprocessing.process.BaseProcess, Connection]] = []
+        self.links: list[tuple[multiprocessing.process.BaseProcess, multiprocessing.Queue, multiprocessing.Queue]] = []
         self.pending: deque[int] = deque()
         for k in range(workers):
-            mine, theirs = context.Pipe()
-            process = context.Process(target=_serve, args=(theirs, config.to_dict()), name=f"aemcarl-explorer-{k}",
-                                      daemon=True)
+            requests, results = context.Queue(), context.Queue()
+            process = context.Process(target=_serve, args=(requests, results, config.to_dict()),
+                                      name=f"aemcarl-explorer-{k}", daemon=True)
             process.start()
-            theirs.close()
-            self.links.append((process, mine))
+            self.links.append((process, requests, results))
         for k in range(workers):
             self._receive(k, "ready", WORKER_START_SECONDS)
 
     def _receive(self, k: int, expected: str, timeout: float | None = None) -> object:
-        process, conn = self.links[k]
+        process, _, results = self.links[k]
         waited = 0.0
-        while not conn.poll(1.0):
-            waited += 1.0
-            if not process.is_alive():
-                raise RuntimeError(f"explorer process {k} died (exit code {process.exitcode})")
-            if timeout is not None and waited >= timeout:
-                raise RuntimeError(f"explorer process {k} did not start within {timeout:.0f} s")
-        kind, payload = conn.recv()
+        while True:
+            try:
+                kind, payload = results.get(timeout=1.0)
+                break
+            except queue.Empty:
+                waited += 1.0
+                if not process.is_alive():
+                    raise RuntimeError(f"explorer process {k} died (exit code {process.exitcode})") from None
+                if timeout is not None and waited >= timeout:
+                    raise RuntimeError(f"explorer process {k} did not start within {timeout:.0f} s") from None
         if kind == "error":
             raise RuntimeError(f"explorer process {k} failed:\n{payload}")
         if kind != expected:
@@ -117,12 +136,10 @@ class ProcessPool:
 
     def submit(self, index: int, items: Items, weights: Weights) -> None:
         """Queue round `index` on its worker."""
-        process, conn = self.links[index % self.workers]
-        try:
-            conn.send((index, items, weights))
-        except (BrokenPipeError, ConnectionResetError):
-            process.join(timeout=5)
-            raise RuntimeError(f"explorer process {index % self.workers} died (exit code {process.exitcode})") from None
+        process, requests, _ = self.links[index % self.workers]
+        if not process.is_alive():
+            raise RuntimeError(f"explorer process {index % self.workers} died (exit code {process.exitcode})")
+        requests.put((index, items, weights))
         self.pending.append(index)
 
     def result(self, index: int) -> Round:
@@ -136,17 +153,17 @@ class ProcessPool:
 
     def close(self) -> None:
         """Ask the workers to stop; terminate any that do not within 10 s."""
-        for _process, conn in self.links:
-            try:
-                conn.send(None)
-            except (BrokenPipeError, OSError):
-                pass
-        for process, conn in self.links:
+        for process, requests, _ in self.links:
+            if process.is_alive():
+                requests.put(None)
+        for process, requests, results in self.links:
             process.join(timeout=10)
             if process.is_alive():
                 process.terminate()
                 process.join()
-            conn.close()
+            for q in (requests, results):
+                q.close()
+                q.cancel_join_thread()  # unread rounds of a stopped run must not hold the learner's exit
         self.links.clear()
 
 

@@ -92,3 +92,27 @@ def test_train_seeds_one_after_another_each_in_its_folder_and_resume_skips_finis
     with pytest.raises(SystemExit) as bad:
         main([*argv, "--seeds", "0,0"])
     assert bad.value.code == 2 and "expected distinct seeds" in capsys.readouterr().err
+
+
+def test_the_workers_of_a_killed_learner_exit():
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    code = (
+        "import os, signal\n"
+        "from aemcarl.train.config import TrainConfig\n"
+        "from aemcarl.train.explorers import ProcessPool\n"
+        "if __name__ == '__main__':\n"
+        "    pool = ProcessPool(TrainConfig(policy='sarl'), 1)\n"
+        "    print(pool.links[0][0].pid, flush=True)\n"
+        "    os.kill(os.getpid(), signal.SIGKILL)\n"
+    )
+    learner = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert learner.returncode == -signal.SIGKILL
+    status = Path(f"/proc/{int(learner.stdout.split()[0])}/status")
+    deadline = time.monotonic() + 30
+    while status.exists() and "\nState:\tZ" not in status.read_text() and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not status.exists() or "\nState:\tZ" in status.read_text()  # gone (or a zombie nobody reaps)

@@ -73,6 +73,7 @@ def _serve(requests: multiprocessing.Queue, results: multiprocessing.Queue, conf
     It also stops when the learner is gone (killed: the worker is handed to another parent).
     """
     learner = os.getppid()
+    results.cancel_join_thread()  # exiting never waits to flush a round nobody will read (a killed learner's)
     try:
         explorer = Explorer(TrainConfig.from_dict(config))
         results.put(("ready", None))

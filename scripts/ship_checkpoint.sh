@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # Ship a run's best checkpoint in the package and record its test metrics (500 cases) in its manifest.
 #   scripts/ship_checkpoint.sh RUN_DIR POLICY PRESET [HUMANS...]     e.g. runs/sarl sarl crowdnav 5
+# A POLICY of the form NAME@SEED ships one training seed (checkpoints/NAME/seeds/NAME@SEED.pt).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 run=$1 name=$2 preset=$3
 shift 3
 dest=src/aemcarl/checkpoints/$name
+if [[ $name == *@* ]]; then dest=src/aemcarl/checkpoints/${name%@*}/seeds; fi
 mkdir -p "$dest"
 cp "$run/best.pt" "$dest/$name.pt"
 cp "$run/best.json" "$dest/$name.json"

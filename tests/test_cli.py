@@ -4,6 +4,8 @@ import sys
 
 import pytest
 
+from aemcarl.cli import main
+
 
 def run(*args):
     return subprocess.run([sys.executable, "-m", "aemcarl.cli", *args], capture_output=True, text=True, timeout=120)
@@ -97,3 +99,35 @@ def test_the_first_compile_is_announced_once(tmp_path):
     cold = subprocess.run(command, env=env, capture_output=True, text=True, check=True)
     warm = subprocess.run(command, env=env, capture_output=True, text=True, check=True)
     assert "first run: compiling" in cold.stderr and "first run" not in warm.stderr
+
+
+def test_evaluate_seeds_plays_each_shipped_seed_and_reports_mean_and_spread(tmp_path, capsys):
+    from aemcarl.policies.loading import shipped_seeds
+
+    seeds = shipped_seeds("aemcarl")
+    assert seeds, "aemcarl ships its training seeds (checkpoints/aemcarl/seeds)"
+    out = tmp_path / "seeds.json"
+    assert main(["evaluate", "--policy", "aemcarl", "--preset", "paper", "--seeds", "all", "--cases", "3",
+                 "--humans", "3", "--workers", "1", "--no-progress", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "| success_rate |" in printed and all(f"seed {s}" in printed for s in seeds)
+    result = json.loads(out.read_text())
+    assert sorted(result["seeds"]) == sorted(str(s) for s in seeds)
+    rates = [result["seeds"][str(s)]["success_rate"] for s in seeds]
+    assert abs(result["mean"]["success_rate"] - sum(rates) / len(rates)) < 1e-12
+    for s in seeds:  # each seed's result is what evaluating NAME@SEED alone gives
+        assert main(["evaluate", "--policy", f"aemcarl@{s}", "--preset", "paper", "--cases", "3", "--humans", "3",
+                     "--workers", "1", "--no-progress", "--json"]) == 0
+        assert json.loads(capsys.readouterr().out)["success_rate"] == result["seeds"][str(s)]["success_rate"]
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["--policy", "aemcarl@0", "--seeds", "all"], "drop the @SEED"),
+    (["--policy", "sarl", "--seeds", "all"], "'sarl' ships no seeds"),
+    (["--policy", "aemcarl", "--seeds", "97"], "'aemcarl' has no seed 97"),
+    (["--policy", "aemcarl@97"], "no shipped checkpoint of seed 97"),
+])
+def test_evaluate_seeds_bad_input_is_one_line(argv, message, capsys):
+    assert main(["evaluate", *argv, "--cases", "1", "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1

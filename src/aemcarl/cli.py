@@ -211,12 +211,15 @@ def cmd_cases(args: argparse.Namespace) -> int:
     return 0
 
 
-def _make_policy(args: argparse.Namespace, cfg: SimConfig) -> tuple[Policy, dict]:
+def _make_policy(args: argparse.Namespace, cfg: SimConfig, name: str | None = None) -> tuple[Policy, dict]:
+    """`--policy` (or `name`, with its shipped weights) built as the flags ask, one torch thread."""
     import torch
 
     from aemcarl.policies.loading import load_policy
 
     torch.set_num_threads(1)
+    if name is not None:
+        return load_policy(name, cfg, None, args.safety_space, lookahead=args.lookahead)
     return load_policy(args.policy, cfg, args.checkpoint, args.safety_space, lookahead=args.lookahead)
 
 
@@ -368,7 +371,7 @@ def _evaluate_seeds(args: argparse.Namespace, cfg: SimConfig, out_path: Path | N
     protocol = ""
     for s in seeds:
         name = f"{base}@{s}"
-        policy, _ = load_policy_for(args, cfg, name)
+        policy, _ = _make_policy(args, cfg, name)
         records, summary, _, _ = _play_cases(args, cfg, policy, name)
         protocol = _describe(cfg, policy)
         per_seed[str(s)] = {key: float(summary[key]) for key in SEED_METRICS}
@@ -394,16 +397,6 @@ def _evaluate_seeds(args: argparse.Namespace, cfg: SimConfig, out_path: Path | N
     if out_path is not None:
         print(f"wrote {out_path}")
     return 0
-
-
-def load_policy_for(args: argparse.Namespace, cfg: SimConfig, name: str) -> tuple[Policy, dict]:
-    """`name` built as the evaluate flags ask (safety space, lookahead), one torch thread."""
-    import torch
-
-    from aemcarl.policies.loading import load_policy
-
-    torch.set_num_threads(1)
-    return load_policy(name, cfg, None, args.safety_space, lookahead=args.lookahead)
 
 
 OUT_FORMATS = (".json", ".csv")

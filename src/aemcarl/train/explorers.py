@@ -213,10 +213,18 @@ class RayPool:
 
 def explorer_pool(config: TrainConfig, workers: int, ray: bool = False, ray_address: str | None = None) -> ExplorerPool:
     """`workers` explorers beside the learner: 0 plays in-process; with `ray` (or an address) as Ray actors."""
+    kind = pool_kind(workers, ray, ray_address)
+    if kind == "ray":
+        return RayPool(config, max(workers, 1), ray_address)
+    if kind == "inline":
+        return InlinePool(config)
+    return ProcessPool(config, workers)
+
+
+def pool_kind(workers: int, ray: bool = False, ray_address: str | None = None) -> str:
+    """`ray`, `inline` (no worker: the learner's process) or `process`: where `explorer_pool` puts the explorers."""
     if workers < 0:
         raise ConfigError(f"workers must be >= 0, got {workers!r}")
     if ray or ray_address:
-        return RayPool(config, max(workers, 1), ray_address)
-    if workers == 0:
-        return InlinePool(config)
-    return ProcessPool(config, workers)
+        return "ray"
+    return "inline" if workers == 0 else "process"

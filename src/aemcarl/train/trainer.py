@@ -45,7 +45,7 @@ from aemcarl.sim.simulator import CrowdSim, sample_seeded
 from aemcarl.sim.state import CrowdState
 from aemcarl.train.config import VALIDATION_SETS, TrainConfig
 from aemcarl.train.explore import PlayedEpisode, Round, explore, training_crowd, training_sim_config
-from aemcarl.train.explorers import explorer_pool
+from aemcarl.train.explorers import explorer_pool, pool_kind
 from aemcarl.train.memory import ReplayMemory
 
 LOG_FIELDS = ("time", "phase", "epoch", "episode", "epsilon", "loss", "success_rate", "collision_rate",
@@ -163,8 +163,7 @@ class Trainer:
         self.command = command
         self.show_progress = show_progress
         self.workers, self.ray, self.ray_address = workers, ray, ray_address
-        if workers < 0:
-            raise ConfigError(f"workers must be >= 0, got {workers!r}")
+        self.explorer_kind = pool_kind(workers, ray, ray_address)  # a negative count fails here, at once
         self.run = RunDir(run_dir, config, resume)
         self.sim_cfg = training_sim_config(config)
         self.spec = learned_spec(config.policy)
@@ -190,8 +189,6 @@ class Trainer:
         self._base_seconds = 0.0
         self._started: float | None = None
         self._cpu_mark: float | None = None
-        self.explorer_kind = "inline" if workers == 0 and not (ray or ray_address) else "ray" if (
-            ray or ray_address) else "process"
         self._writer = None
         self.discount = config.gamma ** (self.sim_cfg.time_step * self.sim_cfg.robot_v_pref)
         if resume and self.run.checkpoint.exists():
@@ -400,13 +397,12 @@ class Trainer:
         plan = self.rounds()
         done = set(self.progress.rl_done)
         learned = sum(1 for items in plan if items[-1][0] in done)
-        if -1 not in self.versions and not self.versions:  # a run started from an older checkpoint format
+        if not self.versions:  # a run started from an older checkpoint format
             self.versions = {-1: self._snapshot()}
         if not self.progress.validations:
             self._validation_point(0)
         bar = self._bar(self.config.rl.episodes, len(self.progress.rl_done))
         pool = explorer_pool(self.config, self.workers, self.ray, self.ray_address)
-        self.explorer_kind = pool.kind
         try:
             in_flight: list[int] = []
             upcoming = learned
@@ -440,7 +436,7 @@ class Trainer:
         rl = self.config.rl
         self.timers.simulation += played.seconds
         self.timers.lookahead += played.lookahead
-        if self.workers or self.ray or self.ray_address:
+        if self.explorer_kind != "inline":  # in-process rounds are already in the learner's CPU time
             self.timers.explorer_cpu += played.cpu_seconds
         window, losses, done = self.progress.window, self.progress.losses, self.progress.rl_done
         for ep in played.episodes:

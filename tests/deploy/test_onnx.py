@@ -31,6 +31,23 @@ def test_aemcarl_with_adaptive_halting_matches_torch_on_1000_states(aemcarl_onnx
     assert check["max_value_difference"] <= 1e-4
 
 
+
+def test_padding_slots_change_no_exported_value(aemcarl_onnx):
+    """The graph's masked people (padding of a batched crowd) count for nothing: as if they were absent."""
+    from aemcarl.deploy.navigator import OnnxPlanner
+
+    _, model = aemcarl_onnx
+    planner = OnnxPlanner(model)
+    rng = np.random.default_rng(3)
+    robot = np.tile(np.array([0.0, -4.0, 0.3, 0.4, 0.3, 0.0, 4.0, 1.0, 0.0]), (81, 1))
+    robot[:, :4] += rng.uniform(-0.3, 0.3, (81, 4))
+    humans = np.c_[rng.uniform(-3, 3, (9, 2)), rng.uniform(-1, 1, (9, 2)), np.full(9, 0.3)]
+    mask = np.zeros(9, dtype=bool)
+    mask[[2, 5, 8]] = True
+    padded = planner.values(robot, humans, mask)
+    kept = planner.values(robot, humans[~mask], np.zeros(6, dtype=bool))
+    np.testing.assert_allclose(padded, kept, atol=1e-5)
+
 @pytest.mark.parametrize("name", [n for n in ONE_STEP if n != "aemcarl"])
 def test_every_value_network_exports_exactly(name):
     policy, manifest, _ = load_value_policy(name)

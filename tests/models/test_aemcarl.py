@@ -133,6 +133,27 @@ def test_encoder_equals_torchs_transformer_encoder_and_its_robot_query_shortcut(
             torch.testing.assert_close(model._robot_feature(y, padding), full[:, 0], atol=1e-5, rtol=1e-5)
 
 
+
+@pytest.mark.parametrize("halting", [AdaptiveHalting(), FixedSteps(1), FixedSteps(2), FixedSteps(3)],
+                         ids=["adaptive", "1-step", "2-step", "3-step"])
+def test_the_exported_forms_equal_the_torch_forms(halting):
+    """What ONNX gets (HEM's gates apart, the encoder per head on 2-D rows) computes what torch does."""
+    torch.manual_seed(2)
+    model = AEMCARLValue(halting).eval()
+    with torch.no_grad():
+        model.hem.halt.weight.normal_(0, 2.0)  # a mix of step counts
+        tokens = torch.randn(16, 6, 13)
+        y = model.hem(tokens)
+        torch.testing.assert_close(model.hem._exported(tokens), y, atol=1e-6, rtol=1e-5)
+        padding = torch.zeros(16, 6, dtype=torch.bool)
+        padding[::2, 3:] = True
+        for layer in model.tfm.layers:
+            for mask in (None, padding):
+                full = layer(y, mask)
+                keep = slice(None) if mask is None else ~mask
+                torch.testing.assert_close(layer._exported(y, mask, False)[keep], full[keep], atol=1e-5, rtol=1e-5)
+                torch.testing.assert_close(layer._exported(y, mask, True), full[:, :1], atol=1e-5, rtol=1e-5)
+
 def test_cheap_dropout_drops_p_of_the_elements_and_keeps_the_mean():
     torch.manual_seed(0)
     x = torch.ones(200, 1000)

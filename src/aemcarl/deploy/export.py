@@ -21,6 +21,8 @@ K and N are dynamic. The rows the network reads (robot-centric, local maps, dist
 built in the graph by the same torch code the simulator path uses, so a robot runtime needs the
 lookahead (numpy) and onnxruntime only. AEMCARL's adaptive halting is exported in its dense form
 (every GRU step computed, halted tokens masked), which equals the sparse one it runs in torch.
+AEMCARL's HEM and encoder layers trace their `_exported` forms: the same computation in the
+operations onnxruntime runs fastest (no column-split copies, 2-D products with fused biases).
 The model's metadata (`aemcarl`) holds the planning config, gamma and the checkpoint's provenance.
 """
 

@@ -322,7 +322,10 @@ def _session(model: bytes, threads: int | None = None) -> Any:
     options = onnxruntime.SessionOptions()
     if threads is not None:
         options.intra_op_num_threads = options.inter_op_num_threads = threads
-    return onnxruntime.InferenceSession(model, options, providers=["CPUExecutionProvider"])
+    # SkipLayerNormalization, onnxruntime's fusion of residual add and layer norm, is tuned for
+    # transformer widths in the hundreds: at AEMCARL's 50 it took 4x the add and the norm apart.
+    return onnxruntime.InferenceSession(model, options, providers=["CPUExecutionProvider"],
+                                        disabled_optimizers=["SkipLayerNormFusion"])
 
 
 def _metadata(session: Any) -> dict:

@@ -77,6 +77,27 @@ class GatedMLPCell(nn.Module):
         q = torch.tanh(self.candidate[1:](pre_q))
         return (1 - z) * h + z * q
 
+    def gate_inputs(self, s: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """W_s s + b of the update, reset and candidate gates, one product each (see `step_by_gate`)."""
+        hidden = self.hidden_dim
+        return tuple(nn.functional.linear(s, gate[0].weight[:, hidden:], gate[0].bias)  # type: ignore[return-value]
+                     for gate in (self.update, self.reset, self.candidate))
+
+    def step_by_gate(self, parts: Sequence[torch.Tensor], h: torch.Tensor | None) -> torch.Tensor:
+        """The step `forward` computes, one product per gate, `h = None` for the first step (h = 0).
+
+        The form export takes: in onnxruntime a column slice of a product is a copy, so the gates'
+        products are kept apart, and h + z (q - h) is one operation fewer than (1 - z) h + z q.
+        """
+        hidden = self.hidden_dim
+        s_z, s_r, s_q = parts
+        if h is None:
+            return torch.sigmoid(self.update[1:](s_z)) * torch.tanh(self.candidate[1:](s_q))
+        z = torch.sigmoid(self.update[1:](torch.addmm(s_z, h, self.update[0].weight[:, :hidden].T)))
+        r = torch.sigmoid(self.reset[1:](torch.addmm(s_r, h, self.reset[0].weight[:, :hidden].T)))
+        q = torch.tanh(self.candidate[1:](torch.addmm(s_q, r * h, self.candidate[0].weight[:, :hidden].T)))
+        return h + z * (q - h)
+
 
 class AdaptiveHalting:
     """The paper's rule (Eq. 6): stop at N(t) = min{n : sum_{k<=n} p_k >= 1 - eps}, at most `max_steps`.
@@ -124,6 +145,8 @@ class HEM(nn.Module):
         self.last_steps: torch.Tensor | None = None
 
     def forward(self, tokens: torch.Tensor) -> torch.Tensor:  # noqa: D102
+        if torch.compiler.is_exporting():
+            return self._exported(tokens)
         shape = tokens.shape[:-1]
         s = tokens.reshape(-1, tokens.shape[-1])
         count = s.shape[0]
@@ -164,6 +187,32 @@ class HEM(nn.Module):
                 break
         self.last_steps = steps.reshape(shape).detach()
         return (weighted / steps[:, None].to(weighted.dtype)).reshape(*shape, -1)
+
+    def _exported(self, tokens: torch.Tensor) -> torch.Tensor:
+        """The dense form in the fewest graph operations: what onnxruntime runs on a robot.
+
+        Every step for every token, halted tokens masked, as in training; but no masking where it
+        cannot matter (all tokens run the first step; the last step's state is never read) and
+        the cell's gates apart (`GatedMLPCell.step_by_gate`). Same output as `forward`.
+        """
+        shape = tokens.shape[:-1]
+        s = tokens.reshape(-1, tokens.shape[-1])
+        parts = self.cell.gate_inputs(s)
+        last = self.halting.max_steps
+        h = self.cell.step_by_gate(parts, None)
+        cumulative = torch.sigmoid(self.halt(h)).squeeze(-1)
+        weighted, steps = cumulative[:, None] * h, torch.ones_like(cumulative)
+        running = ~self.halting.halted(cumulative, 1)
+        for step in range(2, last + 1):
+            h_new = self.cell.step_by_gate(parts, h)
+            live = running.to(h_new.dtype)
+            p = torch.sigmoid(self.halt(h_new)).squeeze(-1) * live
+            weighted = weighted + p[:, None] * h_new
+            cumulative, steps = cumulative + p, steps + live
+            if step < last:
+                h = torch.where(running[:, None], h_new, h)
+                running = running & ~self.halting.halted(cumulative, step)
+        return (weighted / steps[:, None]).reshape(*shape, -1)
 
 
 class Encoder(nn.Module):

@@ -74,7 +74,9 @@ class EncoderLayer(nn.TransformerEncoderLayer):
 
     def forward(self, x: torch.Tensor, padding: torch.Tensor | None = None, query_only: bool = False) -> torch.Tensor:
         """Self-attention then feed-forward, each added and normalised."""
-        if not query_only and not (self.training and torch.is_grad_enabled()) and not torch.compiler.is_exporting():
+        if torch.compiler.is_exporting():
+            return self._exported(x, padding, query_only)
+        if not query_only and not (self.training and torch.is_grad_enabled()):
             return super().forward(x, src_key_padding_mask=padding)
         batch, tokens, width = x.shape
         heads, p, training = self.heads, self.p, self.training
@@ -101,3 +103,40 @@ class EncoderLayer(nn.TransformerEncoderLayer):
         x = self.norm1(residual + dropout(attended, p, training))
         hidden = dropout(torch.relu(self.linear1(x)), p, training)
         return self.norm2(x + dropout(self.linear2(hidden), p, training))
+
+    def _exported(self, x: torch.Tensor, padding: torch.Tensor | None, query_only: bool) -> torch.Tensor:
+        """The inference computation in the operations onnxruntime runs fastest (measured, ~10% of a decision).
+
+        Products on (B * T, E) rows (one fused Gemm with its bias, where a 3-D linear exports as
+        MatMul + Add), each head's query, key and value as its own product (no split copies and no
+        head transposes), the padding as an additive -inf bias, the output projection accumulated
+        per head. Dropout is off (export is inference). A token whose keys are all padding gets NaN,
+        as in torch's layer.
+        """
+        batch, tokens, width = x.shape
+        attention, heads = self.self_attn, self.heads
+        per_head = width // heads
+        rows = x.reshape(batch * tokens, width)
+        queries = x[:, 0] if query_only else rows
+        count = 1 if query_only else tokens
+        bias = None
+        if padding is not None:
+            bias = torch.zeros(padding.shape, dtype=x.dtype).masked_fill(padding, float("-inf"))[:, None, :]
+        weight, in_bias = attention.in_proj_weight, attention.in_proj_bias
+        scale = per_head**-0.5
+        attended = attention.out_proj.bias
+        for head in range(heads):
+            q_rows = slice(head * per_head, (head + 1) * per_head)
+            k_rows = slice(width + head * per_head, width + (head + 1) * per_head)
+            v_rows = slice(2 * width + head * per_head, 2 * width + (head + 1) * per_head)
+            q = nn.functional.linear(queries, weight[q_rows] * scale, in_bias[q_rows] * scale)
+            k = nn.functional.linear(rows, weight[k_rows], in_bias[k_rows]).reshape(batch, tokens, per_head)
+            v = nn.functional.linear(rows, weight[v_rows], in_bias[v_rows]).reshape(batch, tokens, per_head)
+            scores = q.reshape(batch, count, per_head) @ k.transpose(-1, -2)  # (B, count, T)
+            if bias is not None:
+                scores = scores + bias
+            head_out = (torch.softmax(scores, dim=-1) @ v).reshape(batch * count, per_head)
+            attended = torch.addmm(attended, head_out, attention.out_proj.weight[:, q_rows].T)
+        y = self.norm1(queries + attended)
+        y = self.norm2(y + self.linear2(torch.relu(self.linear1(y))))
+        return y.reshape(batch, count, width)

@@ -1,10 +1,10 @@
 """The deployable table: AEMCARL with the simulator's oracle against the lookaheads a robot can run.
 
-Usage: python scripts/deployable_table.py [RESULTS] [--docs]
-  RESULTS: the folder of `aemcarl benchmark --suite deployable --out RESULTS` (default results/deployable).
+Usage: python scripts/deployable_table.py [RESULTS] [--suite deployable|deployable_robust] [--docs]
+  RESULTS: the folder of `aemcarl benchmark --suite SUITE --out RESULTS` (default results/SUITE).
   Prints success per policy and crowd size (500 seeded test cases each), and exact McNemar tests on the
   per-case successes of the pairs that matter (every policy plays the same cases, so the test is paired);
-  --docs rewrites the section of docs/guide/robot.md between its markers.
+  --docs rewrites the suite's section of docs/guide/robot.md between its markers.
 """
 
 from __future__ import annotations
@@ -18,14 +18,24 @@ from aemcarl.benchmark.compare import mcnemar_exact
 from aemcarl.io import rewrite_section
 
 REPO = Path(__file__).resolve().parents[1]
-BEGIN, END = "<!-- deployable table: python scripts/deployable_table.py --docs -->", "<!-- end deployable table -->"
-POLICIES = ("aemcarl", "aemcarl_cv", "aemcarl_linear", "aemcarl_mp", "rgl_linear", "mp_rgl_multistep")
 LOOKAHEAD = {"aemcarl": "ground truth (oracle)", "aemcarl_cv": "constant velocity",
              "aemcarl_linear": "constant velocity", "aemcarl_mp": "learned", "rgl_linear": "constant velocity",
-             "mp_rgl_multistep": "learned"}
-PAIRS = (("aemcarl", "aemcarl_cv"), ("aemcarl", "aemcarl_linear"), ("aemcarl", "aemcarl_mp"),
+             "mp_rgl_onestep": "learned", "mp_rgl_multistep": "learned",
+             "aemcarl_robust": "ground truth (oracle)", "aemcarl_robust_cv": "constant velocity"}
+SUITES = {
+    "deployable": (
+        ("aemcarl", "aemcarl_cv", "aemcarl_linear", "aemcarl_mp", "rgl_linear", "mp_rgl_multistep"),
+        (("aemcarl", "aemcarl_cv"), ("aemcarl", "aemcarl_linear"), ("aemcarl", "aemcarl_mp"),
          ("aemcarl_cv", "rgl_linear"), ("aemcarl_cv", "mp_rgl_multistep"), ("aemcarl_linear", "rgl_linear"),
-         ("aemcarl_linear", "mp_rgl_multistep"), ("aemcarl_mp", "rgl_linear"), ("aemcarl_mp", "mp_rgl_multistep"))
+         ("aemcarl_linear", "mp_rgl_multistep"), ("aemcarl_mp", "rgl_linear"), ("aemcarl_mp", "mp_rgl_multistep")),
+    ),
+    "deployable_robust": (
+        ("aemcarl_robust", "aemcarl_robust_cv", "rgl_linear", "mp_rgl_onestep", "mp_rgl_multistep"),
+        (("aemcarl_robust", "aemcarl_robust_cv"), ("aemcarl_robust_cv", "rgl_linear"),
+         ("aemcarl_robust_cv", "mp_rgl_onestep"), ("aemcarl_robust_cv", "mp_rgl_multistep")),
+    ),
+}
+"""suite -> (policies in table order, the pairs tested)."""
 ALPHA = 0.05
 
 
@@ -38,19 +48,27 @@ def successes(folder: Path) -> dict[tuple[str, int], dict[int, bool]]:
     return out
 
 
-def table(folder: Path) -> str:
+def markers(suite: str) -> tuple[str, str]:
+    """The robot page's markers around `suite`'s table."""
+    script = "python scripts/deployable_table.py" + ("" if suite == "deployable" else f" --suite {suite}")
+    name = suite.replace("_", " ")
+    return f"<!-- {name} table: {script} --docs -->", f"<!-- end {name} table -->"
+
+
+def table(folder: Path, suite: str = "deployable") -> str:
     """Success rates, then the paired tests, as Markdown."""
+    policies, pairs = SUITES[suite]
     data = successes(folder)
     crowds = sorted({humans for _, humans in data})
     lines = ["| policy | lookahead | " + " | ".join(f"{h} humans" for h in crowds) + " |",
              "|---|---|" + "---|" * len(crowds)]
-    for policy in POLICIES:
+    for policy in policies:
         cells = [data.get((policy, h), {}) for h in crowds]
         lines.append(f"| {policy} | {LOOKAHEAD[policy]} | "
                      + " | ".join(f"{sum(c.values()) / len(c):.3f} (n={len(c)})" if c else "-" for c in cells) + " |")
     lines += ["", "| A vs B | " + " | ".join(f"{h} humans: A - B (p)" for h in crowds) + " |",
               "|---|" + "---|" * len(crowds)]
-    for a, b in PAIRS:
+    for a, b in pairs:
         cells = []
         for h in crowds:
             sa, sb = data.get((a, h), {}), data.get((b, h), {})
@@ -69,10 +87,18 @@ def table(folder: Path) -> str:
 
 def main() -> None:
     """Print the table, or put it between the markers of the robot page (--docs)."""
-    args = [a for a in sys.argv[1:] if not a.startswith("--")]
-    body = table(Path(args[0]) if args else REPO / "results" / "deployable")
-    if "--docs" in sys.argv:
-        rewrite_section(REPO / "docs" / "guide" / "robot.md", BEGIN, END, body)
+    argv = sys.argv[1:]
+    suite = "deployable"
+    if "--suite" in argv:
+        at = argv.index("--suite")
+        suite = argv[at + 1] if at + 1 < len(argv) else ""
+        del argv[at : at + 2]
+        if suite not in SUITES:
+            sys.exit(f"--suite {suite!r}: expected one of {', '.join(SUITES)}")
+    args = [a for a in argv if not a.startswith("--")]
+    body = table(Path(args[0]) if args else REPO / "results" / suite, suite)
+    if "--docs" in argv:
+        rewrite_section(REPO / "docs" / "guide" / "robot.md", *markers(suite), body)
     else:
         print(body)
 

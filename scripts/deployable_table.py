@@ -1,10 +1,11 @@
 """The deployable table: AEMCARL with the simulator's oracle against the lookaheads a robot can run.
 
-Usage: python scripts/deployable_table.py [RESULTS] [--suite deployable|deployable_robust] [--docs]
+Usage: python scripts/deployable_table.py [RESULTS] [--suite deployable|deployable_robust|deployable_all] [--docs]
   RESULTS: the folder of `aemcarl benchmark --suite SUITE --out RESULTS` (default results/SUITE).
   Prints success per policy and crowd size (500 seeded test cases each), and exact McNemar tests on the
   per-case successes of the pairs that matter (every policy plays the same cases, so the test is paired);
-  --docs rewrites the suite's section of docs/guide/robot.md between its markers.
+  --docs rewrites the suite's section between its markers: of docs/guide/robot.md, or for
+  deployable_all of docs/results.md (whose regeneration by `aemcarl benchmark --results-page` keeps it).
 """
 
 from __future__ import annotations
@@ -22,6 +23,9 @@ LOOKAHEAD = {"aemcarl": "ground truth (oracle)", "aemcarl_cv": "constant velocit
              "aemcarl_linear": "constant velocity", "aemcarl_mp": "learned", "rgl_linear": "constant velocity",
              "mp_rgl_onestep": "learned", "mp_rgl_multistep": "learned",
              "aemcarl_robust": "ground truth (oracle)", "aemcarl_robust_cv": "constant velocity"}
+ORACLE_PLANNERS = ("cadrl", "lstm_rl", "sarl", "lm_sarl", "g_gcnrl", "sodarl", "aemcarl")
+LOOKAHEAD.update({f"{name}_cv": "constant velocity" for name in ORACLE_PLANNERS})
+LOOKAHEAD.update({name: "ground truth (oracle)" for name in ORACLE_PLANNERS})
 SUITES = {
     "deployable": (
         ("aemcarl", "aemcarl_cv", "aemcarl_linear", "aemcarl_mp", "rgl_linear", "mp_rgl_multistep"),
@@ -34,9 +38,24 @@ SUITES = {
         (("aemcarl_robust", "aemcarl_robust_cv"), ("aemcarl_robust_cv", "rgl_linear"),
          ("aemcarl_robust_cv", "mp_rgl_onestep"), ("aemcarl_robust_cv", "mp_rgl_multistep")),
     ),
+    "deployable_all": (
+        tuple(name for oracle in ORACLE_PLANNERS for name in (oracle, f"{oracle}_cv")),
+        tuple((oracle, f"{oracle}_cv") for oracle in ORACLE_PLANNERS),
+    ),
 }
 """suite -> (policies in table order, the pairs tested)."""
 ALPHA = 0.05
+RESULTS_INTRO = """## Deployable: the oracle's lookahead against constant velocity
+
+The tables above plan as the papers do, with the simulator's true next states of the people (the
+oracle), which a robot does not have. Here every learned policy that plans with the oracle plays the
+same 500 invisible-robot cases planning with constant velocity instead (`aemcarl benchmark --suite
+deployable_all --out results/deployable_all --workers 2`, then `python scripts/deployable_table.py
+results/deployable_all --suite deployable_all --docs`); the p-values are exact McNemar tests on the
+per-case successes. The "-Linear" and MP-RGL rows above already plan with what a robot can run.
+See the [robot guide](guide/robot.md) for AEMCARL's deployable variants.
+
+"""
 
 
 def successes(folder: Path) -> dict[tuple[str, int], dict[int, bool]]:
@@ -98,7 +117,10 @@ def main() -> None:
     args = [a for a in argv if not a.startswith("--")]
     body = table(Path(args[0]) if args else REPO / "results" / suite, suite)
     if "--docs" in argv:
-        rewrite_section(REPO / "docs" / "guide" / "robot.md", *markers(suite), body)
+        if suite == "deployable_all":
+            rewrite_section(REPO / "docs" / "results.md", *markers(suite), RESULTS_INTRO + body)
+        else:
+            rewrite_section(REPO / "docs" / "guide" / "robot.md", *markers(suite), body)
     else:
         print(body)
 

@@ -243,3 +243,18 @@ def test_compare_pairs_the_cases_of_two_results_folders(tmp_path, capsys):
     assert {r["test"] for r in rows} == {"McNemar exact", "paired bootstrap"}
     assert all(r["difference"] == 0 and not r["significant"] for r in rows if math.isfinite(r["difference"]))
     assert {r["pairs"] for r in rows if r["metric"] == "success_rate"} == {6}
+
+
+def test_a_results_page_keeps_the_sections_other_commands_wrote(tmp_path):
+    from aemcarl.benchmark import write_results_page
+
+    suite = suite_from_dict(TINY)
+    run(suite, tmp_path / "a")
+    page = tmp_path / "docs" / "results.md"
+    write_results_page(page, tmp_path / "a", suite, "aemcarl benchmark ...")
+    assert "| ORCA |" in page.read_text() and "<!--" not in page.read_text()
+    section = "<!-- extra table: python make_extra.py -->\n| a | b |\n<!-- end extra table -->"
+    page.write_text(page.read_text().replace("## Figures", section + "\n\n## Figures"))
+    write_results_page(page, tmp_path / "a", suite, "aemcarl benchmark ...")
+    text = page.read_text()
+    assert text.count(section) == 1 and text.index("| ORCA |") < text.index(section) < text.index("## Figures")

@@ -6,6 +6,7 @@ import csv
 import dataclasses
 import json
 import math
+import re
 import shutil
 from pathlib import Path
 
@@ -386,8 +387,17 @@ def write_report(out: Path, suite: Suite, log: EpisodeLog, runs: list[dict], ren
     return written
 
 
+KEPT_SECTION = re.compile(r"<!-- (?P<name>[\w ]+) table: [^\n]*-->\n.*?<!-- end (?P=name) table -->", re.DOTALL)
+"""A section of a results page that another command writes (between its marker lines): kept on regeneration."""
+
+
 def write_results_page(page: Path, out: Path, suite: Suite, command: str) -> Path:
-    """A Markdown page (e.g. docs/results.md) of this run beside the published numbers, with its figures."""
+    """A Markdown page (e.g. docs/results.md) of this run beside the published numbers, with its figures.
+
+    Sections of the old page between `<!-- NAME table: COMMAND -->` and `<!-- end NAME table -->`
+    were written by COMMAND from other runs: they are kept, before the figures.
+    """
+    kept = [m.group(0) for m in KEPT_SECTION.finditer(page.read_text())] if page.is_file() else []
     summary = json.loads((out / "summary.json").read_text())
     rows = summary["cells"]
     figure_dir = page.parent / "figures" / suite.name
@@ -422,7 +432,8 @@ def write_results_page(page: Path, out: Path, suite: Suite, command: str) -> Pat
         else:
             lines.append(f"| {label(name)} | (scripted) | - | - | - |")
     lines += ["", "Published numbers come from the AEMCARL paper's Table II (same preset) or the CrowdNav "
-              "paper (dt 0.25 s, 25 s limit), as marked.", "", "## Tables", "", markdown_tables(rows), "## Figures", ""]
+              "paper (dt 0.25 s, 25 s limit), as marked.", "", "## Tables", "", markdown_tables(rows)]
+    lines += [line for section in kept for line in (section, "")] + ["## Figures", ""]
     rel = figure_dir.relative_to(page.parent)
     for picture in pictures:
         if picture.suffix == ".png":

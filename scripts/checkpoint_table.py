@@ -65,6 +65,17 @@ def headline() -> str:
     return "\n".join(lines)
 
 
+def commits(manifests: list[dict]) -> str:
+    """The commits that trained the seeds: `abc12345` when one did, else `abc12345 (seeds 0, 1), ...`."""
+    by_commit: dict[str, list[str]] = {}
+    for m in manifests:
+        by_commit.setdefault(str(m.get("commit", ""))[:8], []).append(str(m.get("train", {}).get("seed", "?")))
+    if len(by_commit) == 1:
+        return next(iter(by_commit))
+    return ", ".join(f"{commit} (seed{'s' if len(seeds) > 1 else ''} {', '.join(seeds)})"
+                     for commit, seeds in by_commit.items())
+
+
 def seeds_table() -> str:
     """Per policy shipped as seeds: success and collision at each crowd, mean +- std (n - 1), then each seed."""
     lines = ["| policy | seeds | metric | " + " | ".join(f"{h} humans" for h in CROWDS) + " | trained by |",
@@ -86,9 +97,9 @@ def seeds_table() -> str:
                 mean = sum(values) / len(values)
                 std = (sum((v - mean) ** 2 for v in values) / (len(values) - 1)) ** 0.5 if len(values) > 1 else 0.0
                 cells.append(f"{mean:.3f} +- {std:.3f} ({' / '.join(f'{v:.3f}' for v in values)})")
-            command = manifests[0].get("command", "")
+            command = manifests[0].get("command", "").replace(" --resume", "")  # resuming changes no run
             lines.append(f"| {folder.parent.name} | {seeds} | {metric.split('_')[0]} | " + " | ".join(cells)
-                         + f" | `{command}` @ {manifests[0].get('commit', '')[:8]} |")
+                         + f" | `{command}` @ {commits(manifests)} |")
     return "\n".join(lines)
 
 

@@ -23,7 +23,7 @@ LOOKAHEAD = {"aemcarl": "ground truth (oracle)", "aemcarl_cv": "constant velocit
              "aemcarl_linear": "constant velocity", "aemcarl_mp": "learned", "rgl_linear": "constant velocity",
              "mp_rgl_onestep": "learned", "mp_rgl_multistep": "learned",
              "aemcarl_robust": "ground truth (oracle)", "aemcarl_robust_cv": "constant velocity"}
-ORACLE_PLANNERS = ("cadrl", "lstm_rl", "sarl", "lm_sarl", "g_gcnrl", "sodarl", "aemcarl")
+ORACLE_PLANNERS = ("cadrl", "lstm_rl", "sarl", "lm_sarl", "g_gcnrl", "sodarl")
 LOOKAHEAD.update({f"{name}_cv": "constant velocity" for name in ORACLE_PLANNERS})
 LOOKAHEAD.update({name: "ground truth (oracle)" for name in ORACLE_PLANNERS})
 SUITES = {
@@ -53,7 +53,7 @@ same 500 invisible-robot cases planning with constant velocity instead (`aemcarl
 deployable_all --out results/deployable_all --workers 2`, then `python scripts/deployable_table.py
 results/deployable_all --suite deployable_all --docs`); the p-values are exact McNemar tests on the
 per-case successes. The "-Linear" and MP-RGL rows above already plan with what a robot can run.
-See the [robot guide](guide/robot.md) for AEMCARL's deployable variants.
+AEMCARL's rows are the `deployable` suite's, in the [robot guide](guide/robot.md), with its deployable variants.
 
 """
 

@@ -191,9 +191,10 @@ class HEM(nn.Module):
     def _exported(self, tokens: torch.Tensor) -> torch.Tensor:
         """The dense form in the fewest graph operations: what onnxruntime runs on a robot.
 
-        Every step for every token, halted tokens masked, as in training; but no masking where it
-        cannot matter (all tokens run the first step; the last step's state is never read) and
-        the cell's gates apart (`GatedMLPCell.step_by_gate`). Same output as `forward`.
+        Every step for every token, halted tokens masked, as in training; but only the halting
+        probabilities are masked: a halted token's later states are computed and never counted
+        (its p is 0 from then on, and the states are bounded), so its state need not be held.
+        The cell's gates apart (`GatedMLPCell.step_by_gate`). Same output as `forward`.
         """
         shape = tokens.shape[:-1]
         s = tokens.reshape(-1, tokens.shape[-1])
@@ -208,9 +209,8 @@ class HEM(nn.Module):
             live = running.to(h_new.dtype)
             p = torch.sigmoid(self.halt(h_new)).squeeze(-1) * live
             weighted = weighted + p[:, None] * h_new
-            cumulative, steps = cumulative + p, steps + live
+            cumulative, steps, h = cumulative + p, steps + live, h_new
             if step < last:
-                h = torch.where(running[:, None], h_new, h)
                 running = running & ~self.halting.halted(cumulative, step)
         return (weighted / steps[:, None]).reshape(*shape, -1)
 

@@ -258,3 +258,43 @@ def test_a_results_page_keeps_the_sections_other_commands_wrote(tmp_path):
     write_results_page(page, tmp_path / "a", suite, "aemcarl benchmark ...")
     text = page.read_text()
     assert text.count(section) == 1 and text.index("| ORCA |") < text.index(section) < text.index("## Figures")
+
+
+def test_the_workers_of_a_killed_benchmark_exit(tmp_path):
+    """Killed mid-run, a benchmark leaves no process behind playing or waiting for nobody."""
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    code = (
+        "import multiprocessing, os, signal, sys, threading, time\n"
+        "from pathlib import Path\n"
+        "from aemcarl.benchmark import play\n"
+        "from aemcarl.benchmark.suite import suite_from_dict\n"
+        "def kill_when_playing(out):\n"
+        "    while not (out / 'episodes.jsonl').is_file() or not (out / 'episodes.jsonl').read_text():\n"
+        "        time.sleep(0.1)\n"
+        "    print(' '.join(str(p.pid) for p in multiprocessing.active_children()), flush=True)\n"
+        "    os.kill(os.getpid(), signal.SIGKILL)\n"
+        "if __name__ == '__main__':\n"
+        "    out = Path(sys.argv[1])\n"
+        "    threading.Thread(target=kill_when_playing, args=(out,), daemon=True).start()\n"
+        "    suite = suite_from_dict({'name': 'long', 'preset': 'paper', 'cases': 400, 'policies': ['orca'],\n"
+        "                             'humans': [5], 'visible': [False]})\n"
+        "    play(suite, out, workers=2, chunk=2, show_progress=False)\n"
+    )
+    parent = subprocess.run([sys.executable, "-c", code, str(tmp_path / "out")], capture_output=True, text=True,
+                            timeout=300)
+    assert parent.returncode == -signal.SIGKILL, parent.stderr
+    children = [Path(f"/proc/{pid}/status") for pid in parent.stdout.split()]
+    assert len(children) >= 3  # the row queue's manager and two workers
+
+    def alive(status):
+        return status.exists() and "\nState:\tZ" not in status.read_text()
+
+    deadline = time.monotonic() + 30
+    while any(alive(s) for s in children) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not any(alive(s) for s in children)

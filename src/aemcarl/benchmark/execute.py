@@ -21,8 +21,9 @@ import sys
 import time
 import warnings
 from collections.abc import Callable, Iterable
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, Future, wait
 from dataclasses import dataclass
+from multiprocessing.managers import SyncManager
 from pathlib import Path
 
 from tqdm import tqdm
@@ -30,6 +31,7 @@ from tqdm import tqdm
 from aemcarl.benchmark.suite import Cell, PolicyEntry, Suite
 from aemcarl.errors import ConfigError, DependencyNotInstalled
 from aemcarl.evaluate.metrics import EpisodeRecord
+from aemcarl.evaluate.parallel import exit_with_parent, worker_pool
 
 EPISODES_FILE = "episodes.jsonl"
 
@@ -199,8 +201,9 @@ def _run_local(tasks: list[Task], workers: int, on_row: Callable[[dict], None]) 
             for row in run_task(task):
                 on_row(row)
         return
-    context = mp.get_context("spawn")
-    with context.Manager() as manager, ProcessPoolExecutor(workers, mp_context=context) as pool:
+    manager = SyncManager(ctx=mp.get_context("spawn"))  # the workers' queue of episode rows
+    manager.start(exit_with_parent, (os.getpid(),))
+    with manager, worker_pool(workers) as pool:
         sink = manager.Queue()
         pending: set[Future] = {pool.submit(run_task, task, sink) for task in tasks}
         try:

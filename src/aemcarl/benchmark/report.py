@@ -358,10 +358,9 @@ def render_cases(suite: Suite, out: Path, workers: int = 1) -> list[Path]:
     cases = list(suite.render.cases)
     if workers <= 1 or len(cases) <= 1:
         return [path for case in cases for path in render_case(suite, case, out)]
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor
+    from aemcarl.evaluate.parallel import worker_pool
 
-    with ProcessPoolExecutor(min(workers, len(cases)), mp_context=mp.get_context("spawn")) as pool:
+    with worker_pool(min(workers, len(cases))) as pool:
         return [path for paths in pool.map(render_case, [suite] * len(cases), cases, [out] * len(cases))
                 for path in paths]
 

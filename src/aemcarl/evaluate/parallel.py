@@ -8,6 +8,9 @@ clock changes. Workers use spawn and one torch thread each.
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
+import threading
+import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
@@ -19,6 +22,28 @@ from aemcarl.sim.driver import DEFAULT_BATCH
 
 CHUNK = 10
 """Cases per task: small enough for a smooth progress bar, large enough to keep batches full."""
+
+
+def _exit_with(parent: int) -> None:
+    """Exit this process at once when `parent` is gone (it is then handed to another parent)."""
+    while os.getppid() == parent:
+        time.sleep(0.5)
+    os._exit(1)
+
+
+def exit_with_parent(parent: int) -> None:
+    """A worker pool's initializer: the worker exits when the process that made the pool dies.
+
+    A pool's workers otherwise outlive a killed parent: they finish their task (minutes of CPU for
+    nobody), then wait forever on a task queue that they themselves hold open.
+    """
+    threading.Thread(target=_exit_with, args=(parent,), daemon=True, name="exit-with-parent").start()
+
+
+def worker_pool(workers: int) -> ProcessPoolExecutor:
+    """`workers` spawned processes (safe beside torch's and numba's threads) that exit with their parent."""
+    return ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"), initializer=exit_with_parent,
+                               initargs=(os.getpid(),))
 
 
 def _play(policy: str, checkpoint: str | None, safety_space: float, cfg: SimConfig, phase: str,
@@ -42,7 +67,7 @@ def run_episodes_parallel(
     chunks = [cases[i : i + CHUNK] for i in range(0, len(cases), CHUNK)]
     path = str(checkpoint) if checkpoint is not None else None
     results: dict[int, list[EpisodeRecord]] = {}
-    with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
+    with worker_pool(workers) as pool:
         pending = {pool.submit(_play, policy, path, safety_space, cfg, phase, chunk, batch_size, lookahead): i
                    for i, chunk in enumerate(chunks)}
         while pending:

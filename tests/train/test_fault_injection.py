@@ -50,16 +50,38 @@ Trainer(config, out, resume=resume, show_progress=False).fit()
 '''
 
 
-def _train(out: Path, resume: bool, die_in_write: int = -1, kill_after: float | None = None) -> int:
-    """Run the child; SIGKILL it after `kill_after` seconds if it is still running. Returns its exit code."""
+def _checkpoint_id(out: Path) -> tuple[int, int] | None:
+    try:
+        stat = (out / "checkpoint.pt").stat()
+    except FileNotFoundError:
+        return None
+    return stat.st_ino, stat.st_mtime_ns
+
+
+def _train(out: Path, resume: bool, die_in_write: int = -1, kill_after: tuple[int, float] | None = None) -> int:
+    """Run the child; returns its exit code.
+
+    `kill_after = (k, seconds)`: SIGKILL it `seconds` after it has written its k-th checkpoint, if it is
+    still running. Counted in checkpoints, not seconds, so the kill lands mid-run however fast the
+    machine is at the moment.
+    """
     env = {**os.environ, "PYTHONHASHSEED": "0"}
     child = subprocess.Popen([sys.executable, "-c", CHILD, str(out), "1" if resume else "0", str(die_in_write)],
                              env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    try:
-        child.wait(timeout=kill_after)
-    except subprocess.TimeoutExpired:
-        child.send_signal(signal.SIGKILL)
+    if kill_after is None:
         child.wait()
+    else:
+        checkpoints, seconds = kill_after
+        seen, written = _checkpoint_id(out), 0
+        while child.poll() is None and written < checkpoints:
+            time.sleep(0.02)
+            now = _checkpoint_id(out)
+            written, seen = written + (now != seen), now
+        try:
+            child.wait(timeout=seconds)
+        except subprocess.TimeoutExpired:
+            child.send_signal(signal.SIGKILL)
+            child.wait()
     if child.returncode not in (0, -signal.SIGKILL):
         raise AssertionError(child.stderr.read().decode()[-2000:])
     return child.returncode
@@ -96,8 +118,10 @@ def test_killed_and_resumed_training_equals_the_uninterrupted_run(tmp_path):
     kills = [_train(out, resume=False, die_in_write=3)]  # dies inside its 3rd checkpoint write
     assert kills == [-signal.SIGKILL]
     assert list(out.glob(".checkpoint.pt.*.tmp")), "the fault left no half-written file behind"
-    for _ in range(3):  # then killed at random moments
-        kills.append(_train(out, resume=True, kill_after=float(rng.uniform(0.3, 1.0)) * whole_seconds))
+    interval = whole_seconds / 10  # ~ the time between two of its checkpoints
+    for _ in range(3):  # then killed at random moments: 1-2 checkpoints on, then up to one more interval
+        kill_after = (int(rng.integers(1, 3)), float(rng.uniform(0.0, 1.0)) * interval)
+        kills.append(_train(out, resume=True, kill_after=kill_after))
         if kills[-1] == 0:
             break
     assert kills.count(-signal.SIGKILL) >= 2, kills  # the write fault and at least one random kill

@@ -18,6 +18,7 @@ from typing import Protocol
 import numpy as np
 
 from aemcarl.errors import ConfigError, DependencyNotInstalled
+from aemcarl.evaluate.parallel import exit_with_parent
 from aemcarl.train.config import TrainConfig
 from aemcarl.train.explore import Explorer, Round
 
@@ -70,22 +71,14 @@ class InlinePool:
 def _serve(requests: multiprocessing.Queue, results: multiprocessing.Queue, config: dict) -> None:
     """A worker process: build an explorer, then play the rounds sent to it until told to stop (None).
 
-    It also stops when the learner is gone (killed: the worker is handed to another parent).
+    It also exits when the learner is gone (killed: see `exit_with_parent`), mid-round too.
     """
-    learner = os.getppid()
+    exit_with_parent(os.getppid())
     results.cancel_join_thread()  # exiting never waits to flush a round nobody will read (a killed learner's)
     try:
         explorer = Explorer(TrainConfig.from_dict(config))
         results.put(("ready", None))
-        while True:
-            try:
-                request = requests.get(timeout=1.0)
-            except queue.Empty:
-                if os.getppid() != learner:
-                    return
-                continue
-            if request is None:
-                return
+        for request in iter(requests.get, None):
             results.put(("round", explorer.play(*request)))
     except KeyboardInterrupt:
         return

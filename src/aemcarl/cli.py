@@ -555,7 +555,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
 
     from aemcarl.benchmark import load_suite, play, write_report, write_results_page
     from aemcarl.benchmark.report import headline, summarize_cells
-    from aemcarl.benchmark.suite import suite_settings
+    from aemcarl.benchmark.suite import added_policies, suite_settings
 
     suite = load_suite(args.suite)
     out = Path(args.out or f"results/{suite.name}")
@@ -564,8 +564,11 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     if stored.is_file():
         saved = json.loads(stored.read_text())
         if suite_settings(saved) != settings:
-            raise ConfigError(f"results folder {str(out)!r} holds another suite ({saved.get('name')!r} with other "
-                              "settings): choose another --out")
+            added = added_policies(saved, suite)
+            if added is None:
+                raise ConfigError(f"results folder {str(out)!r} holds another suite ({saved.get('name')!r} with other "
+                                  "settings): choose another --out")
+            print(f"{out}: the suite adds {', '.join(added) or 'no policy'}; its episodes so far are kept")
     out.mkdir(parents=True, exist_ok=True)
     save_json(suite.to_dict(), stored)
     _first_compile_notice()

@@ -152,6 +152,30 @@ def test_a_results_folder_of_another_suite_is_refused(tmp_path, capsys):
     assert "holds another suite" in capsys.readouterr().err
 
 
+def test_a_suite_with_added_policies_extends_its_folder(tmp_path, capsys):
+    """The old policies' episodes are kept and the new one's cells played; any other change is refused."""
+    from aemcarl.cli import main
+
+    def suite_file(name, policies, cases=4):
+        path = tmp_path / f"{name}.toml"
+        path.write_text(f'name = "grow"\npreset = "paper"\ncases = {cases}\npolicies = {json.dumps(policies)}\n'
+                        'humans = [5]\nvisible = [false]\n')
+        return str(path)
+
+    out = tmp_path / "results"
+    args = ["--out", str(out), "--no-progress", "--no-render"]
+    assert main(["benchmark", "--suite", suite_file("one", ["orca"]), *args]) == 0
+    first = (out / EPISODES_FILE).read_text()
+    assert main(["benchmark", "--suite", suite_file("two", ["orca", "linear"]), *args]) == 0
+    assert "adds linear" in capsys.readouterr().out
+    rows = [json.loads(line) for line in (out / EPISODES_FILE).read_text().splitlines()]
+    assert (out / EPISODES_FILE).read_text().startswith(first)  # nothing replayed
+    assert sorted(row["policy"] for row in rows) == ["linear"] * 4 + ["orca"] * 4
+    for changed in (suite_file("swap", ["linear", "orca"]), suite_file("more", ["orca", "linear"], cases=5)):
+        assert main(["benchmark", "--suite", changed, *args]) == 2
+        assert "holds another suite" in capsys.readouterr().err
+
+
 def test_episodes_of_other_weights_are_replayed(tmp_path):
     from aemcarl.benchmark.execute import weights_fingerprint
 

@@ -258,6 +258,23 @@ def suite_settings(suite: Suite | dict) -> dict:
     return json.loads(json.dumps(data))
 
 
+def added_policies(saved: dict, suite: Suite) -> list[str] | None:
+    """The policies `suite` adds to a results folder of `saved` settings, or None if it cannot extend it.
+
+    A folder is extended when the suite is the same but for more policies (the saved ones first, in
+    their order) and its description: the new policies' cells are played, the old episodes kept.
+    """
+    old, new = suite_settings(saved), suite_settings(suite)
+    if isinstance(old.get("policies"), str) or isinstance(new.get("policies"), str):
+        return None
+    before, after = old.pop("policies", []), new.pop("policies", [])
+    old.pop("description", None)
+    new.pop("description", None)
+    if old != new or after[: len(before)] != before:
+        return None
+    return [PolicyEntry.from_value(value, "policies").name for value in after[len(before) :]]
+
+
 def available_policies() -> tuple[str, ...]:
     """ORCA, RVO and every learned policy whose checkpoint ships with the package, in registry order."""
     from aemcarl.policies.loading import shipped_checkpoint

@@ -26,7 +26,7 @@ LABELS = {"orca": "ORCA", "rvo": "RVO", "linear": "Linear", "lm_sarl_linear": "L
           "mp_rgl_onestep": "MP-RGL-Onestep", "mp_rgl_multistep": "MP-RGL-Multistep",
           "g_gcnrl": "G-GCNRL", "sodarl": "SODARL", "cadrl": "CADRL", "lstm_rl": "LSTM-RL", "sarl": "SARL",
           "lm_sarl": "LM-SARL", "aemcarl": "AEMCARL", "aemcarl_vanilla": "AEMCARL (vanilla reward)",
-          "aemcarl_linear": "AEMCARL-Linear", "aemcarl_robust": "AEMCARL (robust)",
+          "aemcarl_linear": "AEMCARL-Linear", "aemcarl_robust": "AEMCARL (robust)", "sarl_robust": "SARL (robust)",
           "aemcarl_mp": "AEMCARL-MP",
           "aemcarl_gru1": "AEMCARL (1 GRU step)", "aemcarl_gru2": "AEMCARL (2 GRU steps)",
           "aemcarl_gru3": "AEMCARL (3 GRU steps)"}

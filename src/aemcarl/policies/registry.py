@@ -61,6 +61,7 @@ LEARNED: dict[str, LearnedPolicySpec] = {
     "aemcarl_vanilla": LearnedPolicySpec("aemcarl_vanilla", AEMCARLValue),
     # Trained on mixed crowd sizes (and scenes), for the robust suite; the network is AEMCARL's.
     "aemcarl_robust": LearnedPolicySpec("aemcarl_robust", AEMCARLValue, reward="adaptive"),
+    "sarl_robust": LearnedPolicySpec("sarl_robust", SARL),  # SARL fine-tuned the same way, to compare with it
     # Deployable: AEMCARL planning with its own learned human predictor (trained with it, as MP-RGL).
     "aemcarl_mp": LearnedPolicySpec(
         "aemcarl_mp", lambda: ModelPredictive(AEMCARLValue()), reward="adaptive", lookahead="learned",

@@ -176,6 +176,27 @@ def test_a_suite_with_added_policies_extends_its_folder(tmp_path, capsys):
         assert "holds another suite" in capsys.readouterr().err
 
 
+def test_failures_are_drawn_from_the_log(tmp_path):
+    """The first failed cases of each cell at the render crowd, one figure per cell; none where all succeed."""
+    from aemcarl.benchmark.report import failed_cases
+
+    suite = suite_from_dict({**TINY, "policies": ["linear", "orca"], "humans": [5, 10],
+                             "render": {"humans": 5, "failures": 2}})
+    log = run(suite, tmp_path)
+    chosen = failed_cases(suite, log)
+    assert chosen and all(cell.humans == 5 and 1 <= len(cases) <= 2 for cell, cases in chosen)
+    for cell, cases in chosen:
+        outcomes = {r.case: r.outcome for r in log.records(cell)}
+        assert all(outcomes[case] != "success" for case in cases)
+        assert cases == sorted(case for case, outcome in outcomes.items() if outcome != "success")[:2]
+    written = write_report(tmp_path, suite, log, [], render=True)
+    assert sorted(p.name for p in written["failures"]) == sorted(
+        cell.key.replace("|", "_") + ".png" for cell, _ in chosen)
+    assert all(p.stat().st_size > 0 for p in written["failures"])
+    with pytest.raises(ConfigError, match="failures must be a whole number"):
+        suite_from_dict({**TINY, "render": {"failures": -1}})
+
+
 def test_episodes_of_other_weights_are_replayed(tmp_path):
     from aemcarl.benchmark.execute import weights_fingerprint
 

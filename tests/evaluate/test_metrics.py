@@ -1,5 +1,7 @@
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from aemcarl.evaluate.metrics import EpisodeRecord, summarize, wilson_interval
 
@@ -25,6 +27,14 @@ def test_summary_on_hand_built_records():
     assert s["min_separation"] == pytest.approx(0.2)
     lo, hi = s["nav_time_ci"]
     assert lo < 11.0 < hi
+
+
+@given(st.integers(0, 1000), st.integers(1, 1000))
+def test_wilson_interval_holds_its_rate(successes, n):
+    successes = min(successes, n)
+    low, high = wilson_interval(successes, n)
+    assert 0.0 <= low <= successes / n <= high <= 1.0
+    assert (low == 0.0) == (successes == 0) and (high == 1.0) == (successes == n)
 
 
 def test_wilson_interval_covers_true_rate():

@@ -25,6 +25,7 @@ LABELS = {"orca": "ORCA", "rvo": "RVO", "linear": "Linear", "lm_sarl_linear": "L
           "rgl_linear": "RGL-Linear", "rgl_linear_world": "RGL-Linear (world frame)",
           "mp_rgl_onestep": "MP-RGL-Onestep", "mp_rgl_multistep": "MP-RGL-Multistep",
           "g_gcnrl": "G-GCNRL", "sodarl": "SODARL", "cadrl": "CADRL", "lstm_rl": "LSTM-RL", "sarl": "SARL",
+          "sarl_paper": "SARL (paper preset)",
           "lm_sarl": "LM-SARL", "aemcarl": "AEMCARL", "aemcarl_vanilla": "AEMCARL (vanilla reward)",
           "aemcarl_linear": "AEMCARL-Linear", "aemcarl_robust": "AEMCARL (robust)", "sarl_robust": "SARL (robust)",
           "aemcarl_mp": "AEMCARL-MP",
@@ -276,7 +277,9 @@ def plot_versus_humans(rows: list[dict], metric: str, ylabel: str, path: Path) -
                 x = np.array([r["humans"] for r in mine])
                 y = np.array([r[metric] for r in mine])
                 ci = np.array([r[f"{metric}_ci"] for r in mine], dtype=float)
-                ax.errorbar(x, y, yerr=[y - ci[:, 0], ci[:, 1] - y], marker="o", capsize=3, label=label(policy))
+                # an interval may sit a rounding error off its estimate (all or no successes): clip at 0
+                yerr = np.clip([y - ci[:, 0], ci[:, 1] - y], 0.0, None)
+                ax.errorbar(x, y, yerr=yerr, marker="o", capsize=3, label=label(policy))
             ax.set_xlabel("number of humans")
             ax.set_ylabel(ylabel)
             ax.set_title(_title(*key), fontsize=10)
@@ -365,6 +368,54 @@ def render_cases(suite: Suite, out: Path, workers: int = 1) -> list[Path]:
                 for path in paths]
 
 
+def failed_cases(suite: Suite, log: EpisodeLog) -> list[tuple[Cell, list[int]]]:
+    """The cells whose failures are drawn (`render.failures`), each with its first failed cases.
+
+    Every policy's cells at `render.humans` people and its replay cells; a failure is a collision or a timeout.
+    """
+    count = suite.render.failures
+    if count <= 0:
+        return []
+    chosen = []
+    for cell in suite.cells():
+        if cell.humans is not None and cell.humans != suite.render.humans:
+            continue
+        failed = [record.case for record in log.records(cell) if record.outcome != "success"][:count]
+        if failed:
+            chosen.append((cell, failed))
+    return chosen
+
+
+def render_failures(suite: Suite, cell: Cell, cases: list[int], out: Path) -> Path:
+    """One figure of `cell`'s failed `cases`, played again (the seeded episode is the same one)."""
+    import torch
+
+    from aemcarl.envs.render import plot_side_by_side
+    from aemcarl.evaluate.runner import run_episodes
+    from aemcarl.policies.loading import load_policy
+
+    torch.set_num_threads(1)
+    cfg = cell.sim_config(suite.preset)
+    policy, _ = load_policy(cell.entry.policy, cfg, cell.entry.checkpoint, lookahead=cell.entry.lookahead)
+    records, trajectories = run_episodes(policy, cfg, suite.phase, cases, batch_size=1, keep_trajectories=True)
+    panels = {f"{label(cell.policy)}, case {r.case}: {r.outcome} at {r.time:.1f} s": trajectories[r.case]
+              for r in records}
+    name = cell.key.replace("|", "_").replace(":", "-").replace("/", "-")
+    return plot_side_by_side(panels, out / "failures" / f"{name}.png")
+
+
+def render_all_failures(suite: Suite, log: EpisodeLog, out: Path, workers: int = 1) -> list[Path]:
+    """`render_failures` of every cell `failed_cases` chooses, on `workers` processes."""
+    chosen = failed_cases(suite, log)
+    if workers <= 1 or len(chosen) <= 1:
+        return [render_failures(suite, cell, cases, out) for cell, cases in chosen]
+    from aemcarl.evaluate.parallel import worker_pool
+
+    cells, cases = [cell for cell, _ in chosen], [cases for _, cases in chosen]
+    with worker_pool(min(workers, len(chosen))) as pool:
+        return list(pool.map(render_failures, [suite] * len(chosen), cells, cases, [out] * len(chosen)))
+
+
 def write_report(out: Path, suite: Suite, log: EpisodeLog, runs: list[dict], render: bool = True) -> dict:
     """Every file of a results folder from its episodes; returns the paths written, by kind."""
     rows = summarize_cells(suite, log)
@@ -383,6 +434,9 @@ def write_report(out: Path, suite: Suite, log: EpisodeLog, runs: list[dict], ren
         written["figures"].append(path)
     workers = runs[-1]["workers"] if runs and runs[-1]["backend"] == "local" else 1
     written["trajectories"] = render_cases(suite, out, workers) if render else []
+    if render:
+        shutil.rmtree(out / "failures", ignore_errors=True)  # no figure of an earlier run's weights stays
+    written["failures"] = render_all_failures(suite, log, out, workers) if render else []
     return written
 
 

@@ -20,6 +20,7 @@ A suite is a TOML file (the shipped ones live beside this module: `paper`, `real
     humans = 5
     visible = false
     gif = true
+    failures = 0                     # also draw each policy's first N failed cases per cell (at `humans`)
 
 The cells of a suite are the product policies x scenarios (x recordings) x humans x visible
 (x human_policies, when given; replay cells keep their recorded pedestrians).
@@ -63,6 +64,9 @@ class RenderSpec:
     """Default: the suite's first scenario."""
     recording: str | None = None
     gif: bool = True
+    failures: int = 0
+    """Also draw the first `failures` failed episodes of each policy in every cell at `humans` people
+    and every replay cell, one figure per cell (`failures/`): what a failure looks like, not only its rate."""
 
 
 LOOKAHEADS = ("ground_truth", "constant_velocity", "learned")
@@ -251,10 +255,13 @@ class Suite:
 def suite_settings(suite: Suite | dict) -> dict:
     """What must match for a results folder to be resumed: the suite as written (JSON form).
 
+    Its description and what it draws are left out: they change no episode.
+
     With `policies = "available"` a newly shipped checkpoint adds its cells to an old folder.
     """
     data = suite.to_dict() if isinstance(suite, Suite) else dict(suite)
-    data.pop("resolved_policies", None)
+    for key in ("resolved_policies", "description", "render"):
+        data.pop(key, None)
     return json.loads(json.dumps(data))
 
 
@@ -262,14 +269,12 @@ def added_policies(saved: dict, suite: Suite) -> list[str] | None:
     """The policies `suite` adds to a results folder of `saved` settings, or None if it cannot extend it.
 
     A folder is extended when the suite is the same but for more policies (the saved ones first, in
-    their order) and its description: the new policies' cells are played, the old episodes kept.
+    their order): the new policies' cells are played, the old episodes kept.
     """
     old, new = suite_settings(saved), suite_settings(suite)
     if isinstance(old.get("policies"), str) or isinstance(new.get("policies"), str):
         return None
     before, after = old.pop("policies", []), new.pop("policies", [])
-    old.pop("description", None)
-    new.pop("description", None)
     if old != new or after[: len(before)] != before:
         return None
     return [PolicyEntry.from_value(value, "policies").name for value in after[len(before) :]]
@@ -320,6 +325,9 @@ def suite_from_dict(data: dict, default_name: str = "suite") -> Suite:
             raise unknown_name("key in [render]", key, render_keys, where=f"suite {data['name']!r}")
     if "cases" in render:
         render["cases"] = tuple(render["cases"])
+    if not isinstance(render.get("failures", 0), int) or render.get("failures", 0) < 0:
+        raise ConfigError(f"suite {data['name']!r}: [render] failures must be a whole number >= 0, "
+                          f"got {render['failures']!r}")
     for key in ("scenarios", "recordings", "humans", "visible", "human_policies"):
         if key in data:
             value = data[key]

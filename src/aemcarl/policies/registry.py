@@ -39,6 +39,8 @@ LEARNED: dict[str, LearnedPolicySpec] = {
     "cadrl": LearnedPolicySpec("cadrl", CADRL, multiagent_training=False),
     "lstm_rl": LearnedPolicySpec("lstm_rl", LSTMRL, FeatureSpec(sort_by_distance=True)),
     "sarl": LearnedPolicySpec("sarl", SARL),
+    # SARL trained by AEMCARL's own command (paper preset, same schedule, validation and seeds): the fair pair.
+    "sarl_paper": LearnedPolicySpec("sarl_paper", SARL),
     "lm_sarl": LearnedPolicySpec(
         "lm_sarl", lambda: SARL(input_dim=JOINT_DIM + LOCAL_MAP_DIM), FeatureSpec(local_map=True)
     ),

@@ -21,8 +21,8 @@ HEADLINE_BEGIN = "<!-- headline table: python scripts/checkpoint_table.py --read
 HEADLINE_END = "<!-- end headline table -->"
 SEEDS_BEGIN, SEEDS_END = "<!-- seeds table: python scripts/checkpoint_table.py -->", "<!-- end seeds table -->"
 CROWDS = ("5", "10", "15", "20")
-HEADLINE = ("aemcarl", "aemcarl_robust", "aemcarl_linear", "aemcarl_mp", "sarl", "lm_sarl", "rgl_linear",
-            "mp_rgl_multistep", "g_gcnrl", "aemcarl_vanilla")
+HEADLINE = ("aemcarl", "aemcarl_robust", "aemcarl_linear", "aemcarl_mp", "sarl", "sarl_paper", "sarl_robust",
+            "lm_sarl", "rgl_linear", "mp_rgl_multistep", "g_gcnrl", "aemcarl_vanilla")
 """The policies of the README's table (the rest are on docs/checkpoints.md)."""
 
 

@@ -195,7 +195,7 @@ class HEM(nn.Module):
         probabilities are masked: a halted token's later states are computed and never counted
         (its p is 0 from then on, and the states are bounded), so its state need not be held.
         The last step, whose state nothing reads, is computed only for the tokens still running
-        (a third to a half of them halt after two steps: 3.5% of a 20-person decision, paired).
+        (a quarter to a half of them halt after two steps: 3.5% of a 20-person decision, paired).
         The cell's gates apart (`GatedMLPCell.step_by_gate`). Same output as `forward`.
         """
         shape = tokens.shape[:-1]

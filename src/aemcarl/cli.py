@@ -568,7 +568,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
             if added is None:
                 raise ConfigError(f"results folder {str(out)!r} holds another suite ({saved.get('name')!r} with other "
                                   "settings): choose another --out")
-            print(f"{out}: the suite adds {', '.join(added) or 'no policy'}; its episodes so far are kept")
+            print(f"{out}: the suite adds {', '.join(added)}; its episodes so far are kept")
     out.mkdir(parents=True, exist_ok=True)
     save_json(suite.to_dict(), stored)
     _first_compile_notice()

@@ -10,12 +10,10 @@ Usage: python scripts/deployable_table.py [RESULTS] [--suite deployable|deployab
 
 from __future__ import annotations
 
-import json
 import sys
-from collections import defaultdict
 from pathlib import Path
 
-from aemcarl.benchmark.compare import mcnemar_exact
+from aemcarl.benchmark.compare import case_successes, mcnemar_exact
 from aemcarl.io import rewrite_section
 
 REPO = Path(__file__).resolve().parents[1]
@@ -58,15 +56,6 @@ AEMCARL's rows are the `deployable` suite's, in the [robot guide](guide/robot.md
 """
 
 
-def successes(folder: Path) -> dict[tuple[str, int], dict[int, bool]]:
-    """(policy, humans) -> {case: success} from the folder's episodes.jsonl."""
-    out: dict[tuple[str, int], dict[int, bool]] = defaultdict(dict)
-    for line in (folder / "episodes.jsonl").read_text().splitlines():
-        row = json.loads(line)
-        out[(row["policy"], row["humans"])][row["case"]] = row["outcome"] == "success"
-    return out
-
-
 def markers(suite: str) -> tuple[str, str]:
     """The robot page's markers around `suite`'s table."""
     script = "python scripts/deployable_table.py" + ("" if suite == "deployable" else f" --suite {suite}")
@@ -77,7 +66,7 @@ def markers(suite: str) -> tuple[str, str]:
 def table(folder: Path, suite: str = "deployable") -> str:
     """Success rates, then the paired tests, as Markdown."""
     policies, pairs = SUITES[suite]
-    data = successes(folder)
+    data = case_successes(folder)
     crowds = sorted({humans for _, humans in data})
     lines = ["| policy | lookahead | " + " | ".join(f"{h} humans" for h in crowds) + " |",
              "|---|---|" + "---|" * len(crowds)]

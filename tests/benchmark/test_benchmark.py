@@ -288,6 +288,12 @@ def test_compare_pairs_the_cases_of_two_results_folders(tmp_path, capsys):
     assert {r["test"] for r in rows} == {"McNemar exact", "paired bootstrap"}
     assert all(r["difference"] == 0 and not r["significant"] for r in rows if math.isfinite(r["difference"]))
     assert {r["pairs"] for r in rows if r["metric"] == "success_rate"} == {6}
+    from aemcarl.benchmark.compare import case_successes
+
+    by_case = case_successes(tmp_path / "a")  # what the paired tables of scripts/ read
+    logged = [json.loads(line) for line in (tmp_path / "a" / EPISODES_FILE).read_text().splitlines()]
+    assert sum(len(cases) for cases in by_case.values()) == len(logged)
+    assert all(by_case[(r["policy"], r["humans"])][r["case"]] == (r["outcome"] == "success") for r in logged)
 
 
 def test_a_results_page_keeps_the_sections_other_commands_wrote(tmp_path):

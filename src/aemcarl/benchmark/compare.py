@@ -89,6 +89,18 @@ def _mean(rows: np.ndarray) -> float:
     return float(rows[:, 0].mean()) if len(rows) else float("nan")
 
 
+def case_successes(folder: str | Path) -> dict[tuple[str, int], dict[int, bool]]:
+    """(policy, humans) -> {case: success} from a results folder's episode records (one scenario and visibility).
+
+    What the paired tables of scripts/ read; cells that differ in anything but policy and crowd size collide.
+    """
+    out: dict[tuple[str, int], dict[int, bool]] = {}
+    for line in (Path(folder) / "episodes.jsonl").read_text().splitlines():
+        row = json.loads(line)
+        out.setdefault((row["policy"], row["humans"]), {})[row["case"]] = row["outcome"] == "success"
+    return out
+
+
 def compare_paired(a: list[dict], b: list[dict], alpha: float = 0.05) -> list[dict]:
     """Rows like `compare`'s from two runs' episode records, every test paired by (cell, case)."""
     by_cell_b: dict[str, dict[int, dict]] = {}

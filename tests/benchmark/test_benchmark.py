@@ -19,6 +19,10 @@ TINY = {"name": "tiny", "preset": "paper", "cases": 6, "policies": ["orca", "sar
 def test_shipped_suites_load(name):
     suite = load_suite(name)
     assert suite.cells() and suite.cases >= 1
+    from aemcarl.cli import build_parser
+
+    benchmark = build_parser()._subparsers._group_actions[0].choices["benchmark"]  # the CLI names it
+    assert name in next(a for a in benchmark._actions if "--suite" in a.option_strings).help
 
 
 def test_paper_suite_is_the_paper_protocol():
@@ -193,8 +197,9 @@ def test_failures_are_drawn_from_the_log(tmp_path):
     assert sorted(p.name for p in written["failures"]) == sorted(
         cell.key.replace("|", "_") + ".png" for cell, _ in chosen)
     assert all(p.stat().st_size > 0 for p in written["failures"])
-    with pytest.raises(ConfigError, match="failures must be a whole number"):
-        suite_from_dict({**TINY, "render": {"failures": -1}})
+    for bad in (-1, True, 1.5):
+        with pytest.raises(ConfigError, match="failures must be a whole number"):
+            suite_from_dict({**TINY, "render": {"failures": bad}})
 
 
 def test_episodes_of_other_weights_are_replayed(tmp_path):

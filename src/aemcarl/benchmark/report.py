@@ -8,7 +8,9 @@ import json
 import math
 import re
 import shutil
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -326,28 +328,41 @@ def plot_gru_usage(rows: list[dict], path: Path) -> Path | None:
     return path
 
 
-def render_case(suite: Suite, case: int, out: Path) -> list[Path]:
-    """Side-by-side trajectory plot (PNG) and animation (GIF) of one render case, every policy."""
+def _replay(suite: Suite, cell: Cell, cases: list[int]) -> tuple[list, dict]:
+    """Play `cases` of `cell` again, one at a time, keeping their trajectories (a seeded episode is the same one)."""
     import torch
 
-    from aemcarl.envs.render import animate_side_by_side, plot_side_by_side
     from aemcarl.evaluate.runner import run_episodes
     from aemcarl.policies.loading import load_policy
 
     torch.set_num_threads(1)
+    cfg = cell.sim_config(suite.preset)
+    policy, _ = load_policy(cell.entry.policy, cfg, cell.entry.checkpoint, lookahead=cell.entry.lookahead)
+    return run_episodes(policy, cfg, suite.phase, cases, batch_size=1, keep_trajectories=True)
+
+
+def _in_processes(draw: Callable[..., Any], calls: list[tuple], workers: int) -> list:
+    """`draw(*args)` for every args of `calls`, on up to `workers` processes (in order)."""
+    if workers <= 1 or len(calls) <= 1:
+        return [draw(*args) for args in calls]
+    from aemcarl.evaluate.parallel import worker_pool
+
+    with worker_pool(min(workers, len(calls))) as pool:
+        return list(pool.map(draw, *zip(*calls, strict=True)))
+
+
+def render_case(suite: Suite, case: int, out: Path) -> list[Path]:
+    """Side-by-side trajectory plot (PNG) and animation (GIF) of one render case, every policy."""
+    from aemcarl.envs.render import animate_side_by_side, plot_side_by_side
+
     spec = suite.render
     scenario = spec.scenario or suite.scenarios[0]
     humans = None if scenario == "replay" else spec.humans
     recording = spec.recording or (suite.recordings[0] if scenario == "replay" else None)
     panels = {}
     for entry in suite.policy_entries():
-        policy = entry.name
-        cell = Cell(entry, scenario, recording, humans, spec.visible)
-        cfg = cell.sim_config(suite.preset)
-        learned, _ = load_policy(entry.policy, cfg, entry.checkpoint, lookahead=entry.lookahead)
-        (record,), trajectories = run_episodes(learned, cfg, suite.phase, [case], batch_size=1,
-                                               keep_trajectories=True)
-        panels[f"{label(policy)}: {record.outcome} {record.time:.1f} s"] = trajectories[case]
+        (record,), trajectories = _replay(suite, Cell(entry, scenario, recording, humans, spec.visible), [case])
+        panels[f"{label(entry.name)}: {record.outcome} {record.time:.1f} s"] = trajectories[case]
     crowd = "recorded" if humans is None else f"{humans}h"
     stem = out / "trajectories" / f"{suite.phase}{case}_{crowd}_{'visible' if spec.visible else 'invisible'}"
     written = [plot_side_by_side(panels, stem.with_suffix(".png"))]
@@ -358,14 +373,8 @@ def render_case(suite: Suite, case: int, out: Path) -> list[Path]:
 
 def render_cases(suite: Suite, out: Path, workers: int = 1) -> list[Path]:
     """`render_case` for every render case of the suite, on `workers` processes."""
-    cases = list(suite.render.cases)
-    if workers <= 1 or len(cases) <= 1:
-        return [path for case in cases for path in render_case(suite, case, out)]
-    from aemcarl.evaluate.parallel import worker_pool
-
-    with worker_pool(min(workers, len(cases))) as pool:
-        return [path for paths in pool.map(render_case, [suite] * len(cases), cases, [out] * len(cases))
-                for path in paths]
+    drawn = _in_processes(render_case, [(suite, case, out) for case in suite.render.cases], workers)
+    return [path for paths in drawn for path in paths]
 
 
 def failed_cases(suite: Suite, log: EpisodeLog) -> list[tuple[Cell, list[int]]]:
@@ -387,17 +396,10 @@ def failed_cases(suite: Suite, log: EpisodeLog) -> list[tuple[Cell, list[int]]]:
 
 
 def render_failures(suite: Suite, cell: Cell, cases: list[int], out: Path) -> Path:
-    """One figure of `cell`'s failed `cases`, played again (the seeded episode is the same one)."""
-    import torch
-
+    """One figure of `cell`'s failed `cases`, played again."""
     from aemcarl.envs.render import plot_side_by_side
-    from aemcarl.evaluate.runner import run_episodes
-    from aemcarl.policies.loading import load_policy
 
-    torch.set_num_threads(1)
-    cfg = cell.sim_config(suite.preset)
-    policy, _ = load_policy(cell.entry.policy, cfg, cell.entry.checkpoint, lookahead=cell.entry.lookahead)
-    records, trajectories = run_episodes(policy, cfg, suite.phase, cases, batch_size=1, keep_trajectories=True)
+    records, trajectories = _replay(suite, cell, cases)
     panels = {f"{label(cell.policy)}, case {r.case}: {r.outcome} at {r.time:.1f} s": trajectories[r.case]
               for r in records}
     name = cell.key.replace("|", "_").replace(":", "-").replace("/", "-")
@@ -406,14 +408,8 @@ def render_failures(suite: Suite, cell: Cell, cases: list[int], out: Path) -> Pa
 
 def render_all_failures(suite: Suite, log: EpisodeLog, out: Path, workers: int = 1) -> list[Path]:
     """`render_failures` of every cell `failed_cases` chooses, on `workers` processes."""
-    chosen = failed_cases(suite, log)
-    if workers <= 1 or len(chosen) <= 1:
-        return [render_failures(suite, cell, cases, out) for cell, cases in chosen]
-    from aemcarl.evaluate.parallel import worker_pool
-
-    cells, cases = [cell for cell, _ in chosen], [cases for _, cases in chosen]
-    with worker_pool(min(workers, len(chosen))) as pool:
-        return list(pool.map(render_failures, [suite] * len(chosen), cells, cases, [out] * len(chosen)))
+    return _in_processes(render_failures, [(suite, cell, cases, out) for cell, cases in failed_cases(suite, log)],
+                         workers)
 
 
 def write_report(out: Path, suite: Suite, log: EpisodeLog, runs: list[dict], render: bool = True) -> dict:

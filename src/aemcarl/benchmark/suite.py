@@ -326,7 +326,8 @@ def suite_from_dict(data: dict, default_name: str = "suite") -> Suite:
             raise unknown_name("key in [render]", key, render_keys, where=f"suite {data['name']!r}")
     if "cases" in render:
         render["cases"] = tuple(render["cases"])
-    if not isinstance(render.get("failures", 0), int) or render.get("failures", 0) < 0:
+    failures = render.get("failures", 0)
+    if isinstance(failures, bool) or not isinstance(failures, int) or failures < 0:  # TOML's true is no count
         raise ConfigError(f"suite {data['name']!r}: [render] failures must be a whole number >= 0, "
                           f"got {render['failures']!r}")
     for key in ("scenarios", "recordings", "humans", "visible", "human_policies"):

@@ -29,7 +29,10 @@ if manifest["policy"] != sys.argv[3]:
     torch.save(blob, weights)
 json.dump(manifest, open(sys.argv[2], "w"), indent=2)
 PY
+# each evaluation's per-case episodes stay in runs/shipped/ (out of git), for paired tests without a replay
+mkdir -p runs/shipped
 for humans in "${@:-5}"; do
-  .venv/bin/aemcarl evaluate --policy "$name" --preset "$preset" --humans "$humans" --phase test --cases 500 --record
+  .venv/bin/aemcarl evaluate --policy "$name" --preset "$preset" --humans "$humans" --phase test --cases 500 --record \
+    --out "runs/shipped/$name-${humans}h.json"
 done
 rm -f "$dest"/*.lock

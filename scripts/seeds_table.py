@@ -26,8 +26,8 @@ from aemcarl.io import rewrite_section
 REPO = Path(__file__).resolve().parents[1]
 ALPHA = 0.05
 RESAMPLES = 10_000
-BEGIN = "<!-- seeds table: python scripts/seeds_table.py --docs -->"
-END = "<!-- end seeds table -->"
+BEGIN = "<!-- paired seeds table: python scripts/seeds_table.py --docs -->"
+END = "<!-- end paired seeds table -->"
 INTRO = """## Training seeds, paired
 
 A learned result is a distribution over training seeds. Here every shipped seed of AEMCARL and of SARL

@@ -81,7 +81,7 @@ def table(folder: Path) -> str:
             cells = []
             for h in crowds:
                 rates = [r for p in members if (r := rate(p, h)) is not None]
-                cells.append(f"**{np.mean(rates):.3f} +- {np.std(rates):.3f}**" if rates else "-")
+                cells.append(f"**{np.mean(rates):.3f} +- {np.std(rates, ddof=1):.3f}**" if len(rates) > 1 else "-")
             lines.append(f"| **{method}** (mean +- std) | {len(members)} | " + " | ".join(cells) + " |")
     lines += ["", "| A vs B | " + " | ".join(f"{h} humans: A - B (p)" for h in crowds) + " |",
               "|---|" + "---|" * len(crowds)]

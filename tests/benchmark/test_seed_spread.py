@@ -23,3 +23,14 @@ def test_seeds_of_one_policy_give_mean_std_and_each_seed():
 
 def test_one_seed_is_no_spread():
     assert seed_spread([_row("aemcarl@0", 5, 0.99), _row("sarl", 5, 0.98)], [5]) == []
+
+
+def test_each_human_model_of_a_crowd_axis_gets_its_own_tables():
+    rows = [{**_row("sarl", h, v), "human_policy": model}
+            for model, values in (("orca", (0.9, 0.7)), ("social_force", (0.8, 0.4))) for h, v in zip((5, 20), values,
+                                                                                                  strict=True)]
+    text = markdown_tables(rows)
+    orca, social_force = text.split("### ")[1:]
+    assert orca.startswith("circle_crossing, orca humans") and "| SARL | 0.900 | 0.700 |" in orca
+    assert social_force.startswith("circle_crossing, social_force humans")
+    assert "| SARL | 0.800 | 0.400 |" in social_force

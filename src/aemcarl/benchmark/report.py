@@ -154,27 +154,28 @@ def _fmt(value: float | None, digits: int = 2) -> str:
 
 
 def _setting(row: dict) -> tuple:
-    return row["scenario"], row["recording"], row["visible"]
+    return row["scenario"], row["recording"], row["visible"], row.get("human_policy")
 
 
 def _groups(rows: list[dict]) -> dict[tuple, list[dict]]:
-    """Rows by setting (scenario, recording, visible), in first-seen order."""
+    """Rows by setting (scenario, recording, visible, the crowd's human model), in first-seen order."""
     groups: dict[tuple, list[dict]] = {}
     for row in rows:
         groups.setdefault(_setting(row), []).append(row)
     return groups
 
 
-def _title(scenario: str, recording: str | None, visible: bool) -> str:
+def _title(scenario: str, recording: str | None, visible: bool, human_policy: str | None = None) -> str:
     where = f"{scenario} ({recording})" if recording else scenario
-    return f"{where}, {'visible' if visible else 'invisible'} robot"
+    crowd = f", {human_policy} humans" if human_policy and not recording else ""  # a replay keeps its pedestrians
+    return f"{where}{crowd}, {'visible' if visible else 'invisible'} robot"
 
 
 def markdown_tables(rows: list[dict], with_paper: bool = True) -> str:
     """The paper's layout per setting: main table, success vs humans, then the extended metrics."""
     parts = []
-    for (scenario, recording, visible), group in _groups(rows).items():
-        parts.append(f"### {_title(scenario, recording, visible)}\n")
+    for (scenario, recording, visible, human_policy), group in _groups(rows).items():
+        parts.append(f"### {_title(scenario, recording, visible, human_policy)}\n")
         crowds = sorted({r["humans"] for r in group}, key=lambda h: -1 if h is None else h)
         main = 5 if 5 in crowds else crowds[0]
         crowd = "recorded pedestrians" if main is None else f"{main} humans"

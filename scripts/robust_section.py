@@ -1,0 +1,99 @@
+"""The robust suite's section of docs/results.md: success per crowd, scenario and human model, and failures drawn.
+
+Usage: python scripts/robust_section.py [RESULTS] [--docs]
+  RESULTS: the folder of `aemcarl benchmark --suite robust --out RESULTS` (default results/robust), whose
+  summary.json the benchmark wrote. Prints, per scenario and human model, success (collision, froze > 5 s)
+  per policy and crowd size, then the replay of each recording; --docs rewrites the section between its
+  markers in docs/results.md (kept when `aemcarl benchmark --results-page` regenerates the page) and copies
+  the failure figures (`[render] failures`) to docs/figures/robust/failures/.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import sys
+from pathlib import Path
+
+from aemcarl.benchmark.report import label
+from aemcarl.io import rewrite_section
+
+REPO = Path(__file__).resolve().parents[1]
+BEGIN = "<!-- robust table: python scripts/robust_section.py --docs -->"
+END = "<!-- end robust table -->"
+FIGURES = Path("figures") / "robust" / "failures"
+INTRO = """## Robust crowds
+
+Dense, mixed and recorded crowds (`aemcarl benchmark --suite robust --out results/robust --workers 2`,
+then `python scripts/robust_section.py --docs`): 100 test cases per cell, the same seeded cases for every
+policy, invisible robot, paper preset. Above 20 humans the circle widens by its documented rule (CrowdNav's
+cases are unchanged up to 20). Each cell gives success, then collision and the share of episodes in which
+the robot froze (no progress for more than 5 s) in brackets. The 500-case circle-crossing figures of the
+learned policies are on [checkpoints](checkpoints.md).
+
+"""
+
+
+def _cell(row: dict) -> str:
+    return f"{row['success_rate']:.2f} ({row['collision_rate']:.2f}, {row.get('freezing_rate', float('nan')):.2f})"
+
+
+def section(summary: dict) -> str:
+    """Markdown tables of a robust-suite summary: one per scenario and human model, then the replays."""
+    rows = summary["cells"]
+    policies = list(dict.fromkeys(r["policy"] for r in rows))
+    lines: list[str] = []
+    crowds = [r for r in rows if r["recording"] is None]
+    groups = list(dict.fromkeys((r["scenario"], r.get("human_policy")) for r in crowds))
+    for scenario, human_policy in groups:
+        group = [r for r in crowds if (r["scenario"], r.get("human_policy")) == (scenario, human_policy)]
+        sizes = sorted({r["humans"] for r in group})
+        by = {(r["policy"], r["humans"]): r for r in group}
+        lines += [f"### {scenario}, {human_policy or 'preset'} humans", "",
+                  "| policy | " + " | ".join(f"{h} humans" for h in sizes) + " |", "|---" * (len(sizes) + 1) + "|"]
+        lines += [f"| {label(p)} | " + " | ".join(_cell(by[(p, h)]) if (p, h) in by else "-" for h in sizes) + " |"
+                  for p in policies]
+        lines.append("")
+    replays = [r for r in rows if r["recording"] is not None]
+    if replays:
+        recordings = list(dict.fromkeys(r["recording"] for r in replays))
+        by = {(r["policy"], r["recording"]): r for r in replays}
+        lines += ["### replay of the recorded pedestrians", "",
+                  "| policy | " + " | ".join(recordings) + " |", "|---" * (len(recordings) + 1) + "|"]
+        lines += [f"| {label(p)} | " + " | ".join(_cell(by[(p, rec)]) if (p, rec) in by else "-" for rec in recordings)
+                  + " |" for p in policies]
+        lines.append("")
+    return "\n".join(lines)
+
+
+def failure_links(figures: list[Path]) -> str:
+    """Links to the copied failure figures, one line per cell."""
+    if not figures:
+        return ""
+    return "Failed episodes, drawn (each policy's first two per cell at 20 humans and on each recording):\n\n" + \
+        "\n".join(f"- [{figure.stem}]({(FIGURES / figure.name).as_posix()})" for figure in figures) + "\n"
+
+
+def main() -> None:
+    """Print the section, or write it (and the failure figures) into docs/ (--docs)."""
+    args = [a for a in sys.argv[1:] if not a.startswith("--")]
+    folder = Path(args[0]) if args else REPO / "results" / "robust"
+    if not (folder / "summary.json").is_file():
+        print(f"{str(folder)!r} holds no summary.json: run `aemcarl benchmark --suite robust --out {folder}` first",
+              file=sys.stderr)
+        sys.exit(2)
+    body = section(json.loads((folder / "summary.json").read_text()))
+    failures = sorted((folder / "failures").glob("*.png"))
+    if "--docs" not in sys.argv[1:]:
+        print(body + "\n" + failure_links(failures))
+        return
+    target = REPO / "docs" / FIGURES
+    shutil.rmtree(target, ignore_errors=True)
+    target.mkdir(parents=True)
+    for figure in failures:
+        shutil.copy2(figure, target / figure.name)
+    rewrite_section(REPO / "docs" / "results.md", BEGIN, END, INTRO + body + "\n" + failure_links(failures))
+
+
+if __name__ == "__main__":
+    main()

@@ -35,7 +35,8 @@ trained by AEMCARL's own command (`sarl_paper`: the same preset, schedule, engin
 selection), and the shipped RGL-Linear, play the same 500 seeded test cases (`aemcarl benchmark --suite
 seeds --out results/seeds --workers 2`, then `python scripts/seeds_table.py --docs`). Differences of two
 seeds are exact McNemar tests on the per-case successes; differences of two methods' seed means are
-paired bootstrap tests over the cases.
+paired bootstrap tests over the cases. Every rate equals the one the checkpoint's manifest records from
+`aemcarl evaluate` (a replay of the same seeded cases plays the same episodes).
 
 """
 
@@ -63,8 +64,14 @@ def _significance(p: float, resamples: int | None = None) -> str:
 def table(folder: Path) -> str:
     """Per-seed success with method means, then the paired differences, as Markdown."""
     data = case_successes(folder)
-    crowds = sorted({humans for _, humans in data})
     groups = methods(suite_order(folder, {policy for policy, _ in data}))
+    suite = json.loads((folder / "suite.json").read_text()) if (folder / "suite.json").is_file() else {}
+    cases = suite.get("cases")
+    every = [policy for members in groups.values() for policy in members]
+    played = sorted({humans for _, humans in data} | set(suite.get("humans", [])))
+    crowds = [h for h in played if cases is None or all(len(data.get((p, h), {})) == cases for p in every)]
+    if not crowds:
+        return "No crowd size has been played by every policy yet."
     header = "| " + " | ".join(f"{h} humans" for h in crowds) + " |"
     lines = ["| policy | seeds |" + header[1:], "|---|---|" + "---|" * len(crowds)]
 
@@ -115,6 +122,10 @@ def table(folder: Path) -> str:
                 p = paired_bootstrap(mean_b, mean_a, lambda rows: float(rows[:, 0].mean()), resamples=RESAMPLES)
                 cells.append(f"**{float((mean_a - mean_b).mean()):+.3f}** ({_significance(p, RESAMPLES)})")
             lines.append(f"| **{name_a} vs {name_b}** (seed means) | " + " | ".join(cells) + " |")
+    pending = [h for h in played if h not in crowds]
+    if pending:
+        lines += ["", f"Not yet played by every policy (resumable, left out above): "
+                      f"{', '.join(map(str, pending))} humans."]
     return "\n".join(lines)
 
 

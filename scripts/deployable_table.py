@@ -13,7 +13,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from aemcarl.benchmark.compare import case_successes, mcnemar_exact
+from aemcarl.benchmark.compare import case_successes, paired_success_difference
 from aemcarl.io import rewrite_section
 
 REPO = Path(__file__).resolve().parents[1]
@@ -79,15 +79,11 @@ def table(folder: Path, suite: str = "deployable") -> str:
     for a, b in pairs:
         cells = []
         for h in crowds:
-            sa, sb = data.get((a, h), {}), data.get((b, h), {})
-            common = sorted(set(sa) & set(sb))
-            if not common:
+            paired = paired_success_difference(data.get((a, h), {}), data.get((b, h), {}))
+            if paired is None:
                 cells.append("-")
                 continue
-            only_a = sum(sa[c] and not sb[c] for c in common)
-            only_b = sum(sb[c] and not sa[c] for c in common)
-            p = mcnemar_exact(only_a, only_b)
-            diff = (sum(sa[c] for c in common) - sum(sb[c] for c in common)) / len(common)
+            diff, p = paired
             cells.append(f"{diff:+.3f} ({p:.3g}{', significant' if p < ALPHA else ''})")
         lines.append(f"| {a} vs {b} | " + " | ".join(cells) + " |")
     return "\n".join(lines)

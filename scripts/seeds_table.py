@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from aemcarl.benchmark.compare import case_successes, mcnemar_exact, paired_bootstrap
+from aemcarl.benchmark.compare import case_successes, paired_bootstrap, paired_success_difference
 from aemcarl.io import rewrite_section
 
 REPO = Path(__file__).resolve().parents[1]
@@ -100,15 +100,8 @@ def table(folder: Path) -> str:
         for a, b in pairs:
             cells = []
             for h in crowds:
-                sa, sb = data.get((a, h), {}), data.get((b, h), {})
-                common = sorted(set(sa) & set(sb))
-                if not common:
-                    cells.append("-")
-                    continue
-                only_a = sum(sa[c] and not sb[c] for c in common)
-                only_b = sum(sb[c] and not sa[c] for c in common)
-                diff = (only_a - only_b) / len(common)
-                cells.append(f"{diff:+.3f} ({_significance(mcnemar_exact(only_a, only_b))})")
+                paired = paired_success_difference(data.get((a, h), {}), data.get((b, h), {}))
+                cells.append("-" if paired is None else f"{paired[0]:+.3f} ({_significance(paired[1])})")
             lines.append(f"| {a} vs {b} | " + " | ".join(cells) + " |")
         if len(seeds_a) > 1 or len(seeds_b) > 1:
             cells = []

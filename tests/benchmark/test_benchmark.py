@@ -276,6 +276,13 @@ def test_paired_tests_on_known_values():
     assert mcnemar_exact(5, 5) == pytest.approx(1.0)
     assert mcnemar_exact(0, 10) == pytest.approx(2 / 1024)  # ten discordant pairs, all one way
     assert mcnemar_exact(2, 12) == pytest.approx(0.01294, abs=1e-5)
+    from aemcarl.benchmark.compare import paired_success_difference
+
+    a = {case: case < 12 for case in range(20)}  # 12 successes; B: cases 10-19 and a case A never played
+    b = {case: case >= 10 for case in range(1, 21)}
+    diff, p = paired_success_difference(a, b)  # common cases 1..19: A alone 1-9, B alone 12-19
+    assert diff == pytest.approx((9 - 8) / 19) and p == pytest.approx(mcnemar_exact(9, 8))
+    assert paired_success_difference({0: True}, {1: True}) is None
     rng = np.random.default_rng(0)
     a = rng.normal(10, 1, (200, 1))
     assert paired_bootstrap(a, a + 0.5, lambda r: float(r[:, 0].mean())) < 0.001

@@ -101,6 +101,19 @@ def case_successes(folder: str | Path) -> dict[tuple[str, int], dict[int, bool]]
     return out
 
 
+def paired_success_difference(a: dict[int, bool], b: dict[int, bool]) -> tuple[float, float] | None:
+    """A's success rate minus B's on the cases both played ({case: success} each), and its exact McNemar p.
+
+    None when they share no case.
+    """
+    common = set(a) & set(b)
+    if not common:
+        return None
+    only_a = sum(a[c] and not b[c] for c in common)
+    only_b = sum(b[c] and not a[c] for c in common)
+    return (only_a - only_b) / len(common), mcnemar_exact(only_a, only_b)
+
+
 def compare_paired(a: list[dict], b: list[dict], alpha: float = 0.05) -> list[dict]:
     """Rows like `compare`'s from two runs' episode records, every test paired by (cell, case)."""
     by_cell_b: dict[str, dict[int, dict]] = {}

@@ -176,7 +176,7 @@ def _describe(cfg: SimConfig, policy: Policy | None = None) -> dict:
     from aemcarl.policies.value_planner import ValuePolicy
 
     protocol = {
-        "time_step": cfg.time_step, "time_limit": cfg.time_limit, "outcome_order": cfg.outcome_order,
+        "time_step": cfg.time_step, "time_limit": cfg.episode_time_limit, "outcome_order": cfg.outcome_order,
         "scenario": cfg.scenario, "human_num": cfg.human_num, "human_num_min": cfg.human_num_min,
         "human_policy": cfg.human_policy,
         "robot_visible": cfg.robot_visible, "kinematics": cfg.kinematics, "reward": cfg.reward.kind,

@@ -147,3 +147,21 @@ def test_large_crowds_widen_the_circle_and_small_ones_keep_crowdnavs():
     kept = make_config("crowdnav", human_num=30, widen_circle=False, placement_draws=2_000_000)
     with pytest.raises(Exception, match="could not place 30 humans"):
         sample_case(1000, kept)
+
+
+def test_a_widened_circle_stretches_the_time_limit_and_crowdnavs_keeps_it():
+    from aemcarl.sim import CrowdSim, Event, make_config, sample_episode
+
+    assert make_config("paper", human_num=20).episode_time_limit == 20.0  # CrowdNav's circle: unchanged
+    wide = make_config("paper", human_num=30)
+    assert wide.episode_time_limit == 37.5 and wide.max_steps == int(37.5 / 0.2) + 2  # 20 s x 7.5 m / 4 m
+    assert make_config("paper", human_num=30, widen_circle=False).episode_time_limit == 20.0
+    assert make_config("paper", human_num=30, scenario="square_crossing").episode_time_limit == 20.0
+    sim = CrowdSim(wide, batch_size=1)
+    sim.reset([sample_episode(wide, "test", 0)[1]])
+    events = []
+    while not events or events[-1] in (Event.NOTHING, Event.DANGER):  # a robot that stands still
+        events.append(sim.step(np.zeros((1, 2))).event[0])
+        assert len(events) < wide.max_steps
+    before_last_step = sim.state.time[0] - 0.2
+    assert events[-1] == Event.TIMEOUT and 36.5 - 1e-9 <= before_last_step < 36.5 + 0.2  # time >= 37.5 - 1

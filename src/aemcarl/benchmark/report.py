@@ -461,7 +461,8 @@ def write_results_page(page: Path, out: Path, suite: Suite, command: str) -> Pat
         f"Regenerate with `{command}` (episodes already in the results folder are not replayed).", "",
         "## Protocol", "",
         f"- {suite.description}.",
-        f"- Simulator preset `{proto['preset']}`: dt {proto['time_step']} s, time limit {proto['time_limit']} s, "
+        f"- Simulator preset `{proto['preset']}`: dt {proto['time_step']} s, time limit {proto['time_limit']} s "
+        "(times R / 4 m where a circle crossing's circle R is widened for more than 20 humans), "
         f"outcome order {proto['outcome_order']}, humans driven by {proto['human_policy']}, "
         f"{proto['kinematics']} robot.",
         f"- Cases {proto['first_case']}..{proto['first_case'] + proto['cases'] - 1} of phase `{proto['phase']}` "

@@ -117,7 +117,8 @@ class CrowdNavEnv(gym.Env):
 
     ## Episode End
     terminated on success (robot within its radius of the goal) or collision (swept disc overlap);
-    truncated on timeout (global time >= time_limit - 1). With `outcome_order="timeout_first"`
+    truncated on timeout (global time >= time_limit - 1; a circle widened for more than 20 humans
+    stretches the limit with it, `SimConfig.episode_time_limit`). With `outcome_order="timeout_first"`
     (crowdnav preset) a collision on the timeout step reads as timeout, as in CrowdNav.
 
     ## Arguments

@@ -59,7 +59,8 @@ class SimConfig:
     time_step: float = 0.25
     """Simulation step dt (s)."""
     time_limit: float = 25.0
-    """Episode limit (s); CrowdNav times out once global time >= time_limit - 1."""
+    """Episode limit (s) on CrowdNav's circle; CrowdNav times out once global time >= time_limit - 1. A circle
+    widened for a large crowd stretches it in proportion (`episode_time_limit`)."""
     outcome_order: str = "timeout_first"
     """`timeout_first` (CrowdNav: a collision on the last step reads as timeout) or `collision_first`."""
     scenario: str = "circle_crossing"
@@ -153,9 +154,29 @@ class SimConfig:
         return make_config("crowdnav", reward=reward, **fields)
 
     @property
+    def episode_time_limit(self) -> float:
+        """The limit (s) episodes of this config end at: `time_limit`, stretched where a circle is widened.
+
+        Scaled by R / circle_radius where a circle crossing's circle R is widened for the config's largest
+        crowd (`human_num` > 20).
+        The robot then keeps CrowdNav's time per metre of crossing: 30 humans widen the 4 m circle to
+        7.5 m, so the paper preset's 20 s becomes 37.5 s, where 20 s would leave 5 s over the straight
+        15 m walk and turn the row into a speed test. It applies where every episode the config draws is
+        a circle crossing (`scenario` and `train_scenario` both), for all of them: a mixed-size crowd of
+        5-30 humans gets it for every episode. Up to 20 humans the ratio is exactly 1, so CrowdNav's
+        episodes and every earlier result are unchanged.
+        """
+        if not self.scenario == self.train_scenario == "circle_crossing":
+            return self.time_limit
+        from aemcarl.sim.scenarios import crossing_radius
+
+        radius = crossing_radius(self, self.human_num)
+        return self.time_limit if radius == self.circle_radius else self.time_limit * radius / self.circle_radius
+
+    @property
     def max_steps(self) -> int:
         """Upper bound on steps per episode (the timeout step included)."""
-        return int(self.time_limit / self.time_step) + 2
+        return int(self.episode_time_limit / self.time_step) + 2
 
 
 def human_policies() -> tuple[str, ...]:

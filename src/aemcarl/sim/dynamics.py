@@ -78,12 +78,12 @@ def evaluate_step(state: CrowdState, actions: np.ndarray, cfg: SimConfig) -> Ste
     is a segment; its closest distance to the origin minus both radii is the clearance, and a
     negative clearance is a collision. d_min is the smallest clearance (inf with no humans).
     Goal: the robot's end position within its radius of the goal. Events are ranked by
-    `cfg.outcome_order`; timeout is global time >= time_limit - 1 (CrowdNav).
+    `cfg.outcome_order`; timeout is global time >= episode_time_limit - 1 (CrowdNav).
     """
     pos, vel, theta, d_min, collision, reached, event = kernels.step_outcome(
         state.robot_pos, state.robot_theta, state.robot_goal, state.robot_radius, state.human_pos,
         state.human_vel, state.human_radius, state.human_mask, state.time, np.ascontiguousarray(actions),
-        cfg.kinematics == "unicycle", cfg.time_step, cfg.time_limit - 1, cfg.reward.discomfort_dist,
+        cfg.kinematics == "unicycle", cfg.time_step, cfg.episode_time_limit - 1, cfg.reward.discomfort_dist,
         cfg.outcome_order == "timeout_first",
     )
     return StepOutcome(event, d_min, collision, reached, RobotMotion(pos, vel, theta))

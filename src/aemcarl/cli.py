@@ -249,6 +249,18 @@ def _fmt_ci(summary: dict, key: str, digits: int = 3) -> str:
     return f"{value:.{digits}f} [{ci[0]:.{digits}f}, {ci[1]:.{digits}f}]"
 
 
+def _check_recordable(args: argparse.Namespace, cfg: SimConfig) -> None:
+    """--record keeps a manifest's circle-crossing table by crowd size: any other setting would overwrite it."""
+    changed = [f"{flag} {value}" for flag, value, default in (
+        ("--scenario", cfg.scenario, "circle_crossing"), ("--human-policy", cfg.human_policy, "orca"),
+        ("--kinematics", cfg.kinematics, "holonomic"), ("--lookahead", args.lookahead, None))
+        if value != default]
+    changed += ["--visible"] * cfg.robot_visible + ["--randomize-attributes"] * cfg.randomize_attributes
+    if changed:
+        raise ConfigError(f"--record keeps the manifest's circle-crossing results (ORCA humans, invisible robot, "
+                          f"own lookahead) by crowd size; got {', '.join(changed)}: write this one with --out")
+
+
 def _record_in_manifest(args: argparse.Namespace, cfg: SimConfig, policy: object, summary: dict) -> None:
     """Write this evaluation into the checkpoint's manifest (test_metrics_by_humans; test_metrics at 5 humans)."""
     from aemcarl.policies.loading import shipped_checkpoint
@@ -284,6 +296,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     out_path = _checked_out_path(args.out)
     if args.record and args.policy in SCRIPTED:
         raise ConfigError(f"--record needs a learned policy with a checkpoint, not {args.policy!r}")
+    if args.record:
+        _check_recordable(args, cfg)
     if args.seeds is not None:
         return _evaluate_seeds(args, cfg, out_path)
     policy, manifest = _make_policy(args, cfg)  # in this process too: a bad name or checkpoint fails here, at once

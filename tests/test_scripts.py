@@ -1,0 +1,35 @@
+"""The table scripts of docs/results.md compute what they claim from their inputs."""
+
+import importlib.util
+import json
+from pathlib import Path
+
+import numpy as np
+
+SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
+
+
+def _script(name: str):
+    spec = importlib.util.spec_from_file_location(name, SCRIPTS / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_robust_targets_reads_every_seed_and_states_each_gap(tmp_path):
+    targets = _script("robust_targets")
+    metrics = targets._seed_metrics()
+    table = targets.circle_table()
+    for seed in targets.SEEDS:
+        row = next(line for line in table.splitlines() if line.startswith(f"| success, seed {seed} |"))
+        assert f"{metrics[seed]['20']['success_rate']:.3f}" in row
+    twenty = [metrics[s]["20"]["success_rate"] for s in targets.SEEDS]
+    gap = next(line for line in table.splitlines() if line.startswith("| success: mean short by"))
+    assert f"{0.93 - np.mean(twenty):.3f}" in gap
+    seeds = {"0": {"success_rate": 0.9}, "1": {"success_rate": 0.96}, "2": {"success_rate": 0.93}}
+    (tmp_path / "aemcarl_robust-eth_univ.json").write_text(json.dumps({"seeds": seeds}))
+    (tmp_path / "orca-eth_univ.json").write_text(json.dumps({"success_rate": 0.735}))
+    replay = targets.replay_table(tmp_path).splitlines()
+    eth = next(line for line in replay if line.startswith("| eth_univ |"))
+    assert "0.930 +- 0.030" in eth and "| 0.020 |" in eth and "+0.195" in eth  # mean, short by, mean - ORCA
+    assert next(line for line in replay if line.startswith("| ucy_zara01 |")).count("-") >= 9  # not played yet

@@ -142,6 +142,15 @@ def test_validation_sets_cover_the_crowds_they_name(tmp_path):
     mix = Trainer(dataclasses.replace(TINY, rl=dataclasses.replace(TINY.rl, validation="mix")), tmp_path / "mix",
                   show_progress=False).validate(cases=2)
     assert {"10h train_scenario=square_crossing", "10h human_policy=social_force"} <= set(mix["parts"])
+    real = Trainer(dataclasses.replace(TINY, rl=dataclasses.replace(TINY.rl, validation="real")), tmp_path / "real",
+                   show_progress=False)
+    parts = real.validate(cases=2)["parts"]
+    eth = "trainh scenario=replay train_scenario=replay recording=eth_univ"
+    assert {"15h train_scenario=lively human_policy=mixed", eth} <= set(parts)
+    real.model.eval()
+    replay = dataclasses.replace(real.sim_cfg, scenario="replay", train_scenario="replay", recording="eth_univ")
+    records, _ = run_episodes(real.policy, replay, "val", range(2))
+    assert parts[eth]["success_rate"] == summarize(records)["success_rate"]  # evaluate's val crossings
 
 
 def test_an_unknown_validation_set_is_a_config_error():

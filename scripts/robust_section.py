@@ -25,11 +25,12 @@ FIGURES = Path("figures") / "robust" / "failures"
 INTRO = """## Robust crowds
 
 Dense, mixed and recorded crowds (`aemcarl benchmark --suite robust --out results/robust --workers 2`,
-then `python scripts/robust_section.py --docs`): 100 test cases per cell, the same seeded cases for every
-policy, invisible robot, paper preset. Above 20 humans the circle widens by its documented rule and the
-time limit with it (30 humans: 7.5 m, 37.5 s; CrowdNav's cases are unchanged up to 20). Each cell gives success, then collision and the share of episodes in which
-the robot froze (no progress for more than 5 s) in brackets. The 500-case circle-crossing figures of the
-learned policies are on [checkpoints](checkpoints.md).
+then `python scripts/robust_section.py --docs`): 100 test cases per cell, the same seeded cases for
+every policy, invisible robot, paper preset. Above 20 humans the circle widens by its documented rule
+and the time limit with it (30 humans: 7.5 m, 37.5 s; CrowdNav's cases are unchanged up to 20). Each
+cell gives success, then collision and the share of episodes in which the robot froze (no progress for
+more than 5 s) in brackets. The 500-case circle-crossing figures of the learned policies are on
+[checkpoints](checkpoints.md).
 
 """
 

@@ -32,6 +32,18 @@ SUCCESS_TARGETS = {"5": 0.99, "10": 0.98, "15": 0.95, "20": 0.93, "30": 0.90}
 COLLISION_TARGETS = {"5": 0.02, "10": 0.02}
 RECORDINGS = ("eth_univ", "ucy_zara01")
 REPLAY_TARGET = 0.95
+INTRO = """## Robust crowds: aemcarl_robust against its targets
+
+`aemcarl_robust` is AEMCARL fine-tuned on crowds of 5-20 humans per episode (three training seeds,
+`NAME@SEED`; the default is seed 0). Circle crossing, paper preset, invisible robot, 500 test cases
+(`aemcarl evaluate --policy aemcarl_robust@SEED --preset paper --humans N --cases 500 --record`; at 30
+humans the circle widens to 7.5 m and the time limit to 37.5 s by the documented rule). Replay: 200 test
+crossings of each shipped recording (`aemcarl evaluate --policy aemcarl_robust --seeds all --preset paper
+--scenario replay --recording REC --cases 200`, ORCA and `sarl_robust` the same way). Regenerate with
+`python scripts/robust_targets.py --docs`. Each gap is the three-seed mean's distance to the target;
+"-" is a cell not measured yet.
+
+"""
 
 
 def _manifest(name: str) -> dict:
@@ -120,7 +132,7 @@ def main() -> None:
     folder = Path(args[0]) if args else REPO / "runs" / "replay"
     body = circle_table() + "\n\n" + replay_table(folder) + "\n"
     if "--docs" in sys.argv[1:]:
-        rewrite_section(REPO / "docs" / "results.md", BEGIN, END, body)
+        rewrite_section(REPO / "docs" / "results.md", BEGIN, END, INTRO + body)
     else:
         print(body)
 

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from aemcarl.benchmark.compare import paired_success_difference
 from aemcarl.io import rewrite_section
 from aemcarl.policies.loading import shipped_checkpoint
 
@@ -109,12 +110,13 @@ def _load(folder: Path, name: str) -> dict | None:
 def replay_table(folder: Path) -> str:
     """Success on each recording: aemcarl_robust's seeds, their mean, ORCA, sarl_robust, the target, the gaps."""
     lines = ["| replay (200 test crossings) | " + " | ".join(f"seed {s}" for s in SEEDS) +
-             " | **mean +- std** | ORCA | sarl_robust | target | mean short by | mean - ORCA |",
-             "|---" * 10 + "|"]
+             " | **mean +- std** | ORCA | sarl_robust | target | mean short by | mean - ORCA |"
+             " each seed - ORCA, paired (McNemar p) |",
+             "|---" * 11 + "|"]
     for rec in RECORDINGS:
         robust, orca, sarl = (_load(folder, f"{name}-{rec}") for name in ("aemcarl_robust", "orca", "sarl_robust"))
         if robust is None:
-            lines.append(f"| {rec} | " + " | ".join("-" for _ in range(9)) + " |")
+            lines.append(f"| {rec} | " + " | ".join("-" for _ in range(10)) + " |")
             continue
         seeds = [robust["seeds"][str(s)]["success_rate"] for s in SEEDS if str(s) in robust["seeds"]]
         mean = float(np.mean(seeds))
@@ -122,8 +124,25 @@ def replay_table(folder: Path) -> str:
                      + (f"{orca['success_rate']:.3f}" if orca else "-") + " | "
                      + (f"{sarl['success_rate']:.3f}" if sarl else "-") + f" | >= {REPLAY_TARGET:.2f} | "
                      + _shortfall(REPLAY_TARGET - mean) + " | "
-                     + (f"{mean - orca['success_rate']:+.3f}" if orca else "-") + " |")
+                     + (f"{mean - orca['success_rate']:+.3f}" if orca else "-") + " | "
+                     + (_paired_with(robust, orca) if orca else "-") + " |")
     return "\n".join(lines)
+
+
+def _successes(episodes: list[dict]) -> dict[int, bool]:
+    return {e["case"]: e["outcome"] == "success" for e in episodes}
+
+
+def _paired_with(robust: dict, orca: dict) -> str:
+    """Each seed's success minus ORCA's on the same crossings, with the exact McNemar p."""
+    if "episodes" not in robust or "episodes" not in orca:
+        return "-"
+    reference = _successes(orca["episodes"])
+    cells = []
+    for seed in SEEDS:
+        paired = paired_success_difference(_successes(robust["episodes"].get(str(seed), [])), reference)
+        cells.append("-" if paired is None else f"{paired[0]:+.3f} ({paired[1]:.2g})")
+    return " / ".join(cells)
 
 
 def main() -> None:

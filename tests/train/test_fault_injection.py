@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 import torch
 
 CHILD = r'''
@@ -107,11 +108,31 @@ def _equal(a: object, b: object) -> bool:
     return a == b
 
 
-def test_killed_and_resumed_training_equals_the_uninterrupted_run(tmp_path):
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory) -> tuple[dict, float]:
+    """The state at the end of the uninterrupted run, and its seconds."""
+    out = tmp_path_factory.mktemp("whole")
     start = time.perf_counter()
-    assert _train(tmp_path / "whole", resume=False) == 0
-    whole_seconds = time.perf_counter() - start
-    reference = _state(tmp_path / "whole")
+    assert _train(out, resume=False) == 0
+    return _state(out), time.perf_counter() - start
+
+
+def test_a_run_killed_during_imitation_resumes_at_its_next_epoch(tmp_path, uninterrupted):
+    reference, _ = uninterrupted
+    out = tmp_path / "killed"
+    assert _train(out, resume=False, die_in_write=2) == -signal.SIGKILL  # write 1: after imitation epoch 0
+    blob = torch.load(out / "checkpoint.pt", weights_only=False)
+    assert blob["progress"]["phase"] == "il" and blob["progress"]["il_epochs"] == 1
+    assert _train(out, resume=True) == 0
+    resumed = _state(out)
+    for key in reference:
+        assert _equal(resumed[key], reference[key]), key
+    epochs = [row["epoch"] for row in resumed["log"] if row["phase"] == "il"]
+    assert epochs == ["0", "1"]  # each imitation epoch logged once
+
+
+def test_killed_and_resumed_training_equals_the_uninterrupted_run(tmp_path, uninterrupted):
+    reference, whole_seconds = uninterrupted
 
     out = tmp_path / "killed"
     rng = np.random.default_rng(7)

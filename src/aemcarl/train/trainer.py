@@ -81,6 +81,9 @@ class Progress:
     """Where a run stands; saved in every checkpoint."""
 
     phase: str = "il"  # il -> rl -> done
+    il_epochs: int = 0
+    """Imitation epochs done: a run killed during imitation resumes at the next epoch (its demonstrations are
+    in the checkpoint's replay memory)."""
     rl_done: list[int] = field(default_factory=list)
     best: tuple[float, float] = (-1.0, -float("inf"))
     best_episode: int = -1
@@ -190,6 +193,8 @@ class Trainer:
         self._started: float | None = None
         self._cpu_mark: float | None = None
         self._writer = None
+        self._il_optimizer_state: dict | None = None
+        """The imitation phase's SGD state, from a checkpoint written during imitation."""
         self.discount = config.gamma ** (self.sim_cfg.time_step * self.sim_cfg.robot_v_pref)
         if resume and self.run.checkpoint.exists():
             self._load_checkpoint()
@@ -246,9 +251,10 @@ class Trainer:
         blob = torch.load(self.run.checkpoint, map_location="cpu", weights_only=False)
         self.model.load_state_dict(blob["model"])
         self.target.load_state_dict(blob["target"])
-        if blob["progress"]["phase"] != "il":
-            self.optimizer = self._optimizer(self.config.optim.name, self.config.optim.learning_rate)
-        self.optimizer.load_state_dict(blob["optimizer"])
+        if blob["progress"]["phase"] == "il":  # written between imitation epochs: the optimizer is their SGD
+            self._il_optimizer_state = blob["optimizer"]
+        else:
+            self.optimizer.load_state_dict(blob["optimizer"])
         self.memory.load_state_dict(blob["memory"])
         self.progress = Progress(**blob["progress"])
         self.timers = Timers(**self.progress.timers) if self.progress.timers else Timers()
@@ -337,21 +343,28 @@ class Trainer:
         return path
 
     def imitation(self) -> None:
-        """Demonstrations by ORCA, then `il.epochs` passes of MSE on their discounted returns."""
+        """Demonstrations by ORCA, then `il.epochs` passes of MSE on their discounted returns.
+
+        A checkpoint follows every epoch but the last (which the end of imitation writes), so a killed run
+        loses at most one epoch (~35 s for AEMCARL's 1,000 steps here) and resumes to the same run.
+        """
         il = self.config.il
-        demonstrator = OrcaPolicy(self.sim_cfg.time_step, safety_space=il.safety_space,
-                                  kinematics=self.sim_cfg.kinematics, backend=self.sim_cfg.orca_backend)
-        items = [(k, PHASE_OFFSETS["train"] + k) for k in range(il.episodes)]
-        start = time.perf_counter()
-        for ep in explore(self.sim_cfg, lambda sim, _i: demonstrator.act_batch(sim), self.policy, items,
-                          self.config.rl.num_envs * 4, "train", self.train_humans):
-            self._store(ep.played(), imitation=True)
-        self.timers.simulation += time.perf_counter() - start
+        if self.progress.il_epochs == 0:  # a resumed imitation has its demonstrations in the replay memory
+            demonstrator = OrcaPolicy(self.sim_cfg.time_step, safety_space=il.safety_space,
+                                      kinematics=self.sim_cfg.kinematics, backend=self.sim_cfg.orca_backend)
+            items = [(k, PHASE_OFFSETS["train"] + k) for k in range(il.episodes)]
+            start = time.perf_counter()
+            for ep in explore(self.sim_cfg, lambda sim, _i: demonstrator.act_batch(sim), self.policy, items,
+                              self.config.rl.num_envs * 4, "train", self.train_humans):
+                self._store(ep.played(), imitation=True)
+            self.timers.simulation += time.perf_counter() - start
         start = time.perf_counter()
         optimizer = torch.optim.SGD(self.model.parameters(), lr=il.learning_rate, momentum=0.9)
+        if self._il_optimizer_state is not None:
+            optimizer.load_state_dict(self._il_optimizer_state)
         self.optimizer, rl_optimizer = optimizer, self.optimizer
         n, batch = len(self.memory), self.config.rl.batch_size
-        for epoch in range(il.epochs if n else 0):  # no demonstrations (--il-episodes 0): nothing to fit
+        for epoch in range(self.progress.il_epochs, il.epochs if n else 0):  # --il-episodes 0: nothing to fit
             order = torch.randperm(n, generator=self.generator)
             losses = []
             for i in range(0, n, batch):
@@ -365,6 +378,11 @@ class Trainer:
                 optimizer.step()
                 losses.append(loss.item())
             self._log({"phase": "il", "epoch": epoch, "loss": float(np.mean(losses)) if losses else float("nan")})
+            self.progress.il_epochs = epoch + 1
+            if epoch + 1 < il.epochs:
+                self.timers.imitation_fit += time.perf_counter() - start
+                self._save_checkpoint()
+                start = time.perf_counter()
         self.optimizer = rl_optimizer
         self.timers.imitation_fit += time.perf_counter() - start
         self.target.load_state_dict(self.model.state_dict())

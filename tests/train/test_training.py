@@ -153,6 +153,31 @@ def test_validation_sets_cover_the_crowds_they_name(tmp_path):
     assert parts[eth]["success_rate"] == summarize(records)["success_rate"]  # evaluate's val crossings
 
 
+def test_dense_validation_plays_each_crowd_under_the_config_evaluate_uses(tmp_path, monkeypatch):
+    import dataclasses
+
+    import aemcarl.train.trainer as trainer_module
+
+    played = []
+    real_run = trainer_module.run_episodes
+
+    def spy(policy, cfg, phase, cases, *args, human_num=None, **kwargs):
+        played.append((cfg.scenario, human_num, cfg.human_num_min, cfg.episode_time_limit, phase))
+        return real_run(policy, cfg, phase, cases, *args, human_num=human_num, **kwargs)
+
+    monkeypatch.setattr(trainer_module, "run_episodes", spy)
+    config = dataclasses.replace(TINY, sim_preset="paper", sim_overrides={"human_num": 30, "human_num_min": 10},
+                                 rl=dataclasses.replace(TINY.rl, validation="dense"))
+    trainer = Trainer(config, tmp_path / "run", show_progress=False)
+    assert trainer.sim_cfg.episode_time_limit == pytest.approx(37.5)  # training: every crowd gets the widened limit
+    parts = trainer.validate(cases=1)["parts"]
+    assert {"10h", "20h", "30h"} <= set(parts) and len(parts) == 5
+    circle = {humans: (minimum, limit) for scenario, humans, minimum, limit, _ in played if scenario != "replay"}
+    assert circle == {10: (None, 20.0), 20: (None, 20.0), 30: (None, pytest.approx(37.5))}
+    assert {phase for *_, phase in played} == {"val"}
+    assert sum(scenario == "replay" for scenario, *_ in played) == 2
+
+
 def test_an_unknown_validation_set_is_a_config_error():
     with pytest.raises(ConfigError, match="unknown validation set 'all'"):
         TrainConfig(rl=RLConfig(validation="all"))

@@ -56,7 +56,9 @@ class RLConfig:
     rule: `val_cases` at the training crowd), `crowds` (`val_cases` val cases at each of 5, 10, 15, 20
     humans), `mix` (crowds plus 10 humans square crossing and 10 social-force humans) or `real` (crowds
     plus 15 humans standing, idling and walking in groups, of mixed human models, and validation crossings
-    of each shipped recording: other moments and lines than the test crossings)."""
+    of each shipped recording: other moments and lines than the test crossings) or `dense` (10, 20 and 30
+    humans, the circle widened at 30, and the same crossings of each shipped recording: for a fine-tune on
+    dense crowds, where 5 humans no longer tell checkpoints apart)."""
     num_envs: int = 16
     """Episodes explored at once on the batched simulator (CrowdNav: 1)."""
     checkpoint_interval: int = 250
@@ -98,14 +100,16 @@ class ValidationPart:
 
 
 _CROWDS = tuple(ValidationPart(None, n) for n in (5, 10, 15, 20))
+_REPLAYS = tuple(ValidationPart(None, None, (("scenario", "replay"), ("train_scenario", "replay"), ("recording", name)))
+                 for name in ("eth_univ", "ucy_zara01"))
 VALIDATION_SETS: dict[str, tuple[ValidationPart, ...]] = {
     "training_crowd": (ValidationPart(),),
     "crowds": _CROWDS,
     "mix": (*_CROWDS, ValidationPart(None, 10, (("train_scenario", "square_crossing"),)),
             ValidationPart(None, 10, (("human_policy", "social_force"),))),
     "real": (*_CROWDS, ValidationPart(None, 15, (("train_scenario", "lively"), ("human_policy", "mixed"))),
-             *(ValidationPart(None, None, (("scenario", "replay"), ("train_scenario", "replay"), ("recording", name)))
-               for name in ("eth_univ", "ucy_zara01"))),
+             *_REPLAYS),
+    "dense": (*(ValidationPart(None, n) for n in (10, 20, 30)), *_REPLAYS),
 }
 """Validation sets by name. The kept checkpoint maximises (success rate, discounted return) over all
 of a set's episodes, each case weighing the same; validation never plays test seeds."""

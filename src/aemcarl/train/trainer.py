@@ -315,7 +315,10 @@ class Trainer:
             count = cases if cases is not None else part.cases if part.cases is not None else self.config.rl.val_cases
             humans = part.human_num if part.human_num is not None else (
                 self.config.rl.val_humans if self.config.rl.val_humans is not None else self.train_humans)
-            cfg = dataclasses.replace(self.sim_cfg, **dict(part.sim_overrides)) if part.sim_overrides else self.sim_cfg
+            # a part of one crowd size plays under that size's config, as `evaluate --humans N` does (the time
+            # limit of a widened circle follows the crowd, not the training run's largest one)
+            fixed = {"human_num": humans, "human_num_min": None} if part.human_num is not None else {}
+            cfg = dataclasses.replace(self.sim_cfg, **fixed, **dict(part.sim_overrides))
             records, _ = run_episodes(self.policy, cfg, "val", range(count), DEFAULT_BATCH, self.config.gamma,
                                       human_num=humans)
             every += records

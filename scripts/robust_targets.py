@@ -7,7 +7,8 @@ Usage: python scripts/robust_targets.py [REPLAY_DIR] [--docs]
   Replay (test seeds, 200 crossings of each shipped recording): REPLAY_DIR (default runs/replay) holds
       aemcarl evaluate --policy aemcarl_robust --seeds all --preset paper --scenario replay --recording REC \
           --cases 200 --out REPLAY_DIR/aemcarl_robust-REC.json
-  and the same with --policy orca and --policy sarl_robust (without --seeds).
+  and the same with --policy sarl_robust (--seeds all: its seeds' mean) and --policy orca (without --seeds).
+  sarl_robust's circle rows come from its seeds' manifests, as aemcarl_robust's.
 Prints the two tables, each target and by how much the three-seed mean misses it; --docs rewrites them
 between their markers in docs/results.md.
 """
@@ -51,10 +52,18 @@ def _manifest(name: str) -> dict:
     return json.loads(shipped_checkpoint(name).with_suffix(".json").read_text())
 
 
-def _seed_metrics() -> dict[int, dict[str, dict]]:
-    """Per seed, per crowd size: the recorded 500-case test metrics (seed 0 also from the default's manifest)."""
-    out = {seed: dict(_manifest(f"aemcarl_robust@{seed}").get("test_metrics_by_humans", {})) for seed in SEEDS}
-    default = _manifest("aemcarl_robust")
+def _seed_metrics(name: str = "aemcarl_robust") -> dict[int, dict[str, dict]]:
+    """Per seed, per crowd size: the recorded 500-case test metrics (seed 0 also from the default's manifest).
+
+    A seed not shipped yet has no entry.
+    """
+    out = {}
+    for seed in SEEDS:
+        try:
+            out[seed] = dict(_manifest(f"{name}@{seed}").get("test_metrics_by_humans", {}))
+        except FileNotFoundError:
+            out[seed] = {}
+    default = _manifest(name)
     if default["train"]["seed"] == 0:
         for crowd, entry in default.get("test_metrics_by_humans", {}).items():
             out[0].setdefault(crowd, entry)
@@ -77,7 +86,27 @@ def circle_table() -> str:
              "|---" * (len(crowds) + 1) + "|"]
     lines += _metric_rows(metrics, crowds, "success_rate", SUCCESS_TARGETS, "success")
     lines += _metric_rows(metrics, crowds, "collision_rate", COLLISION_TARGETS, "collision")
+    lines += _baseline_rows(metrics, _seed_metrics("sarl_robust"), crowds, "sarl_robust")
     return "\n".join(lines)
+
+
+def _baseline_rows(metrics: dict, baseline: dict, crowds: list[str], name: str) -> list[str]:
+    """A baseline's success per seed and its mean, and aemcarl_robust's seed mean minus the baseline's."""
+    ours = {c: [metrics[s][c]["success_rate"] for s in SEEDS if c in metrics[s]] for c in crowds}
+    theirs = {c: [baseline[s][c]["success_rate"] for s in SEEDS if c in baseline[s]] for c in crowds}
+    if not any(theirs.values()):
+        return []
+
+    def row(title: str, text) -> str:
+        return f"| {title} | " + " | ".join(text(c) for c in crowds) + " |"
+
+    rows = [row(f"{name} success, seed {seed}", lambda c, seed=seed: f"{baseline[seed][c]['success_rate']:.3f}"
+                if c in baseline[seed] else "-") for seed in SEEDS]
+    return rows + [
+        row(f"**{name} success, mean +- std**", lambda c: f"**{_spread(theirs[c])}**"),
+        row(f"aemcarl_robust mean - {name} mean", lambda c: f"{np.mean(ours[c]) - np.mean(theirs[c]):+.3f}"
+            if ours[c] and theirs[c] else "-"),
+    ]
 
 
 def _metric_rows(metrics: dict, crowds: list[str], key: str, targets: dict, name: str) -> list[str]:
@@ -122,11 +151,18 @@ def replay_table(folder: Path) -> str:
         mean = float(np.mean(seeds))
         lines.append(f"| {rec} | " + " | ".join(f"{v:.3f}" for v in seeds) + f" | **{_spread(seeds)}** | "
                      + (f"{orca['success_rate']:.3f}" if orca else "-") + " | "
-                     + (f"{sarl['success_rate']:.3f}" if sarl else "-") + f" | >= {REPLAY_TARGET:.2f} | "
+                     + (_seed_spread(sarl) if sarl else "-") + f" | >= {REPLAY_TARGET:.2f} | "
                      + _shortfall(REPLAY_TARGET - mean) + " | "
                      + (f"{mean - orca['success_rate']:+.3f}" if orca else "-") + " | "
                      + (_paired_with(robust, orca) if orca else "-") + " |")
     return "\n".join(lines)
+
+
+def _seed_spread(result: dict) -> str:
+    """A result's success: over its seeds (mean +- std) when it played several (`--seeds all`)."""
+    if "seeds" in result:
+        return _spread([entry["success_rate"] for entry in result["seeds"].values()])
+    return f"{result['success_rate']:.3f}"
 
 
 def _successes(episodes: list[dict]) -> dict[int, bool]:

@@ -26,10 +26,17 @@ def test_robust_targets_reads_every_seed_and_states_each_gap(tmp_path):
     twenty = [metrics[s]["20"]["success_rate"] for s in targets.SEEDS]
     gap = next(line for line in table.splitlines() if line.startswith("| success: mean short by"))
     assert f"{0.93 - np.mean(twenty):.3f}" in gap
+    sarl = targets._seed_metrics("sarl_robust")
+    sarl_twenty = [sarl[s]["20"]["success_rate"] for s in targets.SEEDS if "20" in sarl[s]]
+    versus = next(line for line in table.splitlines() if line.startswith("| aemcarl_robust mean - sarl_robust mean"))
+    assert f"{np.mean(twenty) - np.mean(sarl_twenty):+.3f}" in versus  # seed means, each over its shipped seeds
     seeds = {"0": {"success_rate": 0.9}, "1": {"success_rate": 0.96}, "2": {"success_rate": 0.93}}
     (tmp_path / "aemcarl_robust-eth_univ.json").write_text(json.dumps({"seeds": seeds}))
     (tmp_path / "orca-eth_univ.json").write_text(json.dumps({"success_rate": 0.735}))
+    (tmp_path / "sarl_robust-eth_univ.json").write_text(json.dumps({"seeds": {"0": {"success_rate": 0.2},
+                                                                               "1": {"success_rate": 0.4}}}))
     replay = targets.replay_table(tmp_path).splitlines()
     eth = next(line for line in replay if line.startswith("| eth_univ |"))
     assert "0.930 +- 0.030" in eth and "| 0.020 |" in eth and "+0.195" in eth  # mean, short by, mean - ORCA
+    assert "| 0.300 +- 0.141 |" in eth  # sarl_robust over its seeds
     assert next(line for line in replay if line.startswith("| ucy_zara01 |")).count("-") >= 9  # not played yet

@@ -14,6 +14,7 @@ nav:
   - The CrowdNav protocol: protocol.md
   - Guides:
       - Train your first policy: guide/train.md
+      - Train for real crowds: guide/crowds.md
       - Add a human model: guide/human-models.md
       - Policies and adding one: guide/policies.md
       - On a robot: guide/robot.md

@@ -12,7 +12,7 @@ BLOCKS = [(page.name, i, code) for page in sorted(GUIDES.glob("*.md"))
 
 def test_the_guides_have_examples():
     assert {name for name, _, _ in BLOCKS} >= {"getting-started.md", "train.md", "human-models.md", "policies.md",
-                                               "robot.md"}
+                                               "robot.md", "crowds.md"}
 
 
 @pytest.mark.parametrize(("page", "index", "code"), BLOCKS, ids=[f"{n}:{i}" for n, i, _ in BLOCKS])

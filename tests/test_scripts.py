@@ -40,3 +40,14 @@ def test_robust_targets_reads_every_seed_and_states_each_gap(tmp_path):
     assert "0.930 +- 0.030" in eth and "| 0.020 |" in eth and "+0.195" in eth  # mean, short by, mean - ORCA
     assert "| 0.300 +- 0.141 |" in eth  # sarl_robust over its seeds
     assert next(line for line in replay if line.startswith("| ucy_zara01 |")).count("-") >= 9  # not played yet
+
+
+def test_replay_failures_classifies_every_collision():
+    failures = _script("replay_failures")
+    speeds = failures.speed_percentiles("ucy_zara01")
+    assert 0 < speeds["p10"] < speeds["p50"] < speeds["p90"] and 0 <= speeds["above_1_m_s"] <= 1
+    row = failures.collisions("linear", "ucy_zara01", 6)  # walking straight: some crossings end in a collision
+    kinds = row["collisions"]
+    assert row["cases"] == 6 and row["collision_rate"] > 0
+    assert kinds["entered_within_1s"] + kinds["present_1s_before"] == round(row["collision_rate"] * 6)
+    assert 0 <= kinds["faster_than_robot"] <= round(row["collision_rate"] * 6)

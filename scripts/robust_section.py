@@ -1,11 +1,13 @@
-"""The robust suite's section of docs/results.md: success per crowd, scenario and human model, and failures drawn.
+"""The robust suites' section of docs/results.md: success per crowd, scenario and human model, failures drawn.
 
-Usage: python scripts/robust_section.py [RESULTS] [--docs]
-  RESULTS: the folder of `aemcarl benchmark --suite robust --out RESULTS` (default results/robust), whose
-  summary.json the benchmark wrote. Prints, per scenario and human model, success (collision, froze > 5 s)
-  per policy and crowd size, then the replay of each recording; --docs rewrites the section between its
-  markers in docs/results.md (kept when `aemcarl benchmark --results-page` regenerates the page) and copies
-  the failure figures (`[render] failures`) to docs/figures/robust/failures/.
+Usage: python scripts/robust_section.py [RESULTS ...] [--docs]
+  RESULTS: the folders of `aemcarl benchmark --suite robust` and `--suite robust_mix` (default
+  results/robust and results/robust_mix), each with the summary.json the benchmark wrote. Prints, per
+  scenario and human model, success (collision, froze > 5 s) per policy and crowd size, then the replay of
+  each recording; a cell both suites play (circle crossing, 20 ORCA humans) is the same seeded episodes and
+  shown once. --docs rewrites the section between its markers in docs/results.md (kept when `aemcarl
+  benchmark --results-page` regenerates the page) and copies the failure figures (`[render] failures`) to
+  docs/figures/robust/failures/.
 """
 
 from __future__ import annotations
@@ -24,12 +26,15 @@ END = "<!-- end robust table -->"
 FIGURES = Path("figures") / "robust" / "failures"
 INTRO = """## Robust crowds
 
-Dense, mixed and recorded crowds (`aemcarl benchmark --suite robust --out results/robust --workers 2`,
-then `python scripts/robust_section.py --docs`): 100 test cases per cell, the same seeded cases for
-every policy, invisible robot, paper preset. Above 20 humans the circle widens by its documented rule
-and the time limit with it (30 humans: 7.5 m, 37.5 s; CrowdNav's cases are unchanged up to 20). Each
-cell gives success, then collision and the share of episodes in which the robot froze (no progress for
-more than 5 s) in brackets. The 500-case circle-crossing figures of the learned policies are on
+Dense, mixed and recorded crowds: the crowd-size sweep on the circle and the replay of each shipped
+recording (`aemcarl benchmark --suite robust --out results/robust --workers 2`), and the kinds of crowd
+at 20 humans, circle and square crossing and the lively crowd, each with ORCA and social-force humans
+(`aemcarl benchmark --suite robust_mix --out results/robust_mix --workers 2`); then `python
+scripts/robust_section.py --docs`. 100 test cases per cell, the same seeded cases for every policy,
+invisible robot, paper preset. Above 20 humans the circle widens by its documented rule and the time
+limit with it (30 humans: 7.5 m, 37.5 s; CrowdNav's cases are unchanged up to 20). Each cell gives
+success, then collision and the share of episodes in which the robot froze (no progress for more than
+5 s) in brackets. The 500-case circle-crossing figures of the learned policies are on
 [checkpoints](checkpoints.md).
 
 """
@@ -67,24 +72,35 @@ def section(summary: dict) -> str:
     return "\n".join(lines)
 
 
+def merged(summaries: list[dict]) -> dict:
+    """One summary of several suites' cells; a cell two suites share (the same seeded episodes) kept once."""
+    cells: dict[tuple, dict] = {}
+    for summary in summaries:
+        for row in summary["cells"]:
+            key = (row["policy"], row["scenario"], row["recording"], row["humans"], row.get("human_policy"))
+            cells.setdefault(key, row)
+    return {"cells": list(cells.values())}
+
+
 def failure_links(figures: list[Path]) -> str:
     """Links to the copied failure figures, one line per cell."""
     if not figures:
         return ""
-    return "Failed episodes, drawn (each policy's first two per cell at 20 humans and on each recording):\n\n" + \
+    return "Failed episodes, drawn (each policy's first failure at 30 humans and on each recording):\n\n" + \
         "\n".join(f"- [{figure.stem}]({(FIGURES / figure.name).as_posix()})" for figure in figures) + "\n"
 
 
 def main() -> None:
     """Print the section, or write it (and the failure figures) into docs/ (--docs)."""
     args = [a for a in sys.argv[1:] if not a.startswith("--")]
-    folder = Path(args[0]) if args else REPO / "results" / "robust"
-    if not (folder / "summary.json").is_file():
-        print(f"{str(folder)!r} holds no summary.json: run `aemcarl benchmark --suite robust --out {folder}` first",
-              file=sys.stderr)
-        sys.exit(2)
-    body = section(json.loads((folder / "summary.json").read_text()))
-    failures = sorted((folder / "failures").glob("*.png"))
+    folders = [Path(a) for a in args] or [REPO / "results" / "robust", REPO / "results" / "robust_mix"]
+    for folder in folders:
+        if not (folder / "summary.json").is_file():
+            print(f"{str(folder)!r} holds no summary.json: run `aemcarl benchmark --suite {folder.name} --out "
+                  f"{folder}` first", file=sys.stderr)
+            sys.exit(2)
+    body = section(merged([json.loads((folder / "summary.json").read_text()) for folder in folders]))
+    failures = sorted(figure for folder in folders for figure in (folder / "failures").glob("*.png"))
     if "--docs" not in sys.argv[1:]:
         print(body + "\n" + failure_links(failures))
         return

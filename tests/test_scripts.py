@@ -51,3 +51,20 @@ def test_replay_failures_classifies_every_collision():
     assert row["cases"] == 6 and row["collision_rate"] > 0
     assert kinds["entered_within_1s"] + kinds["present_1s_before"] == round(row["collision_rate"] * 6)
     assert 0 <= kinds["faster_than_robot"] <= round(row["collision_rate"] * 6)
+
+
+def test_robust_section_merges_the_two_suites_and_shows_a_shared_cell_once():
+    section = _script("robust_section")
+
+    def row(policy, scenario, humans, human_policy="orca", recording=None, success=0.5):
+        return {"policy": policy, "scenario": scenario, "recording": recording, "humans": humans,
+                "human_policy": human_policy, "success_rate": success, "collision_rate": 0.25, "freezing_rate": 0.0}
+
+    sweep = {"cells": [row("orca", "circle_crossing", n) for n in (5, 20, 30)]
+             + [row("orca", "replay", None, None, "eth_univ", 0.7)]}
+    kinds = {"cells": [row("orca", "circle_crossing", 20), row("orca", "lively", 20, "social_force", success=0.1)]}
+    cells = section.merged([sweep, kinds])["cells"]
+    assert len(cells) == 5  # the 20-human ORCA circle of both suites once
+    text = section.section({"cells": cells})
+    assert "### circle_crossing, orca humans" in text and "### lively, social_force humans" in text
+    assert "0.10 (0.25, 0.00)" in text and "eth_univ" in text

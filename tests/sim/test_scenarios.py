@@ -157,6 +157,9 @@ def test_a_widened_circle_stretches_the_time_limit_and_crowdnavs_keeps_it():
     assert wide.episode_time_limit == 37.5 and wide.max_steps == int(37.5 / 0.2) + 2  # 20 s x 7.5 m / 4 m
     assert make_config("paper", human_num=30, widen_circle=False).episode_time_limit == 20.0
     assert make_config("paper", human_num=30, scenario="square_crossing").episode_time_limit == 20.0
+    lively = make_config("paper", human_num=30, scenario="lively", train_scenario="lively")
+    assert lively.episode_time_limit == 37.5  # the lively crowd shares the widened circle, robot included
+    assert make_config("paper", human_num=20, scenario="lively", train_scenario="lively").episode_time_limit == 20.0
     sim = CrowdSim(wide, batch_size=1)
     sim.reset([sample_episode(wide, "test", 0)[1]])
     events = []

@@ -162,11 +162,12 @@ class SimConfig:
         The robot then keeps CrowdNav's time per metre of crossing: 30 humans widen the 4 m circle to
         7.5 m, so the paper preset's 20 s becomes 37.5 s, where 20 s would leave 5 s over the straight
         15 m walk and turn the row into a speed test. It applies where every episode the config draws is
-        a circle crossing (`scenario` and `train_scenario` both), for all of them: a mixed-size crowd of
-        5-30 humans gets it for every episode. Up to 20 humans the ratio is exactly 1, so CrowdNav's
-        episodes and every earlier result are unchanged.
+        played on that circle (`scenario` and `train_scenario` both `circle_crossing`, or both `lively`,
+        whose people and robot share it), for all of them: a mixed-size crowd of 5-30 humans gets it for
+        every episode. Up to 20 humans the ratio is exactly 1, so CrowdNav's episodes and every earlier
+        result are unchanged.
         """
-        if not self.scenario == self.train_scenario == "circle_crossing":
+        if not (self.scenario == self.train_scenario and self.scenario in WIDENED_SCENARIOS):
             return self.time_limit
         from aemcarl.sim.scenarios import crossing_radius
 
@@ -177,6 +178,10 @@ class SimConfig:
     def max_steps(self) -> int:
         """Upper bound on steps per episode (the timeout step included)."""
         return int(self.episode_time_limit / self.time_step) + 2
+
+
+WIDENED_SCENARIOS = ("circle_crossing", "lively")
+"""Scenarios played on the crossing circle, which widens above 20 humans (robot start and goal with it)."""
 
 
 def human_policies() -> tuple[str, ...]:

@@ -41,9 +41,11 @@ INTRO = """## Robust crowds: aemcarl_robust against its targets
 (`aemcarl evaluate --policy aemcarl_robust@SEED --preset paper --humans N --cases 500 --record`; at 30
 humans the circle widens to 7.5 m and the time limit to 37.5 s by the documented rule). Replay: 200 test
 crossings of each shipped recording (`aemcarl evaluate --policy aemcarl_robust --seeds all --preset paper
---scenario replay --recording REC --cases 200`, ORCA and `sarl_robust` the same way). Regenerate with
-`python scripts/robust_targets.py --docs`. Each gap is the three-seed mean's distance to the target;
-"-" is a cell not measured yet.
+--scenario replay --recording REC --cases 200`, `sarl_robust` the same way, ORCA without `--seeds`).
+`sarl_robust` is SARL fine-tuned by the same command (its seeds from `sarl_paper@SEED`, seed 0 from the
+default `sarl`); its circle rows come from its seeds' manifests. Regenerate with `python
+scripts/robust_targets.py --docs`. Each gap is the three-seed mean's distance to the target; "-" is a
+cell not measured yet.
 
 """
 

@@ -53,7 +53,7 @@ def collisions(policy_name: str, recording: str, cases: int) -> dict:
         kinds["present_1s_before" if not before["human_mask"][hit] else "entered_within_1s"] += 1
         speed = float(np.hypot(*last["humans"][hit, 2:4]))
         speeds.append(speed)
-        kinds["faster_than_robot"] += speed > last["robot"][7]
+        kinds["faster_than_robot"] += int(speed > last["robot"][7])
     n = len(records)
     return {"policy": policy_name, "recording": recording, "cases": n,
             "success_rate": sum(r.outcome == "success" for r in records) / n,

@@ -51,6 +51,7 @@ def test_replay_failures_classifies_every_collision():
     assert row["cases"] == 6 and row["collision_rate"] > 0
     assert kinds["entered_within_1s"] + kinds["present_1s_before"] == round(row["collision_rate"] * 6)
     assert 0 <= kinds["faster_than_robot"] <= round(row["collision_rate"] * 6)
+    json.dumps(row)  # --json writes the rows as they are
 
 
 def test_robust_section_merges_the_two_suites_and_shows_a_shared_cell_once():

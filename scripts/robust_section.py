@@ -51,7 +51,20 @@ def section(summary: dict) -> str:
     lines: list[str] = []
     crowds = [r for r in rows if r["recording"] is None]
     groups = list(dict.fromkeys((r["scenario"], r.get("human_policy")) for r in crowds))
-    for scenario, human_policy in groups:
+    setting = {id(r): (r["scenario"], r.get("human_policy")) for r in crowds}
+    sweeps = [g for g in groups if len({r["humans"] for r in crowds if setting[id(r)] == g}) > 1]
+    kinds = [g for g in groups if g not in sweeps]  # settings played at one crowd size: one table, a column each
+    kind_lines: list[str] = []
+    if kinds:
+        by = {(r["policy"], r["scenario"], r.get("human_policy")): r for r in crowds}
+        sizes = sorted({r["humans"] for r in crowds if setting[id(r)] in kinds})
+        kind_lines += [f"### kinds of crowd, {' / '.join(map(str, sizes))} humans", "",
+                       "| policy | " + " | ".join(f"{scenario}, {model or 'preset'}" for scenario, model in kinds)
+                       + " |", "|---" * (len(kinds) + 1) + "|"]
+        kind_lines += [f"| {label(p)} | " + " | ".join(_cell(by[(p, *g)]) if (p, *g) in by else "-" for g in kinds)
+                       + " |" for p in policies]
+        kind_lines.append("")
+    for scenario, human_policy in sweeps:
         group = [r for r in crowds if (r["scenario"], r.get("human_policy")) == (scenario, human_policy)]
         sizes = sorted({r["humans"] for r in group})
         by = {(r["policy"], r["humans"]): r for r in group}
@@ -60,6 +73,7 @@ def section(summary: dict) -> str:
         lines += [f"| {label(p)} | " + " | ".join(_cell(by[(p, h)]) if (p, h) in by else "-" for h in sizes) + " |"
                   for p in policies]
         lines.append("")
+    lines += kind_lines
     replays = [r for r in rows if r["recording"] is not None]
     if replays:
         recordings = list(dict.fromkeys(r["recording"] for r in replays))

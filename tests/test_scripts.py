@@ -67,5 +67,6 @@ def test_robust_section_merges_the_two_suites_and_shows_a_shared_cell_once():
     cells = section.merged([sweep, kinds])["cells"]
     assert len(cells) == 5  # the 20-human ORCA circle of both suites once
     text = section.section({"cells": cells})
-    assert "### circle_crossing, orca humans" in text and "### lively, social_force humans" in text
+    assert "### circle_crossing, orca humans" in text and "### kinds of crowd, 20 humans" in text
+    assert "| lively, social_force |" in text
     assert "0.10 (0.25, 0.00)" in text and "eth_univ" in text

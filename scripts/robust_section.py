@@ -44,20 +44,24 @@ def _cell(row: dict) -> str:
     return f"{row['success_rate']:.2f} ({row['collision_rate']:.2f}, {row.get('freezing_rate', float('nan')):.2f})"
 
 
+def _setting(row: dict) -> tuple[str, str | None]:
+    """A cell's scenario and human model (its crowd size aside)."""
+    return row["scenario"], row.get("human_policy")
+
+
 def section(summary: dict) -> str:
     """Markdown tables of a robust-suite summary: one per scenario and human model, then the replays."""
     rows = summary["cells"]
     policies = list(dict.fromkeys(r["policy"] for r in rows))
     lines: list[str] = []
     crowds = [r for r in rows if r["recording"] is None]
-    groups = list(dict.fromkeys((r["scenario"], r.get("human_policy")) for r in crowds))
-    setting = {id(r): (r["scenario"], r.get("human_policy")) for r in crowds}
-    sweeps = [g for g in groups if len({r["humans"] for r in crowds if setting[id(r)] == g}) > 1]
+    groups = list(dict.fromkeys(_setting(r) for r in crowds))
+    sweeps = [g for g in groups if len({r["humans"] for r in crowds if _setting(r) == g}) > 1]
     kinds = [g for g in groups if g not in sweeps]  # settings played at one crowd size: one table, a column each
     kind_lines: list[str] = []
     if kinds:
         by = {(r["policy"], r["scenario"], r.get("human_policy")): r for r in crowds}
-        sizes = sorted({r["humans"] for r in crowds if setting[id(r)] in kinds})
+        sizes = sorted({r["humans"] for r in crowds if _setting(r) in kinds})
         kind_lines += [f"### kinds of crowd, {' / '.join(map(str, sizes))} humans", "",
                        "| policy | " + " | ".join(f"{scenario}, {model or 'preset'}" for scenario, model in kinds)
                        + " |", "|---" * (len(kinds) + 1) + "|"]
@@ -65,7 +69,7 @@ def section(summary: dict) -> str:
                        + " |" for p in policies]
         kind_lines.append("")
     for scenario, human_policy in sweeps:
-        group = [r for r in crowds if (r["scenario"], r.get("human_policy")) == (scenario, human_policy)]
+        group = [r for r in crowds if _setting(r) == (scenario, human_policy)]
         sizes = sorted({r["humans"] for r in group})
         by = {(r["policy"], r["humans"]): r for r in group}
         lines += [f"### {scenario}, {human_policy or 'preset'} humans", "",

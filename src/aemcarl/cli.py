@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, NoReturn
 
 import numpy as np
 
+from aemcarl.deploy.contract import DEFAULT_MAX_PEOPLE, DEFAULT_VIEW_RADIUS
 from aemcarl.errors import AemcarlError, ConfigError
 from aemcarl.io import save_json
 from aemcarl.sim.config import PRESETS, SCENARIOS, SimConfig, human_policies, make_config
@@ -663,32 +664,31 @@ def cmd_ros2(args: argparse.Namespace) -> int:
     except ImportError:
         raise ConfigError("the ROS 2 bridge needs cyclonedds: pip install 'aemcarl[deploy]'") from None
     from aemcarl.deploy import Navigator
+    from aemcarl.deploy.navigator import CrowdLimit
     from aemcarl.deploy.ros2 import BridgeConfig, Ros2Bridge, dds_config_from_environment
 
+    # every flag is checked before the seconds of loading a network: a bad one is exit 2 now, not a crash later
     config = BridgeConfig(
         odom_topic=args.odom_topic, goal_topic=args.goal_topic, people_topic=args.people_topic,
-        cmd_topic=args.cmd_topic, rate=args.rate, stale_after=args.stale_after, person_radius=args.person_radius,
-        robot_radius=args.robot_radius, v_pref=args.v_pref, domain_id=args.domain_id,
+        cmd_topic=args.cmd_topic, status_topic=args.status_topic, rate=args.rate, stale_after=args.stale_after,
+        odom_max_age=args.odom_max_age, people_max_age=args.people_max_age, max_future=args.max_future,
+        person_radius=args.person_radius, goal_tolerance=args.goal_tolerance, robot_radius=args.robot_radius,
+        v_pref=args.v_pref, max_speed=args.max_speed, max_accel=args.max_accel,
+        status_interval=args.status_interval, domain_id=args.domain_id,
         dds_config=dds_config_from_environment(args.dds_from_environment),
     )
+    limit = CrowdLimit(args.max_people or None, args.view_radius or None)
     if args.backend == "torch":
         import torch
 
         torch.set_num_threads(1)
     navigator = Navigator.from_checkpoint(args.checkpoint, lookahead=args.lookahead, backend=args.backend,
-                                          kinematics=args.kinematics)
+                                          kinematics=args.kinematics, limit=limit)
     bridge = Ros2Bridge(navigator, config)
     network = "CYCLONEDDS_URI" if config.dds_config else "loopback only"
     print(f"aemcarl ros2: {navigator!r} on DDS domain {config.domain_id} ({network}); "
           f"{config.odom_topic}, {config.goal_topic}, {config.people_topic} -> {config.cmd_topic} "
-          f"at {1 / bridge.period:.1f} Hz", flush=True)
-    last = None
-
-    def report(_twist: object) -> None:
-        nonlocal last
-        if bridge.status != last:
-            print(f"status: {bridge.status}", flush=True)
-            last = bridge.status
+          f"at {1 / bridge.period:.1f} Hz, status on {config.status_topic}", flush=True)
 
     import signal
 
@@ -696,11 +696,14 @@ def cmd_ros2(args: argparse.Namespace) -> int:
         raise KeyboardInterrupt
 
     signal.signal(signal.SIGTERM, interrupt)  # a service manager's stop: stand still, then exit
+    sent = None
     try:
-        sent = bridge.spin(args.duration, on_step=report)
+        sent = bridge.spin(args.duration)
     except KeyboardInterrupt:
-        sent = None
-    bridge.stop()
+        pass
+    finally:
+        bridge.stop()
+    bridge.report()
     print(f"stopped{'' if sent is None else f' after {sent} commands'}", flush=True)
     return 0
 
@@ -800,9 +803,27 @@ def build_parser() -> argparse.ArgumentParser:
                    help="commands per second (default: 1 / the control period the policy was trained for)")
     p.add_argument("--stale-after", type=positive_float, default=0.5,
                    help="seconds without odometry or people before it commands zero velocity (default 0.5)")
+    p.add_argument("--odom-max-age", type=positive_float, default=0.5,
+                   help="largest age of odometry by its header.stamp, s (default 0.5)")
+    p.add_argument("--people-max-age", type=positive_float, default=0.5,
+                   help="largest age of the people by their header.stamp, s (default 0.5)")
+    p.add_argument("--max-future", type=non_negative_float, default=0.1,
+                   help="how far a stamp may lie ahead of this clock, s (default 0.1)")
     p.add_argument("--person-radius", type=positive_float, default=0.3, help="radius of a tracked person (0.3 m)")
     p.add_argument("--robot-radius", type=positive_float, default=0.3, help="the robot's radius (0.3 m)")
     p.add_argument("--v-pref", type=positive_float, default=1.0, help="the robot's top speed (1.0 m/s)")
+    p.add_argument("--goal-tolerance", type=positive_float, default=None,
+                   help="distance at which the goal is reached, m (default: the robot's radius)")
+    p.add_argument("--max-speed", type=positive_float, default=None, help="speed limit, m/s (default: --v-pref)")
+    p.add_argument("--max-accel", type=positive_float, default=None,
+                   help="limit on the change of the command, m/s^2 (default: off, as the networks trained)")
+    p.add_argument("--max-people", type=count_int, default=DEFAULT_MAX_PEOPLE,
+                   help=f"only the nearest K people reach the network (default {DEFAULT_MAX_PEOPLE}; 0: all)")
+    p.add_argument("--view-radius", type=non_negative_float, default=DEFAULT_VIEW_RADIUS,
+                   help=f"only people within R m reach the network (default {DEFAULT_VIEW_RADIUS:g}; 0: any distance)")
+    p.add_argument("--status-topic", default="/aemcarl/status", help="std_msgs/String JSON status out")
+    p.add_argument("--status-interval", type=positive_float, default=5.0,
+                   help="seconds between status lines and messages (default 5)")
     p.add_argument("--domain-id", type=count_int, default=0, help="ROS_DOMAIN_ID (default 0)")
     p.add_argument("--dds-from-environment", action="store_true",
                    help="use the Cyclone DDS config in CYCLONEDDS_URI (default: loopback only, multicast off)")

@@ -4,6 +4,8 @@ import dataclasses
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from aemcarl.deploy import Navigator, RobotState
 from aemcarl.errors import ConfigError
@@ -112,3 +114,61 @@ def test_a_checkpoint_file_and_a_missing_one(tmp_path):
 
 def test_the_cli_config_is_what_the_network_was_trained_for(aemcarl_nav):
     assert aemcarl_nav.control_period == make_config("paper").time_step
+
+
+def test_decide_stops_with_a_reason_where_act_raises(sarl_nav):
+    decision = sarl_nav.decide(dataclasses.replace(ROBOT, goal=(float("nan"), 4.0)), crowd(3))
+    assert decision.stopped and decision.reason == "robot.gx is nan: every field must be finite"
+    np.testing.assert_array_equal(decision.command, [0.0, 0.0])
+    fine = sarl_nav.decide(ROBOT, crowd(3))
+    assert not fine.stopped and fine.seconds > 0
+    np.testing.assert_array_equal(fine.command, sarl_nav.act(ROBOT, crowd(3)))
+
+
+@pytest.mark.parametrize(("robot", "humans", "message"), [
+    ({"px": 0.0, "py": -4.0}, [], "robot: expected a RobotState or 9 numbers"),
+    ("0 -4 0 0", [], "robot: expected a RobotState or 9 numbers"),
+    (ROBOT, {"px": [1.0]}, "humans: expected an (N, 5) array of numbers"),
+    (ROBOT, [[1, 2, 3, 4, 5], [1, 2]], "humans: expected an (N, 5) array of numbers"),
+    (ROBOT, [["a", 0, 0, 0, 0.3]], "humans: expected an (N, 5) array of numbers"),
+    (RobotState(position={"x": 0}, velocity=(0, 0), goal=(0, 4)), [], "robot: position, velocity and goal"),
+])
+def test_inputs_outside_the_contract_are_one_line_value_errors(sarl_nav, robot, humans, message):
+    with pytest.raises(ValueError) as caught:
+        sarl_nav.act(robot, humans)
+    assert message in str(caught.value) and "\n" not in str(caught.value)
+    decision = sarl_nav.decide(robot, humans)
+    assert decision.stopped and message in decision.reason
+
+
+def test_bad_people_are_dropped_or_kept_standing():
+    from aemcarl.deploy.navigator import usable_people
+
+    rows, dropped, repaired = usable_people([[0, 0, 0, 0, 0.3], [np.nan, 0, 0, 0, 0.3], [1, 1, np.inf, 0, 0.3],
+                                             [2, 2, 0, 0, 9.0], [3, 3, 40.0, 0, 0.3]])
+    assert (dropped, repaired) == (2, 2)
+    np.testing.assert_array_equal(rows[:, :2], [[0, 0], [1, 1], [3, 3]])
+    np.testing.assert_array_equal(rows[1:, 2:4], 0.0)
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.integers(0, 40), st.integers(1, 10), st.floats(0.5, 12.0), st.integers(0, 1000))
+def test_the_crowd_limit_keeps_the_nearest_within_the_radius(n, k, radius, seed):
+    from aemcarl.deploy.contract import CrowdLimit
+
+    humans = crowd(n, seed) * np.array([3, 3, 1, 1, 1])
+    kept = CrowdLimit(k, radius).select(np.array([0.0, 0.0]), humans)
+    distance = np.hypot(humans[:, 0], humans[:, 1])
+    within = np.sort(distance[distance <= radius])
+    np.testing.assert_allclose(np.hypot(kept[:, 0], kept[:, 1]), within[:k])
+
+
+def test_a_limited_navigator_decides_on_the_nearest_people():
+    from aemcarl.deploy.contract import CrowdLimit
+
+    humans = crowd(60, seed=4) * np.array([3, 3, 1, 1, 1])
+    limited = Navigator.from_checkpoint("sarl", limit=CrowdLimit(8, 6.0))
+    full = Navigator.from_checkpoint("sarl")
+    nearest = CrowdLimit(8, 6.0).select(np.array(ROBOT.position), humans)
+    np.testing.assert_array_equal(limited.act(ROBOT, humans), full.act(ROBOT, nearest))
+    assert limited.decide(ROBOT, humans).considered == len(nearest) <= 8

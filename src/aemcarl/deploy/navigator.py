@@ -19,13 +19,26 @@ from __future__ import annotations
 
 import dataclasses
 import json
-from collections.abc import Sequence
+import math
+import time
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
 
+from aemcarl.deploy.contract import (
+    HUMAN_FIELDS,
+    HUMANS_CONTRACT,
+    MAX_COORDINATE,
+    MAX_RADIUS,
+    MAX_SPEED,
+    NO_LIMIT,
+    ROBOT_CONTRACT,
+    ROBOT_FIELDS,
+    CrowdLimit,
+)
 from aemcarl.errors import ConfigError, unknown_name
 from aemcarl.policies.base import planned_values, state_from_observation
 from aemcarl.sim.actions import action_table
@@ -40,14 +53,24 @@ BACKENDS = ("torch", "onnx")
 ONNX_METADATA_KEY = "aemcarl"
 """The ONNX model's metadata entry holding the planner's settings and the checkpoint's provenance."""
 
-MAX_RADIUS = 3.0
-"""Largest plausible radius (m): a larger one is almost surely centimetres or millimetres."""
-MAX_SPEED = 10.0
-"""Largest plausible speed (m/s)."""
-MAX_COORDINATE = 1.0e4
-"""Largest plausible coordinate (m) of an odometry or tracking frame."""
-HUMAN_FIELDS = ("px", "py", "vx", "vy", "radius")
-ROBOT_FIELDS = ("px", "py", "vx", "vy", "radius", "gx", "gy", "v_pref", "theta")
+@dataclass(frozen=True)
+class Decision:
+    """One control step's outcome from `Navigator.decide`: a command, or a stop with its reason.
+
+    `command` is (2,) as `Navigator.act` returns it, zero when `stopped`. `dropped` people had a
+    non-finite or implausible position or radius and were left out; `repaired` had a non-finite
+    or implausible velocity and were planned around as standing still where they are.
+    """
+
+    command: np.ndarray
+    stopped: bool = False
+    reason: str = ""
+    dropped: int = 0
+    repaired: int = 0
+    considered: int = 0
+    """People that reached the network (after the crowd limit)."""
+    seconds: float = 0.0
+    """Wall time of the decision (validation, selection and planning)."""
 
 
 @dataclass(frozen=True)
@@ -77,11 +100,21 @@ class RobotState:
 
 
 def robot_row(robot: RobotState | Sequence[float] | np.ndarray) -> np.ndarray:
-    """(9,) the robot's validated full-state row; a one-line ValueError names a bad field."""
-    row = robot.as_row() if isinstance(robot, RobotState) else np.asarray(robot, dtype=np.float64)
+    """(9,) the robot's validated full-state row; a one-line ValueError names a bad field.
+
+    A heading outside [-pi, pi] is wrapped into it: odometry that integrates yaw past a full turn means the same pose.
+    """
+    if isinstance(robot, RobotState):
+        row = robot.as_row()
+    elif isinstance(robot, Mapping | str | bytes) or robot is None:
+        raise ValueError(f"robot: expected {ROBOT_CONTRACT}, got a {type(robot).__name__}")
+    else:
+        try:
+            row = np.asarray(robot, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"robot: expected {ROBOT_CONTRACT}, got {_short(robot)}") from None
     if row.shape != (len(ROBOT_FIELDS),):
-        raise ValueError(f"robot: expected a RobotState or 9 numbers ({', '.join(ROBOT_FIELDS)}), "
-                         f"got shape {row.shape}")
+        raise ValueError(f"robot: expected {ROBOT_CONTRACT}, got shape {row.shape}")
     for i, name in enumerate(ROBOT_FIELDS):
         if not np.isfinite(row[i]):
             raise ValueError(f"robot.{name} is {row[i]}: every field must be finite")
@@ -90,23 +123,68 @@ def robot_row(robot: RobotState | Sequence[float] | np.ndarray) -> np.ndarray:
         raise ValueError(f"robot.v_pref is {row[7]}: must be in (0, {MAX_SPEED}] m/s")
     if np.abs(row[5:7]).max() > MAX_COORDINATE:
         raise ValueError(f"robot goal {row[5:7].tolist()}: coordinates must be within +-{MAX_COORDINATE:g} m")
+    if not -math.pi <= row[8] <= math.pi:  # wrapped only when out of range: in range it stays bit for bit
+        row[8] = (row[8] + math.pi) % (2 * math.pi) - math.pi
     return row
+
+
+def _short(value: object) -> str:
+    """A one-line, bounded description of a bad input for an error message."""
+    text = " ".join(repr(value).split())
+    return f"{type(value).__name__} {text[:60]}{'...' if len(text) > 60 else ''}"
+
+
+def _human_array(humans: Sequence[Sequence[float]] | np.ndarray) -> np.ndarray:
+    """The people as a float array of any shape; anything that is not numbers is the contract's ValueError."""
+    if isinstance(humans, Mapping | str | bytes) or humans is None:
+        raise ValueError(f"humans: expected {HUMANS_CONTRACT}, got a {type(humans).__name__}")
+    try:
+        return np.asarray(humans, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"humans: expected {HUMANS_CONTRACT}, got {_short(humans)}") from None
 
 
 def human_rows(humans: Sequence[Sequence[float]] | np.ndarray) -> np.ndarray:
     """(N, 5) validated tracked people (px, py, vx, vy, radius), N >= 0; a one-line ValueError names a bad one."""
-    rows = np.asarray(humans, dtype=np.float64)
-    if rows.size == 0:
-        return np.zeros((0, 5))
-    if rows.ndim != 2 or rows.shape[1] != len(HUMAN_FIELDS):
-        raise ValueError(f"humans: expected an (N, 5) array ({', '.join(HUMAN_FIELDS)} per person), "
-                         f"got shape {rows.shape}")
+    rows = _shaped_humans(humans)
     bad = np.argwhere(~np.isfinite(rows))
     if len(bad):
         i, j = bad[0]
         raise ValueError(f"humans[{i}].{HUMAN_FIELDS[j]} is {rows[i, j]}: every field must be finite")
     _check_plausible("humans", rows[:, 0:2], rows[:, 2:4], rows[:, 4], positive=False)
     return rows
+
+
+def _shaped_humans(humans: Sequence[Sequence[float]] | np.ndarray) -> np.ndarray:
+    rows = _human_array(humans)
+    if rows.size == 0:
+        return np.zeros((0, 5))
+    if rows.ndim != 2 or rows.shape[1] != len(HUMAN_FIELDS):
+        raise ValueError(f"humans: expected {HUMANS_CONTRACT}, got shape {rows.shape}")
+    return rows
+
+
+def usable_people(humans: Sequence[Sequence[float]] | np.ndarray) -> tuple[np.ndarray, int, int]:
+    """The tracked people a control loop can plan with, and how many were dropped and repaired.
+
+    Per person, as a tracker's glitch deserves: a non-finite or implausible position or radius
+    (outside +-MAX_COORDINATE m, [0, MAX_RADIUS] m) drops that person; a non-finite or implausible
+    velocity (above MAX_SPEED) keeps them, standing still where they are, so the robot still avoids
+    the place. Input that is not an (N, 5) array of numbers at all is the contract's ValueError.
+
+    Returns:
+        (rows (M, 5), dropped, repaired).
+
+    """
+    rows = _shaped_humans(humans).copy()
+    with np.errstate(invalid="ignore"):
+        place_ok = (np.isfinite(rows[:, [0, 1, 4]]).all(axis=1) & (np.abs(rows[:, :2]).max(axis=1) <= MAX_COORDINATE)
+                    & (rows[:, 4] >= 0) & (rows[:, 4] <= MAX_RADIUS))
+        speed = np.hypot(rows[:, 2], rows[:, 3])
+        velocity_ok = np.isfinite(speed) & (speed <= MAX_SPEED)
+    repair = place_ok & ~velocity_ok
+    rows[repair, 2:4] = 0.0
+    return rows[place_ok], int((~place_ok).sum()), int(repair.sum())
 
 
 def _check_plausible(what: str, pos: np.ndarray, vel: np.ndarray, radius: np.ndarray, positive: bool) -> None:
@@ -133,8 +211,10 @@ class Navigator:
     turns first, then drives, within one period).
     """
 
-    def __init__(self, planner: _Planner, cfg: SimConfig, provenance: dict) -> None:
+    def __init__(self, planner: _Planner, cfg: SimConfig, provenance: dict, limit: CrowdLimit = NO_LIMIT) -> None:
         self._planner = planner
+        self.limit = limit
+        """Which people reach the network (default: all of them)."""
         self.cfg = cfg
         self.kinematics = cfg.kinematics
         self.control_period = cfg.time_step
@@ -149,13 +229,20 @@ class Navigator:
     @classmethod
     def from_checkpoint(
         cls, name_or_path: str | Path, lookahead: str = "constant_velocity", backend: str = "torch",
-        kinematics: str | None = None,
+        kinematics: str | None = None, limit: CrowdLimit = NO_LIMIT,
     ) -> Navigator:
         """A Navigator for a shipped policy name, a trained `.pt`, or an exported `.onnx` (backend onnx).
 
         `kinematics` overrides the checkpoint's (holonomic / unicycle); `lookahead` is
-        `constant_velocity` or, for policies with a human predictor (MP-RGL), `learned`.
+        `constant_velocity` or, for policies with a human predictor (MP-RGL), `learned`;
+        `limit` bounds the people a decision scores (default: everyone given).
         """
+        navigator = cls._build(name_or_path, lookahead, backend, kinematics)
+        navigator.limit = limit
+        return navigator
+
+    @classmethod
+    def _build(cls, name_or_path: str | Path, lookahead: str, backend: str, kinematics: str | None) -> Navigator:
         if backend not in BACKENDS:
             raise unknown_name("backend", backend, BACKENDS)
         if lookahead not in LOOKAHEADS:
@@ -207,7 +294,32 @@ class Navigator:
         `humans`: (N, 5) tracked people (px, py, vx, vy, radius), any N >= 0, in any order.
         """
         row = robot_row(robot)
-        state = state_from_observation({"robot": row, "humans": human_rows(humans)})
+        return self._command(row, self.limit.select(row[:2], human_rows(humans)))
+
+    def decide(self, robot: RobotState | Sequence[float] | np.ndarray,
+               humans: Sequence[Sequence[float]] | np.ndarray = ()) -> Decision:
+        """`act` for a control loop: never raises; a zero command and the reason where `act` would raise.
+
+        A robot state that is not valid (non-finite, implausible) is a stop, as is input outside the
+        contract or a failure in the network; a bad tracked person is dropped or repaired alone (see
+        `usable_people`). `KeyboardInterrupt` and `SystemExit` still propagate.
+        """
+        start = time.perf_counter()
+        dropped = repaired = considered = 0
+        try:
+            row = robot_row(robot)
+            people, dropped, repaired = usable_people(humans)
+            people = self.limit.select(row[:2], people)
+            considered = len(people)
+            command = self._command(row, people)
+        except Exception as exc:  # noqa: BLE001 - a control loop stops on any failure instead of dying
+            reason = str(exc) if isinstance(exc, ValueError) else f"{type(exc).__name__}: {exc}"
+            return Decision(np.zeros(2), True, " ".join(reason.split()), dropped, repaired, considered,
+                            time.perf_counter() - start)
+        return Decision(command, False, "", dropped, repaired, considered, time.perf_counter() - start)
+
+    def _command(self, row: np.ndarray, humans: np.ndarray) -> np.ndarray:
+        state = state_from_observation({"robot": row, "humans": humans})
         index = self._planner.choose(state, self.actions, self.cfg, self._reward)
         action = np.array(self.actions[index], dtype=np.float64)
         if self.kinematics == "unicycle":
@@ -216,8 +328,9 @@ class Navigator:
 
     def __repr__(self) -> str:
         p = self.provenance
+        limit = "" if self.limit == NO_LIMIT else f", limit={self.limit}"
         return (f"Navigator({p.get('policy')!r}, lookahead={p.get('lookahead')!r}, backend={p.get('backend')!r}, "
-                f"kinematics={self.kinematics!r}, control_period={self.control_period})")
+                f"kinematics={self.kinematics!r}, control_period={self.control_period}{limit})")
 
 
 class _Planner(Protocol):

@@ -132,3 +132,23 @@ class People(IdlStruct, typename="people_msgs::msg::dds_::People_"):
 
     header: Header = field(default_factory=Header)
     people: sequence[Person] = field(default_factory=list)
+
+
+@dataclass
+class String(IdlStruct, typename="std_msgs::msg::dds_::String_"):
+    """std_msgs/String (the bridge's status, one JSON object per message)."""
+
+    data: str = ""
+
+
+def stamp_seconds(header: Header) -> float | None:
+    """`header.stamp` in seconds since the epoch, or None for an unstamped message (stamp 0)."""
+    if header.stamp.sec == 0 and header.stamp.nanosec == 0:
+        return None
+    return header.stamp.sec + header.stamp.nanosec * 1e-9
+
+
+def stamp(seconds: float) -> Time:
+    """A builtin_interfaces/Time for `seconds` since the epoch."""
+    sec = int(seconds // 1)
+    return Time(sec=sec, nanosec=min(int(round((seconds - sec) * 1e9)), 999_999_999))

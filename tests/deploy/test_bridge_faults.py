@@ -80,6 +80,34 @@ def test_fault(bridge, robot, fault):
     assert result.ok, f"{fault.name}: {'; '.join(result.violations)}\n" + "\n".join(bridge.lines[-15:])
 
 
+@pytest.mark.parametrize("case", [0, 1])
+def test_closed_loop_the_simulated_robot_reaches_its_goal_over_dds(bridge, robot, case):
+    """The project's simulator steps from the bridge's commands; odometry and people go out as a robot's would."""
+    from aemcarl.envs import CrowdNavEnv
+
+    env = CrowdNavEnv(preset="crowdnav", action_type="continuous", human_num=5)
+    obs, _ = env.reset(options={"phase": "test", "case": case})
+    info = {"event": "none"}
+    for _ in range(int(env.cfg.time_limit / env.cfg.time_step) + 1):
+        px, py, vx, vy, _r, gx, gy, _v, theta = obs["robot"]
+        c, s = np.cos(theta), np.sin(theta)
+        humans = obs["humans"][obs["human_mask"] == 0]
+        sent = time.time()
+        robot.publish((odometry(px, py, theta, vx=c * vx + s * vy, vy=-s * vx + c * vy, stamp=sent),
+                       goal_pose(gx, gy, stamp=sent), people(humans[:, :4], stamp=sent)))
+        deadline = sent + 5 / RATE
+        while not (answer := robot.since(sent + 0.002)) and time.time() < deadline:
+            time.sleep(0.002)
+        assert answer, "no command within five periods"
+        twist = answer[0][1]
+        command = [c * twist.linear.x - s * twist.linear.y, s * twist.linear.x + c * twist.linear.y]
+        obs, _reward, terminated, truncated, info = env.step(command)
+        if terminated or truncated:
+            break
+    assert info["event"] == "success", info["event"]
+    assert bridge.alive()
+
+
 def test_a_bad_fault_is_logged_in_one_line_rate_limited(bridge, robot):
     start = len(bridge.lines)
     robot.stream(lambda now, _k: (odometry(float("nan"), -4.0, 0.0, stamp=now), goal_pose(*GOAL, stamp=now),

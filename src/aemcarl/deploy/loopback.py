@@ -90,11 +90,13 @@ class LoopbackRobot:
                                                  ("goal", config.goal_topic, msg.PoseStamped),
                                                  ("people", config.people_topic, msg.People))}
         keep = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepLast(2000))
-        self._commands = DataReader(dp, Topic(dp, msg.ros_topic(config.cmd_topic), msg.Twist), qos=keep)
+        self.command_topic = Topic(dp, msg.ros_topic(config.cmd_topic), msg.Twist)
+        self._commands = DataReader(dp, self.command_topic, qos=keep)
         self._status = DataReader(dp, Topic(dp, msg.ros_topic(config.status_topic), msg.String), qos=keep)
         self.received: list[tuple[float, msg.Twist]] = []
         """Every command so far: (source timestamp s since the epoch, twist)."""
-        self.last_status: dict | None = None
+        self.statuses: list[dict] = []
+        """Every status message of the bridge so far."""
 
     def publish(self, inputs: Inputs) -> None:
         """Write each given input once."""
@@ -106,9 +108,13 @@ class LoopbackRobot:
         """Take the commands and status that arrived; returns every command so far."""
         for sample in self._commands.take(N=2000):
             self.received.append((sample.sample_info.source_timestamp * 1e-9, sample))
-        for sample in self._status.take(N=100):
-            self.last_status = json.loads(sample.data)
+        self.statuses += [json.loads(sample.data) for sample in self._status.take(N=100)]
         return self.received
+
+    @property
+    def last_status(self) -> dict | None:
+        """The bridge's latest status message (None before the first)."""
+        return self.statuses[-1] if self.statuses else None
 
     def since(self, start: float) -> list[tuple[float, msg.Twist]]:
         """The commands written at or after `start` (s since the epoch)."""

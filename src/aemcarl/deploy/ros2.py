@@ -32,8 +32,8 @@ node owes a robot):
   skips the ticks it missed (never a burst to catch up), counts an overrun and logs it. Only the
   `Navigator.limit` nearest people within its radius reach the network, so a decision stays
   bounded in any crowd. Every `status_interval` seconds a status line is logged and published as
-  JSON on `status_topic` (std_msgs/String): state, reason, decision time p50 / p99, overruns,
-  people dropped and repaired, commands sent.
+  JSON on `status_topic` (std_msgs/String): state, reason, decision and step time p50 / p99 over
+  that interval, overruns, people dropped and repaired, commands sent and stops by kind.
 
 Frames: the command is in the robot's body frame, as `cmd_vel` is (holonomic: linear.x /
 linear.y; unicycle: linear.x and angular.z). Network: unless a Cyclone DDS config is given
@@ -47,7 +47,7 @@ import json
 import math
 import os
 import time
-from collections import Counter, deque
+from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -353,8 +353,10 @@ class Ros2Bridge:
         self.commands = self.overruns = self.dropped = self.repaired = 0
         self.stops: Counter[str] = Counter()
         """Stopping ticks by kind of fault (stale, future, frame, orientation, input, error)."""
-        self.decisions: deque[float] = deque(maxlen=500)
-        """Seconds of the recent Navigator decisions."""
+        self.decisions: list[float] = []
+        """Seconds of the Navigator's decisions since the last status report."""
+        self.steps: list[float] = []
+        """Seconds from reading the inputs to the command written, per step since the last status report."""
 
     def poll(self) -> None:
         """Hand the newest sample of each input, and when it arrived, to the core."""
@@ -366,12 +368,14 @@ class Ros2Bridge:
 
     def step(self) -> Tick:
         """Poll, decide and publish once; returns what was published (zero on any failure)."""
+        began = time.perf_counter()
         try:
             self.poll()
             tick = self.core.tick(self.clock(), self.wall())
         except Exception as exc:  # noqa: BLE001 - reading DDS failed: stop, say why, run on
             tick = Tick(msg.Twist(), "stop", f"error: {type(exc).__name__}: {' '.join(str(exc).split())}")
         self.writer.write(tick.twist)
+        self.steps.append(time.perf_counter() - began)
         self.commands += 1
         self._account(tick)
         return tick
@@ -393,17 +397,28 @@ class Ros2Bridge:
         self.state, self.reason = tick.state, tick.reason
 
     def status(self) -> dict:
-        """The bridge's health: state, decision time p50 / p99 (ms), overruns, people dropped, commands."""
-        times = np.array(self.decisions) * 1e3
-        p50, p99 = (float(np.percentile(times, q)) for q in (50, 99)) if len(times) else (0.0, 0.0)
+        """The bridge's health: timings (ms) since the last report, counts since the start.
+
+        Decision and step (inputs read to command written) time p50 / p99, overruns, people dropped
+        and repaired, commands and stops by kind.
+        """
+
+        def percentiles(seconds: list[float]) -> tuple[float, float]:
+            if not seconds:
+                return 0.0, 0.0
+            p50, p99 = np.percentile(np.array(seconds) * 1e3, [50, 99])
+            return round(float(p50), 3), round(float(p99), 3)
+
+        (d50, d99), (s50, s99) = percentiles(self.decisions), percentiles(self.steps)
         return {"state": self.state, "reason": self.reason, "period_ms": round(self.period * 1e3, 3),
-                "decision_ms_p50": round(p50, 2), "decision_ms_p99": round(p99, 2), "overruns": self.overruns,
-                "commands": self.commands, "people_dropped": self.dropped, "people_repaired": self.repaired,
-                "stops": dict(self.stops)}
+                "decision_ms_p50": d50, "decision_ms_p99": d99, "step_ms_p50": s50, "step_ms_p99": s99,
+                "window_steps": len(self.steps), "overruns": self.overruns, "commands": self.commands,
+                "people_dropped": self.dropped, "people_repaired": self.repaired, "stops": dict(self.stops)}
 
     def report(self) -> dict:
-        """Log the status line and publish it on the status topic."""
+        """Log the status line and publish it on the status topic; the timing window starts again."""
         status = self.status()
+        self.decisions, self.steps = [], []
         why = f" ({status['reason']})" if status["reason"] else ""
         self.write(f"status: {status['state']}{why} | decisions "
                    f"p50 {status['decision_ms_p50']:.1f} ms, p99 {status['decision_ms_p99']:.1f} ms (period "

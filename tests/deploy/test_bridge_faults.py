@@ -155,3 +155,25 @@ def test_msg_stamps_round_trip():
     assert msg.stamp_seconds(msg.Header()) is None
     header = msg.Header(stamp=msg.stamp(1765000000.25))
     assert msg.stamp_seconds(header) == pytest.approx(1765000000.25, abs=1e-6)
+
+
+def test_an_overloaded_loop_skips_ticks_counts_overruns_and_never_bursts():
+    """300 people, no crowd limit, at 50 Hz: each step overruns; the loop skips ticks instead of catching up."""
+    from aemcarl.deploy import Navigator
+    from aemcarl.deploy.loopback import HEADING, START, WALKERS
+    from aemcarl.deploy.ros2 import Ros2Bridge
+
+    config = BridgeConfig(domain_id=DOMAIN + 2, rate=50.0, status_interval=0.5)
+    lines: list[str] = []
+    bridge = Ros2Bridge(Navigator.from_checkpoint("sarl"), config, write=lines.append)
+    robot = LoopbackRobot(config)
+    crowd = np.tile(WALKERS, (150, 1)) + np.repeat(np.arange(150), 2)[:, None] * np.array([0.05, 0.0, 0.0, 0.0])
+    spinner = threading.Thread(target=bridge.spin, args=(2.0,))
+    spinner.start()
+    robot.stream(lambda now, _k: (odometry(*START, HEADING, stamp=now), goal_pose(*GOAL, stamp=now),
+                                  people(crowd, stamp=now)), 2.2)
+    spinner.join()
+    times = np.array([t for t, _ in robot.collect()])
+    assert bridge.overruns >= 3 and any(line.startswith("overrun: a step took") for line in lines)
+    assert np.diff(times).min() >= 0.5 * bridge.period  # one command per period at most, even after an overrun
+    assert len(times) <= 2.0 / bridge.period + 1

@@ -307,11 +307,20 @@ class ThrottledLog:
         self.write(text + (f" ({held} more like it held back)" if held else ""))
 
 
+_DOMAINS: dict[int, object] = {}
+
+
 def loopback_domain(domain_id: int, config: str | None = None) -> object:
-    """Create DDS domain `domain_id` with `config` (default: loopback only); keep the result alive."""
+    """DDS domain `domain_id` with `config` (default: loopback only), created once per process and kept alive.
+
+    Cyclone DDS configures a domain once per process: a second participant of this process on the same
+    domain (a test's robot beside an in-process bridge) shares the first one's configuration.
+    """
     from cyclonedds.domain import Domain
 
-    return Domain(domain_id, config or LOOPBACK_CONFIG)
+    if domain_id not in _DOMAINS:
+        _DOMAINS[domain_id] = Domain(domain_id, config or LOOPBACK_CONFIG)
+    return _DOMAINS[domain_id]
 
 
 class Ros2Bridge:

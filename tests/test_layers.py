@@ -1,4 +1,4 @@
-"""The package's layers point one way: sim -> models -> policies -> evaluate -> train -> benchmark -> cli.
+"""The package's layers point one way: sim -> models -> plan -> policies -> evaluate -> train -> benchmark -> cli.
 
 `sim` (numpy physics) and `models` (torch networks) are independent of each other; `envs` (Gymnasium)
 and `policies` sit on `sim`, policies also on `models`. `errors`, `io` and `registry` are the floor.
@@ -16,11 +16,12 @@ LAYERS = {
     "__init__": 0, "errors": 0,
     "io": 1, "registry": 1,
     "sim": 2, "models": 2,
-    "envs": 3, "policies": 3,
-    "evaluate": 4, "deploy": 4,
-    "train": 5,
-    "benchmark": 6,
-    "cli": 7,
+    "plan": 3,
+    "envs": 4, "policies": 4,
+    "evaluate": 5, "deploy": 5,
+    "train": 6,
+    "benchmark": 7,
+    "cli": 8,
 }
 
 

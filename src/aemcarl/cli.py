@@ -460,6 +460,39 @@ def _write_result(result: dict, path: Path) -> None:
     atomic_write(path, lambda tmp: Path(tmp).write_text(buffer.getvalue()))
 
 
+def cmd_ceiling(args: argparse.Namespace) -> int:
+    """Achievable success of a non-reactive case set: verified clairvoyant arrivals, per margin, cached."""
+    from aemcarl.evaluate.ceiling import CACHE, compute_ceiling, progress_bar
+    from aemcarl.plan.clairvoyant import require_non_reactive
+    from aemcarl.sim.simulator import sample_episode
+
+    cfg = config_from_args(args)
+    case_seed(args.phase, args.cases - 1)
+    require_non_reactive(cfg)
+    sample_episode(cfg, args.phase, 0)  # a scenario that cannot be built fails now, before the bar
+    cache = Path(args.cache) if args.cache else CACHE
+    results = []
+    for margin in args.margin:
+        bar = None if args.no_progress else progress_bar(args.cases, f"ceiling margin {margin:g} m")
+        results.append(compute_ceiling(cfg, range(args.cases), margin, args.phase, args.workers, cache=cache,
+                                       progress=bar))
+    protocol = _describe(cfg)
+    if args.json:
+        print(json.dumps({"protocol": protocol, "phase": args.phase, "results": [
+            {**r.summary(), "per_case": [c.to_dict() for c in r.cases]} for r in results]}, default=float))
+        return 0
+    print(f"ceiling of {args.cases} {args.phase} cases; protocol {protocol}")
+    print("| margin (m) | cases | ceiling | solvable | mean earliest arrival (s) | search, core s per case | "
+          "wall s (computed) |")
+    print("|---:|---:|---:|---:|---:|---:|---:|")
+    for r in results:
+        s = r.summary()
+        arrival = f"{s['mean_arrival']:.2f}" if s["mean_arrival"] is not None else "-"
+        print(f"| {r.margin:g} | {s['cases']} | {s['ceiling']:.3f} | {s['solvable']} | {arrival} | "
+              f"{s['search_core_seconds'] / max(1, s['cases']):.2f} | {s['seconds']:.0f} ({s['computed']}) |")
+    return 0
+
+
 def cmd_train(args: argparse.Namespace) -> int:
     """Train a learned policy: imitation from ORCA, then RL; resumable; tests the best checkpoint at the end."""
     import dataclasses
@@ -756,6 +789,19 @@ def build_parser() -> argparse.ArgumentParser:
                            help="play the cases with each shipped training seed of --policy (0,1,2 or all): "
                                 "mean, standard deviation and each seed")
         p.set_defaults(func=func)
+
+    p = sub.add_parser("ceiling", help="achievable success: the clairvoyant planner on non-reactive cases (cached)")
+    _sim_arguments(p)
+    p.add_argument("--cases", type=positive_int, default=500, help="number of cases from 0 (default 500)")
+    p.add_argument("--phase", default="test", help="val, test or train (default test)")
+    p.add_argument("--margin", type=non_negative_float, nargs="+", default=[0.0],
+                   help="clearance (m) required at every step, one or more (default 0: the protocol's rule)")
+    p.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1,
+                   help="processes (default: one per core)")
+    p.add_argument("--cache", default=None, help="cache folder (default results/ceiling)")
+    p.add_argument("--json", action="store_true", help="print one JSON object (per-case rows included)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_ceiling)
 
     p = sub.add_parser("benchmark", help="run a benchmark suite: tables, figures, videos (resumable)")
     p.add_argument("--suite", default="quick",

@@ -18,6 +18,51 @@ def compiled_cache_present() -> bool:
     return cache.is_dir() and any(cache.rglob("kernels.step_outcome-*.nbi"))
 
 
+@numba.njit(cache=True, inline="always")
+def candidate_outcome(rx, ry, robot_theta, goal_x, goal_y, robot_radius, human_pos, human_vel, human_radius,
+                      human_mask, a0, a1, unicycle, dt):
+    """One candidate action from one robot state: (px, py, vx, vy, theta, clearance, collided, at goal).
+
+    Holonomic (a0, a1) = (vx, vy); unicycle (a0, a1) = (speed, turn). The people (N, 2) are swept
+    at their current velocities; the clearance is inf with nobody present. The one place of the
+    protocol's step rule: the simulator, its lookahead and the clairvoyant search all call it.
+    """
+    if unicycle:
+        heading = robot_theta + a1
+        px = rx + np.cos(heading) * a0 * dt
+        py = ry + np.sin(heading) * a0 * dt
+        theta = heading % (2 * np.pi)
+        svx, svy = a0 * np.cos(heading), a0 * np.sin(heading)
+        vx, vy = a0 * np.cos(theta), a0 * np.sin(theta)
+    else:
+        vx, vy = a0, a1
+        svx, svy = vx, vy
+        px, py = rx + vx * dt, ry + vy * dt
+        theta = robot_theta
+    best = np.inf
+    hit = False
+    for i in range(human_pos.shape[0]):
+        if human_mask[i]:
+            continue
+        hx, hy = human_pos[i, 0] - rx, human_pos[i, 1] - ry
+        wx, wy = human_vel[i, 0] - svx, human_vel[i, 1] - svy
+        ex, ey = hx + wx * dt, hy + wy * dt
+        sx, sy = ex - hx, ey - hy
+        denom = sx * sx + sy * sy
+        u = 0.0
+        if denom != 0:
+            u = ((0 - hx) * sx + (0 - hy) * sy) / denom
+            u = min(max(u, 0.0), 1.0)
+        cx, cy = hx + u * sx, hy + u * sy
+        clearance = np.sqrt(cx * cx + cy * cy) - human_radius[i] - robot_radius
+        if clearance < 0:
+            hit = True
+        best = min(best, clearance)
+    gx, gy = px - goal_x, py - goal_y
+    at_goal = np.sqrt(gx * gx + gy * gy) < robot_radius
+    return px, py, vx, vy, theta, best, hit, at_goal
+
+
 @numba.njit(cache=True)
 def step_outcome(
     robot_pos, robot_theta, robot_goal, robot_radius, human_pos, human_vel, human_radius, human_mask,
@@ -25,7 +70,6 @@ def step_outcome(
 ):
     """Robot motion, swept clearance minimum, collision, goal and event of (B, K) candidate actions."""
     batch, k_count = actions.shape[0], actions.shape[1]
-    n = human_pos.shape[1]
     new_pos = np.empty((batch, k_count, 2))
     new_vel = np.empty((batch, k_count, 2))
     new_theta = np.empty((batch, k_count))
@@ -33,48 +77,16 @@ def step_outcome(
     collision = np.zeros((batch, k_count), dtype=np.bool_)
     reached = np.zeros((batch, k_count), dtype=np.bool_)
     event = np.zeros((batch, k_count), dtype=np.int64)
-    two_pi = 2 * np.pi
     for b in range(batch):
-        rx, ry = robot_pos[b, 0], robot_pos[b, 1]
         timeout = time[b] >= timeout_at
         for k in range(k_count):
-            if unicycle:
-                speed, turn = actions[b, k, 0], actions[b, k, 1]
-                heading = robot_theta[b] + turn
-                px = rx + np.cos(heading) * speed * dt
-                py = ry + np.sin(heading) * speed * dt
-                theta = heading % two_pi
-                svx, svy = speed * np.cos(heading), speed * np.sin(heading)
-                vx, vy = speed * np.cos(theta), speed * np.sin(theta)
-            else:
-                vx, vy = actions[b, k, 0], actions[b, k, 1]
-                svx, svy = vx, vy
-                px, py = rx + vx * dt, ry + vy * dt
-                theta = robot_theta[b]
+            px, py, vx, vy, theta, best, hit, at_goal = candidate_outcome(
+                robot_pos[b, 0], robot_pos[b, 1], robot_theta[b], robot_goal[b, 0], robot_goal[b, 1], robot_radius[b],
+                human_pos[b], human_vel[b], human_radius[b], human_mask[b], actions[b, k, 0], actions[b, k, 1],
+                unicycle, dt)
             new_pos[b, k, 0], new_pos[b, k, 1] = px, py
             new_vel[b, k, 0], new_vel[b, k, 1] = vx, vy
             new_theta[b, k] = theta
-            best = np.inf
-            hit = False
-            for i in range(n):
-                if human_mask[b, i]:
-                    continue
-                hx, hy = human_pos[b, i, 0] - rx, human_pos[b, i, 1] - ry
-                wx, wy = human_vel[b, i, 0] - svx, human_vel[b, i, 1] - svy
-                ex, ey = hx + wx * dt, hy + wy * dt
-                sx, sy = ex - hx, ey - hy
-                denom = sx * sx + sy * sy
-                u = 0.0
-                if denom != 0:
-                    u = ((0 - hx) * sx + (0 - hy) * sy) / denom
-                    u = min(max(u, 0.0), 1.0)
-                cx, cy = hx + u * sx, hy + u * sy
-                clearance = np.sqrt(cx * cx + cy * cy) - human_radius[b, i] - robot_radius[b]
-                if clearance < 0:
-                    hit = True
-                best = min(best, clearance)
-            gx, gy = px - robot_goal[b, 0], py - robot_goal[b, 1]
-            at_goal = np.sqrt(gx * gx + gy * gy) < robot_radius[b]
             d_min[b, k], collision[b, k], reached[b, k] = best, hit, at_goal
             danger = best < discomfort
             if timeout_first:

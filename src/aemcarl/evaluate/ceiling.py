@@ -1,0 +1,164 @@
+"""The ceiling of a case set: how much success is achievable at all, computed once and cached.
+
+For each test case of a non-reactive setting (invisible robot, or a replay) the clairvoyant planner
+(`aemcarl.plan`) searches for the earliest collision-free arrival and replays it through the
+simulator; a case counts as solvable only if that replay succeeds with the asked clearance. The
+share of solvable cases is the ceiling, a lower bound of the best achievable success rate.
+
+Cases are cached one JSON line each in `results/ceiling/<key>.jsonl`, the key a digest of the
+simulator config, the phase, the margin and the search settings, so a later run (or `evaluate
+--ceiling`) computes only the cases it has not seen; an interrupted run keeps every finished case.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+import sys
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import FIRST_COMPLETED, wait
+from dataclasses import dataclass
+from pathlib import Path
+
+from aemcarl.plan.clairvoyant import DEFAULT_EXPANSIONS, DEFAULT_GRID, CaseCeiling, ceiling_of, require_non_reactive
+from aemcarl.sim.config import SimConfig
+
+CACHE = Path(os.environ.get("AEMCARL_CEILING_CACHE", "results/ceiling"))
+"""Where case ceilings are cached (beside the results; `AEMCARL_CEILING_CACHE` moves it)."""
+CHUNK = 10
+SEARCH_VERSION = 1
+"""Bumped when the search changes what it finds: old cache entries then no longer match."""
+
+
+def cache_key(cfg: SimConfig, phase: str, margin: float, grid: float, max_expansions: int) -> str:
+    """A digest naming the case set and the search: the same key means the same answers."""
+    blob = json.dumps({"sim": dataclasses.asdict(cfg), "phase": phase, "margin": margin, "grid": grid,
+                       "expansions": max_expansions, "version": SEARCH_VERSION}, sort_keys=True, default=str)
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def _solve_chunk(cfg: SimConfig, phase: str, cases: list[int], margin: float, grid: float,
+                 max_expansions: int) -> list[CaseCeiling]:
+    from aemcarl.sim.simulator import sample_episode
+
+    return [ceiling_of(cfg, c, sample_episode(cfg, phase, c)[1], margin, grid, max_expansions) for c in cases]
+
+
+@dataclass(frozen=True)
+class Ceiling:
+    """The ceiling of `cases` cases of one setting at one margin."""
+
+    margin: float
+    cases: list[CaseCeiling]
+    computed: int
+    """Cases computed by this call (the rest came from the cache)."""
+    seconds: float
+    """Wall time of this call."""
+
+    @property
+    def rate(self) -> float:
+        """Share of the cases with a verified clairvoyant arrival."""
+        return sum(c.solvable for c in self.cases) / max(1, len(self.cases))
+
+    @property
+    def solvable(self) -> set[int]:
+        """Case numbers with a verified arrival."""
+        return {c.case for c in self.cases if c.solvable}
+
+    @property
+    def search_seconds(self) -> float:
+        """One core's seconds over all the cases (cached ones as they were measured)."""
+        return sum(c.seconds for c in self.cases)
+
+    def summary(self) -> dict:
+        """JSON-ready summary (per-case rows under `per_case`)."""
+        arrivals = [c.arrival for c in self.cases if c.arrival is not None]
+        return {"margin": self.margin, "cases": len(self.cases), "ceiling": self.rate,
+                "solvable": len(arrivals), "exhausted": sum(c.exhausted for c in self.cases),
+                "mean_arrival": sum(arrivals) / len(arrivals) if arrivals else None,
+                "search_core_seconds": self.search_seconds, "computed": self.computed, "seconds": self.seconds}
+
+
+def compute_ceiling(cfg: SimConfig, cases: Sequence[int], margin: float = 0.0, phase: str = "test",
+                    workers: int = 1, grid: float = DEFAULT_GRID, max_expansions: int = DEFAULT_EXPANSIONS,
+                    cache: Path | None = CACHE, progress: Callable[[int, int], None] | None = None) -> Ceiling:
+    """The ceiling of `cases` of `phase`, from the cache where known; `progress(done, solvable)` per chunk."""
+    require_non_reactive(cfg)
+    start = time.perf_counter()
+    path = None if cache is None else Path(cache) / f"{cache_key(cfg, phase, margin, grid, max_expansions)}.jsonl"
+    known = _read(path) if path is not None else {}
+    wanted = list(cases)
+    missing = [c for c in wanted if c not in known]
+    done_before = len(wanted) - len(missing)
+    solved_before = sum(known[c].solvable for c in wanted if c in known)
+    if progress is not None:
+        progress(done_before, solved_before)
+    chunks = [missing[i : i + CHUNK] for i in range(0, len(missing), CHUNK)]
+    counts = [done_before, solved_before]
+
+    def keep(rows: list[CaseCeiling]) -> None:
+        for row in rows:
+            known[row.case] = row
+        if path is not None:
+            _append(path, rows)
+        counts[0] += len(rows)
+        counts[1] += sum(r.solvable for r in rows)
+        if progress is not None:
+            progress(*counts)
+
+    if workers <= 1 or len(chunks) <= 1:
+        for chunk in chunks:
+            keep(_solve_chunk(cfg, phase, chunk, margin, grid, max_expansions))
+    else:
+        from aemcarl.evaluate.parallel import worker_pool
+
+        with worker_pool(min(workers, len(chunks))) as pool:
+            pending = {pool.submit(_solve_chunk, cfg, phase, chunk, margin, grid, max_expansions)
+                       for chunk in chunks}
+            while pending:
+                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for future in finished:
+                    keep(future.result())
+    return Ceiling(margin, [known[c] for c in wanted], len(missing), time.perf_counter() - start)
+
+
+def _read(path: Path) -> dict[int, CaseCeiling]:
+    """Cached cases of `path` (a torn last line from a kill is skipped)."""
+    known: dict[int, CaseCeiling] = {}
+    if not path.is_file():
+        return known
+    fields = {f.name for f in dataclasses.fields(CaseCeiling)}
+    for line in path.read_text().splitlines():
+        try:
+            row = json.loads(line)
+        except json.JSONDecodeError:
+            continue
+        if set(row) == fields:
+            known[int(row["case"])] = CaseCeiling(**row)
+    return known
+
+
+def _append(path: Path, rows: list[CaseCeiling]) -> None:
+    """Add whole lines to the cache (one write per chunk; a kill tears at most the last line)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "a") as handle:
+        handle.write("".join(json.dumps(r.to_dict()) + "\n" for r in rows))
+        handle.flush()
+
+
+def progress_bar(total: int, label: str) -> Callable[[int, int], None]:
+    """A tqdm bar on stderr showing cases done, the ceiling so far and the ETA."""
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, desc=label, unit="case", file=sys.stderr, mininterval=1.0)
+
+    def update(done: int, solvable: int) -> None:
+        bar.update(done - bar.n)
+        bar.set_postfix(ceiling=f"{solvable / max(done, 1):.3f}")
+        if done >= total:
+            bar.close()
+
+    return update

@@ -1,0 +1,106 @@
+"""The space-time A* of the planners, compiled: one node expansion costs what its 81 x N clearances cost.
+
+Nodes are robot poses at a step; an edge is one action judged by `aemcarl.sim.kernels.candidate_outcome`,
+the simulator's own step rule. Nodes are merged per (step, grid cell, heading cell). The open list is
+ordered by f = steps so far + steps still needed at full speed (never an overestimate), then the
+deepest node, then the one nearest the goal, so on open ground the search runs straight to the goal.
+"""
+
+from __future__ import annotations
+
+import heapq
+
+import numba
+import numpy as np
+from numba import types
+from numba.typed import Dict, List
+
+from aemcarl.sim.kernels import candidate_outcome
+
+_CELL = 1 << 20
+"""Offset of a cell index in a node key (21 bits per axis: +-52 km at 5 cm)."""
+
+
+@numba.njit(cache=True)
+def _to_go(d, radius, reach):
+    return np.floor(max(d - radius, 0.0) / reach - 1e-9) + 1.0
+
+
+@numba.njit(cache=True)
+def space_time_search(pos, vel, mask, times, human_radius, start_x, start_y, start_theta, goal_x, goal_y,
+                      robot_radius, actions, unicycle, dt, timeout_at, timeout_first, margins, grid, heading_bins,
+                      reach, horizon, max_expansions):
+    """A* from the robot's start through the people's future (T steps) for the earliest arrival.
+
+    `margins` (T,) is the clearance required at each step. With `horizon` < T the search stops at
+    that depth: the leaves count as plan ends (a receding-horizon planner's use).
+
+    Returns:
+        (status, chain, expansions): status 1 an arrival, 0 no arrival (the chain leads to the deepest
+        node nearest the goal, for a receding horizon; empty when the start is the deepest), -1 the
+        expansion limit hit before either. `chain` holds the action indices from the start.
+
+    """
+    k_count = actions.shape[0]
+    node_x, node_y, node_theta = List([start_x]), List([start_y]), List([start_theta])
+    parent, via, depth = List([-1]), List([-1]), List([0])
+    seen = Dict.empty(key_type=types.int64, value_type=types.boolean)
+    d0 = np.hypot(start_x - goal_x, start_y - goal_y)
+    heap = [(_to_go(d0, robot_radius, reach), 0, d0, 0, 0)]
+    tie, expansions = 0, 0
+    best_leaf, best_depth, best_d = 0, 0, d0
+    last = min(horizon, len(times) - 1)
+    while len(heap) > 0:
+        f, neg_k, d, _, node = heapq.heappop(heap)
+        if node < 0:
+            return 1, _chain(parent, via, -node), expansions
+        k = -neg_k
+        if k > best_depth or (k == best_depth and d < best_d):
+            best_leaf, best_depth, best_d = node, k, d
+        if k >= last:
+            continue
+        if expansions >= max_expansions:
+            return -1, _chain(parent, via, best_leaf), expansions
+        expansions += 1
+        rx, ry, rtheta = node_x[node], node_y[node], node_theta[node]
+        timeout = times[k] >= timeout_at
+        for a in range(k_count):
+            px, py, _vx, _vy, theta, clearance, hit, at_goal = candidate_outcome(
+                rx, ry, rtheta, goal_x, goal_y, robot_radius, pos[k], vel[k], human_radius, mask[k],
+                actions[a, 0], actions[a, 1], unicycle, dt)
+            if hit or clearance < margins[k]:
+                continue
+            if at_goal:
+                if timeout and timeout_first:
+                    continue
+                node_x.append(px), node_y.append(py), node_theta.append(theta)
+                parent.append(node), via.append(a), depth.append(k + 1)
+                tie += 1
+                heapq.heappush(heap, (float(k + 1), -(k + 1), 0.0, tie, -(len(node_x) - 1)))
+                continue
+            if timeout:
+                continue
+            cx, cy = np.int64(np.floor(px / grid)), np.int64(np.floor(py / grid))
+            ch = np.int64(np.floor(theta / (2 * np.pi / heading_bins))) % heading_bins if unicycle else 0
+            key = (((np.int64(k + 1) * (2 * _CELL) + cx + _CELL) * (2 * _CELL) + cy + _CELL) * 128) + ch
+            if key in seen:
+                continue
+            seen[key] = True
+            dc = np.hypot(px - goal_x, py - goal_y)
+            node_x.append(px), node_y.append(py), node_theta.append(theta)
+            parent.append(node), via.append(a), depth.append(k + 1)
+            tie += 1
+            heapq.heappush(heap, ((k + 1) + _to_go(dc, robot_radius, reach), -(k + 1), dc, tie, len(node_x) - 1))
+    return 0, _chain(parent, via, best_leaf), expansions
+
+
+@numba.njit(cache=True)
+def _chain(parent, via, node):
+    out = []
+    while parent[node] >= 0:
+        out.append(via[node])
+        node = parent[node]
+    chain = np.empty(len(out), dtype=np.int64)
+    for i in range(len(out)):
+        chain[i] = out[len(out) - 1 - i]
+    return chain

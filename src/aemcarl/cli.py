@@ -299,6 +299,11 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         raise ConfigError(f"--record needs a learned policy with a checkpoint, not {args.policy!r}")
     if args.record:
         _check_recordable(args, cfg)
+    if args.ceiling:
+        from aemcarl.plan.clairvoyant import reactive_reason
+
+        if reactive_reason(cfg):
+            raise ConfigError(f"--ceiling needs a non-reactive setting: {reactive_reason(cfg)}")
     if args.seeds is not None:
         return _evaluate_seeds(args, cfg, out_path)
     policy, manifest = _make_policy(args, cfg)  # in this process too: a bad name or checkpoint fails here, at once
@@ -310,6 +315,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     result = {"policy": args.policy, "phase": args.phase, "protocol": _describe(cfg, policy),
               "checkpoint": manifest.get("commit") and {k: manifest.get(k) for k in ("command", "commit")}, **summary,
               "seconds": elapsed, "workers": workers, "episodes": [r.to_dict() for r in records]}
+    if args.ceiling:
+        result.update(_ceiling_columns(args, cfg, records))
     if out_path is not None:
         _write_result(result, out_path)
     if args.json:
@@ -319,7 +326,13 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
           f"protocol {_describe(cfg, policy)}")
     print(f"success   {_fmt_ci(summary, 'success_rate')}")
     print(f"collision {_fmt_ci(summary, 'collision_rate')}")
+    if "collision_at_fault" in summary:
+        print(f"  of which the robot's fault {_fmt_ci(summary, 'collision_at_fault')}")
     print(f"timeout   {_fmt_ci(summary, 'timeout_rate')}")
+    if args.ceiling:
+        print(f"ceiling   {result['ceiling']:.3f} (clairvoyant, verified; success / ceiling "
+              f"{result['success_over_ceiling']:.3f}; {result['solvable_failures']} of {result['failures']} "
+              "failures were solvable)")
     print(f"nav time (s, successes)     {_fmt_ci(summary, 'nav_time', 2)}")
     print(f"discounted return           {_fmt_ci(summary, 'discounted_return')}")
     print(f"danger frequency (per step) {_fmt_ci(summary, 'danger_frequency')}")
@@ -335,6 +348,19 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     if out_path is not None:
         print(f"wrote {out_path}")
     return 0
+
+
+def _ceiling_columns(args: argparse.Namespace, cfg: SimConfig, records: list) -> dict:
+    """`ceiling`, `success_over_ceiling` and the solvable failures of the evaluated cases (cache first)."""
+    from aemcarl.evaluate.ceiling import compute_ceiling, progress_bar
+
+    bar = None if args.no_progress else progress_bar(args.cases, "ceiling")
+    ceiling = compute_ceiling(cfg, range(args.cases), 0.0, args.phase, args.workers, progress=bar)
+    failed = [r.case for r in records if r.outcome != "success"]
+    solvable = sorted(set(failed) & ceiling.solvable)
+    success = sum(r.outcome == "success" for r in records) / len(records)
+    return {"ceiling": ceiling.rate, "success_over_ceiling": success / ceiling.rate if ceiling.rate else float("nan"),
+            "failures": len(failed), "solvable_failures": len(solvable), "solvable_failed_cases": solvable}
 
 
 def _play_cases(args: argparse.Namespace, cfg: SimConfig, policy: Policy, name: str) -> tuple[list, dict, float, int]:
@@ -490,6 +516,32 @@ def cmd_ceiling(args: argparse.Namespace) -> int:
         arrival = f"{s['mean_arrival']:.2f}" if s["mean_arrival"] is not None else "-"
         print(f"| {r.margin:g} | {s['cases']} | {s['ceiling']:.3f} | {s['solvable']} | {arrival} | "
               f"{s['search_core_seconds'] / max(1, s['cases']):.2f} | {s['seconds']:.0f} ({s['computed']}) |")
+    return 0
+
+
+REPORT_PAGES = ("ceiling",)
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    """Write a docs page from the package's measurements (computed where the caches lack them)."""
+    if args.page not in REPORT_PAGES:
+        from aemcarl.errors import unknown_name
+
+        raise unknown_name("report page", args.page, REPORT_PAGES)
+    from aemcarl.benchmark.ceiling_page import ceiling_figure, ceiling_page, ceiling_rows, policy_success
+    from aemcarl.io import atomic_write
+
+    for folder in args.results:
+        if not (Path(folder) / "summary.json").is_file():
+            raise ConfigError(f"--results {folder!r}: no summary.json there (a folder `aemcarl benchmark` wrote)")
+    out = Path(args.out or f"docs/{args.page}.md")
+    rows = ceiling_rows(workers=args.workers, progress=not args.no_progress)
+    success = policy_success([Path(f) for f in args.results])
+    figure = out.parent / "figures" / "ceiling_vs_humans.png"
+    ceiling_figure(rows, figure, success)
+    page = ceiling_page(rows, success) + f"\n![ceiling vs humans](figures/{figure.name})\n"
+    atomic_write(out, lambda tmp: Path(tmp).write_text(page))
+    print(f"wrote {out} and {figure}")
     return 0
 
 
@@ -781,6 +833,9 @@ def build_parser() -> argparse.ArgumentParser:
                            help=f"episodes simulated together (default {DEFAULT_BATCH})")
             p.add_argument("--json", action="store_true", help="print one JSON object")
             p.add_argument("--record", action="store_true", help="write the result into the checkpoint's manifest")
+            p.add_argument("--ceiling", action="store_true",
+                           help="also the clairvoyant ceiling of these cases (non-reactive settings; cached in "
+                                "results/ceiling): achievable success, success / ceiling, solvable failures")
             p.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1,
                            help="processes playing the cases (default: the cores; results do not depend on it)")
             p.add_argument("--out", default=None, help="also write the result to FILE.json or FILE.csv (per episode)")
@@ -802,6 +857,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object (per-case rows included)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_ceiling)
+
+    p = sub.add_parser("report", help="write a results page of the docs from the package's own measurements")
+    p.add_argument("page", help="ceiling: achievable success per setting and margin (docs/ceiling.md)")
+    p.add_argument("--out", default=None, help="the page to write (default docs/PAGE.md)")
+    p.add_argument("--results", nargs="*", default=[],
+                   help="benchmark result folders whose policies' success the page sets against the ceiling")
+    p.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1,
+                   help="processes (default: one per core)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_report)
 
     p = sub.add_parser("benchmark", help="run a benchmark suite: tables, figures, videos (resumable)")
     p.add_argument("--suite", default="quick",

@@ -20,10 +20,11 @@ from aemcarl.evaluate.metrics import summarize
 
 METRICS = ("success_rate", "collision_rate", "timeout_rate", "nav_time", "discounted_return", "danger_frequency",
            "min_separation", "path_length", "intrusion_share", "jerk", "freezing_rate", "frozen_timeout_rate",
-           "near_time")
+           "near_time", "collision_at_fault")
 """Summary metrics, in table order (defined in aemcarl.evaluate.metrics and docs/metrics.md)."""
 
-LABELS = {"orca": "ORCA", "rvo": "RVO", "linear": "Linear", "lm_sarl_linear": "LM-SARL-Linear",
+LABELS = {"orca": "ORCA", "rvo": "RVO", "linear": "Linear", "search_cv": "Search-CV",
+          "lm_sarl_linear": "LM-SARL-Linear",
           "rgl_linear": "RGL-Linear", "rgl_linear_world": "RGL-Linear (world frame)",
           "mp_rgl_onestep": "MP-RGL-Onestep", "mp_rgl_multistep": "MP-RGL-Multistep",
           "g_gcnrl": "G-GCNRL", "sodarl": "SODARL", "cadrl": "CADRL", "lstm_rl": "LSTM-RL", "sarl": "SARL",
@@ -121,8 +122,8 @@ def write_summary(out: Path, suite: Suite, rows: list[dict], runs: list[dict]) -
         writer.writerow(columns)
         for row in rows:
             flat = [row[c] for c in columns[:7]]
-            for metric in METRICS:
-                flat += [row[metric], *row[f"{metric}_ci"]]
+            for metric in METRICS:  # collision_at_fault is absent where old records never classified collisions
+                flat += [row.get(metric, ""), *row.get(f"{metric}_ci", ["", ""])]
             usage = row.get("gru_usage", {})
             flat += [usage.get(str(k), "") for k in (1, 2, 3)]
             writer.writerow(flat)
@@ -207,12 +208,13 @@ def markdown_tables(rows: list[dict], with_paper: bool = True) -> str:
         for humans in crowds:
             crowd = "recorded pedestrians" if humans is None else f"{humans} humans"
             parts.append(f"Extended metrics, {crowd}:\n")
-            parts.append("| method | collision | timeout | froze > 5 s | time (s) | return | danger freq | "
-                         "min sep (m) | path (m) | intrusion | within 0.5 m (s) | jerk (m/s^3) |")
-            parts.append("|---" * 12 + "|")
+            parts.append("| method | collision | robot at fault | timeout | froze > 5 s | time (s) | return | "
+                         "danger freq | min sep (m) | path (m) | intrusion | within 0.5 m (s) | jerk (m/s^3) |")
+            parts.append("|---" * 13 + "|")
             for r in (r for r in group if r["humans"] == humans):
                 parts.append(
-                    f"| {label(r['policy'])} | {r['collision_rate']:.3f} | {r['timeout_rate']:.3f} | "
+                    f"| {label(r['policy'])} | {r['collision_rate']:.3f} | "
+                    f"{_fmt(r.get('collision_at_fault', math.nan), 3)} | {r['timeout_rate']:.3f} | "
                     f"{_fmt(r.get('freezing_rate', math.nan), 3)} | "
                     f"{_fmt(r['nav_time'])} | {_fmt(r['discounted_return'], 3)} | {_fmt(r['danger_frequency'], 3)} | "
                     f"{_fmt(r['min_separation'], 3)} | {_fmt(r['path_length'])} | {_fmt(r['intrusion_share'], 3)} | "

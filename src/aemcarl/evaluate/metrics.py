@@ -18,6 +18,8 @@ boundary to boundary, during step t):
   then never silent: `frozen_timeout_rate` is the share of episodes that froze and timed out.
 - `near_time`: seconds per episode with d_min_t < 0.5 m (time within half a metre of a person), mean
   over episodes.
+- `collision_at_fault`: share of episodes ending in a collision the robot caused (`robot_at_fault`);
+  `collision_rate` minus it are the collisions the people caused (Wilson interval).
 
 Means use a Student-t interval over episodes; pooled step ratios use a ratio estimator with a
 normal interval over episodes.
@@ -60,15 +62,59 @@ class EpisodeRecord:
     gru_steps: list[int] | None = None  # AEMCARL: histogram of GRU steps per token (index = steps)
     stall_time: float = 0.0  # s, the longest span without progress toward the goal (`longest_stall`)
     near_time: float = 0.0  # s within `NEAR` of a person
+    at_fault: bool | None = None  # a collision the robot caused (`robot_at_fault`); None where not recorded
 
     def to_dict(self) -> dict:
         """JSON-ready dict (inf separation as null, no GRU histogram unless recorded)."""
         data = asdict(self)
         if data["gru_steps"] is None:
             del data["gru_steps"]
+        if data["at_fault"] is None:
+            del data["at_fault"]
         if not math.isfinite(data["min_separation"]):
             data["min_separation"] = None
         return data
+
+
+def robot_at_fault(robot_pos: np.ndarray, robot_vel: np.ndarray, robot_radius: float, human_pos: np.ndarray,
+                   human_vel: np.ndarray, human_radius: np.ndarray, dt: float) -> bool:
+    """Whether the robot caused a collision of this step: who closed the gap at first contact.
+
+    The step is swept as the simulator sweeps it: each person from `human_pos` (N, 2) at `human_vel`,
+    the robot from `robot_pos` (2,) at `robot_vel` (its velocity during the step). For each person it
+    touches, take the first moment of contact s in [0, dt] (s = 0 if they already overlap) and the
+    unit normal n from the robot to the person then. The robot's closing speed is v_robot . n, the
+    person's -v_person . n; the robot is at fault when it moves toward the person (closing speed > 0)
+    at least as fast as the person moves toward it. So a robot standing still, backing away, or
+    overtaken from behind is never at fault; ties (a head-on at equal speeds) are the robot's, the
+    one agent here that is meant to avoid. The collision is the robot's if it is at fault with
+    anyone it touched.
+    """
+    rel = np.asarray(human_pos, dtype=np.float64) - robot_pos
+    w = np.asarray(human_vel, dtype=np.float64) - robot_vel
+    reach = np.asarray(human_radius, dtype=np.float64) + robot_radius
+    # |rel + w s| = reach: a s^2 + 2 b s + c = 0, first root in [0, dt]
+    a = (w * w).sum(-1)
+    b = (rel * w).sum(-1)
+    c = (rel * rel).sum(-1) - reach**2
+    disc = b * b - a * c
+    with np.errstate(divide="ignore", invalid="ignore"):
+        first = np.where(a > 0, (-b - np.sqrt(np.maximum(disc, 0.0))) / a, np.inf)
+    touching = (c < 0) | ((disc >= 0) & (first >= 0) & (first <= dt) & (a > 0))
+    for i in np.flatnonzero(touching):
+        s = 0.0 if c[i] < 0 else float(first[i])
+        normal = rel[i] + w[i] * s
+        size = float(np.hypot(*normal))
+        if size == 0.0:
+            normal, size = rel[i], float(np.hypot(*rel[i]))
+        if size == 0.0:
+            continue
+        normal = normal / size
+        robot_closing = float(np.dot(robot_vel, normal))
+        person_closing = -float(np.dot(human_vel[i], normal))
+        if robot_closing > 1e-9 and robot_closing >= person_closing:
+            return True
+    return False
 
 
 def longest_stall(distances: Sequence[float], dt: float, margin: float = PROGRESS_MARGIN) -> float:
@@ -176,6 +222,10 @@ def summarize(records: list[EpisodeRecord]) -> dict:
         summary[key] = k / n if n else float("nan")
         summary[f"{key}_ci"] = list(wilson_interval(k, n))
     put("near_time", t_interval(np.array([r.near_time for r in records])))
+    if records and all(r.at_fault is not None for r in records):  # older records never classified their collisions
+        k = sum(bool(r.at_fault) for r in records)
+        summary["collision_at_fault"] = k / n
+        summary["collision_at_fault_ci"] = list(wilson_interval(k, n))
     histograms = [r.gru_steps for r in records if r.gru_steps is not None]
     if histograms:
         width = max(len(h) for h in histograms)

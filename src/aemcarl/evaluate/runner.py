@@ -6,12 +6,20 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from aemcarl.evaluate.metrics import NEAR, PERSONAL_SPACE, EpisodeRecord, discounted_return, longest_stall
+from aemcarl.evaluate.metrics import (
+    NEAR,
+    PERSONAL_SPACE,
+    EpisodeRecord,
+    discounted_return,
+    longest_stall,
+    robot_at_fault,
+)
 from aemcarl.policies.base import ExplainedPolicy, Policy
 from aemcarl.sim.config import SimConfig
 from aemcarl.sim.driver import DEFAULT_BATCH, EpisodeDriver
 from aemcarl.sim.dynamics import OUTCOME_NAMES, Event
 from aemcarl.sim.scenarios import case_seed
+from aemcarl.sim.state import CrowdState
 
 GAMMA = 0.9
 
@@ -30,7 +38,29 @@ class _Episode:
         self.saw_gru = False
 
 
-def _record(ep: _Episode, event: int, time: float, dt: float, v_pref: float, gamma: float) -> EpisodeRecord:
+def _contact_state(state: CrowdState, actions: np.ndarray, cfg: SimConfig) -> tuple[np.ndarray, ...]:
+    """Copies of what `robot_at_fault` needs from the state before a step, and the robot's velocity in it."""
+    actions = np.asarray(actions, dtype=np.float64)
+    if cfg.kinematics == "unicycle":
+        heading = state.robot_theta + actions[:, 1]
+        velocity = actions[:, :1] * np.stack([np.cos(heading), np.sin(heading)], axis=1)
+    else:
+        velocity = actions.copy()
+    return (state.robot_pos.copy(), velocity, state.robot_radius.copy(), state.human_pos.copy(),
+            state.human_vel.copy(), state.human_radius.copy(), state.human_mask.copy())
+
+
+def _fault(before: tuple[np.ndarray, ...], b: int, dt: float, event: int) -> bool:
+    """Whether env `b`'s step ended in a collision the robot caused."""
+    if event != Event.COLLISION:
+        return False
+    pos, vel, radius, h_pos, h_vel, h_radius, mask = before
+    keep = ~mask[b]
+    return robot_at_fault(pos[b], vel[b], float(radius[b]), h_pos[b][keep], h_vel[b][keep], h_radius[b][keep], dt)
+
+
+def _record(ep: _Episode, event: int, time: float, dt: float, v_pref: float, gamma: float,
+            at_fault: bool = False) -> EpisodeRecord:
     d_min = np.array(ep.d_min)
     positions = np.array(ep.positions)
     path = np.diff(positions, axis=0)
@@ -46,6 +76,7 @@ def _record(ep: _Episode, event: int, time: float, dt: float, v_pref: float, gam
         danger_steps=int((d_min < 0.2).sum()), intrusion_steps=int((d_min < PERSONAL_SPACE).sum()),
         jerk=float(np.sqrt((jerk * jerk).sum(-1)).mean()) if len(jerk) else 0.0,
         stall_time=round(longest_stall(to_goal, dt), 10), near_time=round(float((d_min < NEAR).sum()) * dt, 10),
+        at_fault=at_fault,
     )
 
 
@@ -92,6 +123,7 @@ def run_episodes(
                 ep.saw_gru = True
             if keep_trajectories and insight:  # what the network saw when it chose this step's action
                 ep.trajectory[-1].update({k: np.asarray(v[b]) for k, v in insight.items()})
+        before = _contact_state(sim.state, actions, cfg)  # what a collision of this step is judged on
         result, ended = driver.step(actions)
         for b, item in enumerate(driver.playing):
             if item is None:
@@ -106,7 +138,7 @@ def run_episodes(
         for b in ended:
             ep = running[b]
             rec = _record(ep, int(result.event[b]), sim.state.time[b], cfg.time_step,
-                          float(sim.state.robot_v_pref[b]), gamma)
+                          float(sim.state.robot_v_pref[b]), gamma, _fault(before, b, cfg.time_step, result.event[b]))
             records[ep.case] = rec
             if keep_trajectories:
                 trajectories[ep.case] = ep.trajectory

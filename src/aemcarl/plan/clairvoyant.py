@@ -145,7 +145,7 @@ def solve(future: CrowdFuture, cfg: SimConfig, margin: float | np.ndarray = 0.0,
         float(future.robot_pos[1]), future.robot_theta, float(future.robot_goal[0]), float(future.robot_goal[1]),
         future.robot_radius, table, unicycle, cfg.time_step, cfg.episode_time_limit - 1,
         cfg.outcome_order == "timeout_first", np.ascontiguousarray(margins), grid, HEADING_BINS, reach,
-        future.steps if horizon is None else horizon, max_expansions)
+        future.steps if horizon is None else horizon, max_expansions, horizon is None)
     seconds = time.perf_counter() - start
     if status == 1:
         return Plan(table[chain], int(expansions), seconds, partial=None)

@@ -29,11 +29,13 @@ def _to_go(d, radius, reach):
 @numba.njit(cache=True)
 def space_time_search(pos, vel, mask, times, human_radius, start_x, start_y, start_theta, goal_x, goal_y,
                       robot_radius, actions, unicycle, dt, timeout_at, timeout_first, margins, grid, heading_bins,
-                      reach, horizon, max_expansions):
+                      reach, horizon, max_expansions, prune):
     """A* from the robot's start through the people's future (T steps) for the earliest arrival.
 
     `margins` (T,) is the clearance required at each step. With `horizon` < T the search stops at
-    that depth: the leaves count as plan ends (a receding-horizon planner's use).
+    that depth: the leaves count as plan ends (a receding-horizon planner's use). `prune` drops nodes
+    that cannot arrive before the last step even at full speed (a full search; never a receding one,
+    whose leaves need not arrive).
 
     Returns:
         (status, chain, expansions): status 1 an arrival, 0 no arrival (the chain leads to the deepest
@@ -48,6 +50,9 @@ def space_time_search(pos, vel, mask, times, human_radius, start_x, start_y, sta
     d0 = np.hypot(start_x - goal_x, start_y - goal_y)
     heap = [(_to_go(d0, robot_radius, reach), 0, d0, 0, 0)]
     tie, expansions = 0, 0
+    cand_a = np.empty(k_count, dtype=np.int64)
+    cand_x, cand_y, cand_t = np.empty(k_count), np.empty(k_count), np.empty(k_count)
+    cand_f, cand_d = np.empty(k_count), np.empty(k_count)
     best_leaf, best_depth, best_d = 0, 0, d0
     last = min(horizon, len(times) - 1)
     while len(heap) > 0:
@@ -64,6 +69,7 @@ def space_time_search(pos, vel, mask, times, human_radius, start_x, start_y, sta
         expansions += 1
         rx, ry, rtheta = node_x[node], node_y[node], node_theta[node]
         timeout = times[k] >= timeout_at
+        count = 0
         for a in range(k_count):
             px, py, _vx, _vy, theta, clearance, hit, at_goal = candidate_outcome(
                 rx, ry, rtheta, goal_x, goal_y, robot_radius, pos[k], vel[k], human_radius, mask[k],
@@ -80,17 +86,27 @@ def space_time_search(pos, vel, mask, times, human_radius, start_x, start_y, sta
                 continue
             if timeout:
                 continue
+            dc = np.hypot(px - goal_x, py - goal_y)
+            fc = (k + 1) + _to_go(dc, robot_radius, reach)
+            if prune and fc - 1 > last:
+                continue  # cannot arrive before the time limit even at full speed
+            cand_a[count], cand_x[count], cand_y[count], cand_t[count] = a, px, py, theta
+            cand_f[count], cand_d[count] = fc, dc
+            count += 1
+        # the most progressive child claims a cell first: a slow step that lands in the cell of 'stop' wins it
+        order = np.argsort(cand_f[:count] + cand_d[:count] * 1e-4)
+        for j in order:
+            px, py, theta = cand_x[j], cand_y[j], cand_t[j]
             cx, cy = np.int64(np.floor(px / grid)), np.int64(np.floor(py / grid))
             ch = np.int64(np.floor(theta / (2 * np.pi / heading_bins))) % heading_bins if unicycle else 0
             key = (((np.int64(k + 1) * (2 * _CELL) + cx + _CELL) * (2 * _CELL) + cy + _CELL) * 128) + ch
             if key in seen:
                 continue
             seen[key] = True
-            dc = np.hypot(px - goal_x, py - goal_y)
             node_x.append(px), node_y.append(py), node_theta.append(theta)
-            parent.append(node), via.append(a), depth.append(k + 1)
+            parent.append(node), via.append(cand_a[j]), depth.append(k + 1)
             tie += 1
-            heapq.heappush(heap, ((k + 1) + _to_go(dc, robot_radius, reach), -(k + 1), dc, tie, len(node_x) - 1))
+            heapq.heappush(heap, (cand_f[j], -(k + 1), cand_d[j], tie, len(node_x) - 1))
     return 0, _chain(parent, via, best_leaf), expansions
 
 

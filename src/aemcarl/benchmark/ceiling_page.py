@@ -1,0 +1,143 @@
+"""The ceiling page (`aemcarl report ceiling`): achievable success per setting and margin, beside the policies'.
+
+Settings: the paper preset with an invisible robot among ORCA humans at 5 to 30 people (500 test
+cases each) and each shipped recording (200 replayed crossings); margins 0, 0.1 and 0.2 m. Every
+number comes from `aemcarl.evaluate.ceiling` (cached: a second call only reads). Policies' success
+comes from benchmark result folders (`summary.json` of `aemcarl benchmark`), matched cell by cell,
+and is shown as a share of the ceiling at zero margin (the protocol's own rule).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from aemcarl.evaluate.ceiling import CACHE, compute_ceiling, progress_bar
+from aemcarl.sim.config import SimConfig, make_config
+
+CROWDS = (5, 10, 15, 20, 25, 30)
+RECORDINGS = ("eth_univ", "ucy_zara01")
+MARGINS = (0.0, 0.1, 0.2)
+
+
+@dataclass(frozen=True)
+class Setting:
+    """One case set of the page."""
+
+    label: str
+    humans: int | None
+    recording: str | None
+    cases: int
+
+    def config(self) -> SimConfig:
+        """The simulator config of the setting (paper preset, invisible robot)."""
+        if self.recording is not None:
+            return make_config("paper", scenario="replay", train_scenario="replay", recording=self.recording)
+        return make_config("paper", human_num=self.humans)
+
+
+SETTINGS = (*(Setting(f"{n} humans", n, None, 500) for n in CROWDS),
+            *(Setting(f"replay {name}", None, name, 200) for name in RECORDINGS))
+
+
+def ceiling_rows(settings: tuple[Setting, ...] = SETTINGS, margins: tuple[float, ...] = MARGINS, workers: int = 1,
+                 cache: Path = CACHE, progress: bool = True) -> list[dict]:
+    """One row per (setting, margin): the ceiling summary (computing only what the cache lacks)."""
+    rows = []
+    for setting in settings:
+        for margin in margins:
+            bar = progress_bar(setting.cases, f"{setting.label}, margin {margin:g}") if progress else None
+            result = compute_ceiling(setting.config(), range(setting.cases), margin, workers=workers, cache=cache,
+                                     progress=bar)
+            rows.append({"setting": setting.label, "humans": setting.humans, "recording": setting.recording,
+                         **result.summary()})
+    return rows
+
+
+def policy_success(results: list[Path]) -> dict[tuple, dict[str, float]]:
+    """{(humans, recording): {policy: success}} of the invisible-robot paper cells of benchmark folders."""
+    found: dict[tuple, dict[str, float]] = {}
+    for folder in results:
+        summary = json.loads((Path(folder) / "summary.json").read_text())
+        if summary.get("protocol", {}).get("preset") != "paper":
+            continue
+        for cell in summary["cells"]:
+            if cell.get("visible") or cell.get("human_policy") not in (None, "orca"):
+                continue
+            key = (cell["humans"], None) if cell["scenario"] == "circle_crossing" else (None, cell.get("recording"))
+            found.setdefault(key, {})[cell["policy"]] = cell["success_rate"]
+    return found
+
+
+def ceiling_page(rows: list[dict], success: dict[tuple, dict[str, float]] | None = None) -> str:
+    """The Markdown page."""
+    from aemcarl.benchmark.report import label
+
+    lines = ["# The ceiling: how much success is achievable", "",
+             "With an invisible robot the people never react to it, and on a replayed recording they follow "
+             "their tracks: the people's whole future is fixed by the test case, so whether a collision-free "
+             "path to the goal exists within the time limit has an answer. The clairvoyant planner "
+             "(`aemcarl.plan`) rolls the people forward, searches the protocol's own 81 actions over space and "
+             "time (A*, the simulator's own step rule, nodes merged on a 5 cm grid) for the earliest arrival, "
+             "and replays every plan through the ordinary simulator: a case counts as solvable only if that "
+             "replay succeeds with the asked clearance at every step. The ceiling is therefore a lower bound "
+             "of the achievable success rate. Margin 0 is the protocol's rule (plans then pass people within "
+             "millimetres); 0.1 and 0.2 m ask for a comfortable clearance at every step.", "",
+             "Paper preset (0.2 s steps, 20 s limit, collision first), invisible robot, ORCA humans; "
+             "500 test cases per crowd, 200 replayed crossings per recording. Reproduce: "
+             "`aemcarl report ceiling --out docs/ceiling.md` (or one cell: `aemcarl ceiling --preset paper "
+             "--humans 20 --margin 0 0.1 0.2`).", "",
+             "| setting | margin (m) | cases | ceiling | solvable | not shown (search limit) | mean earliest arrival "
+             "(s) | search, core s per case |", "|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        arrival = "-" if r["mean_arrival"] is None else f"{r['mean_arrival']:.2f}"
+        lines.append(f"| {r['setting']} | {r['margin']:g} | {r['cases']} | {r['ceiling']:.3f} | {r['solvable']} | "
+                     f"{r['exhausted']} | {arrival} | {r['search_core_seconds'] / max(1, r['cases']):.2f} |")
+    total = sum(r["search_core_seconds"] for r in rows)
+    lines += ["", f"All {len(rows)} rows: {total / 3600:.2f} core hours of search (cached per case in "
+              "`results/ceiling/`).", ""]
+    if success:
+        zero = {(r["humans"], r["recording"]): r["ceiling"] for r in rows if r["margin"] == 0}
+        keys = [k for k in zero if k in success]
+        policies = list(dict.fromkeys(p for k in keys for p in success[k]))
+        lines += ["## The policies against it", "",
+                  "Success as a share of the zero-margin ceiling, from the benchmark results (the same test cases):",
+                  "", "| method | " + " | ".join(f"{h} humans" if h else f"replay {rec}" for h, rec in keys) + " |",
+                  "|---" * (len(keys) + 1) + "|"]
+        for policy in policies:
+            cells = [f"{success[k][policy] / zero[k]:.3f}" if policy in success[k] and zero[k] else "-"
+                     for k in keys]
+            lines.append(f"| {label(policy)} | " + " | ".join(cells) + " |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def ceiling_figure(rows: list[dict], path: Path, success: dict[tuple, dict[str, float]] | None = None) -> None:
+    """Success vs crowd size: the ceiling at each margin as lines, the policies' success as markers."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    for margin, style in zip(MARGINS, ("-", "--", ":"), strict=True):
+        points = sorted((r["humans"], r["ceiling"]) for r in rows if r["margin"] == margin and r["humans"])
+        if points:
+            ax.plot(*zip(*points, strict=True), style, color="black", linewidth=2,
+                    label=f"ceiling, margin {margin:g} m")
+    for policy in dict.fromkeys(p for cell in (success or {}).values() for p in cell):
+        from aemcarl.benchmark.report import label
+
+        points = sorted((h, cell[policy]) for (h, rec), cell in (success or {}).items() if h and policy in cell)
+        if points:
+            ax.plot(*zip(*points, strict=True), marker="o", linewidth=1, label=label(policy))
+    ax.set_xlabel("humans")
+    ax.set_ylabel("success rate")
+    ax.set_ylim(0, 1.02)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

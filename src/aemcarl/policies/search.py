@@ -1,0 +1,96 @@
+"""`search_cv`: model-predictive search on constant-velocity predictions, the classical baseline.
+
+Every control period the robot plans from what it sees: each person keeps their observed velocity
+for `horizon` seconds, and the clairvoyant planner's space-time A* (`aemcarl.plan`) searches the
+protocol's own actions over that predicted future for the earliest arrival, requiring a clearance
+that grows with how far ahead a step is (`margin + margin_growth * t`: a prediction is less sure
+the further it reaches). The robot takes the plan's first action and plans again next period
+(receding horizon). With no arrival within the horizon it takes the first action of the plan that
+survives longest and ends nearest the goal; with no safe plan at all, the same search with no
+margin, then the action of the largest clearance in the next step.
+
+The first step of every plan is judged exactly as the simulator will judge it (the swept check
+uses each person's current velocity, which the robot observes); only the later steps are
+predictions. No network, no training: what a robotics reviewer asks for first.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from aemcarl.plan.clairvoyant import CrowdFuture, solve
+from aemcarl.policies.base import state_from_observation
+from aemcarl.sim.config import SimConfig
+from aemcarl.sim.dynamics import evaluate_step
+from aemcarl.sim.simulator import CrowdSim
+from aemcarl.sim.state import CrowdState
+
+
+@dataclass(frozen=True)
+class SearchConfig:
+    """The receding-horizon search's settings."""
+
+    horizon: float = 4.0
+    """Seconds the plan looks ahead."""
+    margin: float = 0.15
+    """Clearance (m) required at the first step."""
+    margin_growth: float = 0.05
+    """Extra clearance (m) per second ahead."""
+    grid: float = 0.1
+    """Metres per search cell."""
+    max_expansions: int = 4000
+    """Nodes one decision may expand (bounds its time)."""
+
+
+def predicted_future(state: CrowdState, b: int, cfg: SimConfig, steps: int) -> CrowdFuture:
+    """Env `b`'s people as the robot predicts them: each keeps its observed velocity for `steps` steps.
+
+    Shape: positions (steps, N, 2), from the observed ones.
+    """
+    ahead = np.arange(steps)[:, None, None] * cfg.time_step
+    pos = state.human_pos[b][None] + state.human_vel[b][None] * ahead
+    vel = np.broadcast_to(state.human_vel[b], pos.shape).copy()
+    mask = np.broadcast_to(state.human_mask[b], pos.shape[:2]).copy()
+    times = float(state.time[b]) + np.arange(steps) * cfg.time_step
+    return CrowdFuture(pos, vel, mask, times, state.human_radius[b].copy(), state.robot_pos[b].copy(),
+                       float(state.robot_theta[b]), state.robot_goal[b].copy(), float(state.robot_radius[b]),
+                       float(state.robot_v_pref[b]))
+
+
+class SearchPolicy:
+    """Receding-horizon space-time search on constant-velocity predictions (`search_cv`)."""
+
+    name = "search_cv"
+
+    def __init__(self, cfg: SimConfig, config: SearchConfig = SearchConfig()) -> None:  # noqa: B008
+        self.cfg, self.config = cfg, config
+        self.actions = CrowdSim(cfg).actions
+        self.steps = max(1, int(round(config.horizon / cfg.time_step)))
+        ahead = np.arange(self.steps + 1) * cfg.time_step
+        self._margins = config.margin + config.margin_growth * ahead
+        self.decision_seconds: list[float] = []
+        """Wall time of every decision so far (for the control-period check)."""
+
+    def _choose(self, state: CrowdState, b: int) -> np.ndarray:
+        start = time.perf_counter()
+        future = predicted_future(state, b, self.cfg, self.steps + 1)
+        for margins in (self._margins, np.zeros_like(self._margins)):
+            plan = solve(future, self.cfg, margins, self.config.grid, self.config.max_expansions, horizon=self.steps)
+            chain = plan.actions if plan.solved else plan.partial
+            if chain is not None and len(chain):
+                self.decision_seconds.append(time.perf_counter() - start)
+                return chain[0]
+        one = evaluate_step(state.select(np.array([b])), self.actions[None], self.cfg)  # nothing safe: widest berth
+        self.decision_seconds.append(time.perf_counter() - start)
+        return self.actions[int(np.argmax(one.d_min[0]))]
+
+    def act_batch(self, sim: CrowdSim) -> np.ndarray:
+        """(B, 2) the first action of each env's plan."""
+        return np.stack([self._choose(sim.state, b) for b in range(sim.batch_size)])
+
+    def act(self, observation: dict) -> np.ndarray:
+        """(2,) the first action of the plan from one observation."""
+        return self._choose(state_from_observation(observation), 0)

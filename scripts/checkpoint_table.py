@@ -112,8 +112,7 @@ def main() -> None:
         rewrite_section(REPO / "docs" / "checkpoints.md", BEGIN, END, table())
         rewrite_section(REPO / "docs" / "checkpoints.md", SEEDS_BEGIN, SEEDS_END, seeds_table())
     if "--readme" in flags:
-        rewrite_section(REPO / "README.md", HEADLINE_BEGIN, HEADLINE_END, headline())
-        rewrite_section(REPO / "README.md", SEEDS_BEGIN, SEEDS_END, seeds_table())
+        rewrite_section(REPO / "README.md", HEADLINE_BEGIN, HEADLINE_END, headline())  # seeds: docs only
 
 
 if __name__ == "__main__":

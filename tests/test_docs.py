@@ -39,3 +39,9 @@ def test_the_readme_shows_the_navigator():
 def test_readme_example_runs(index, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     exec(compile(README_BLOCKS[index], f"README.md:{index}", "exec"), {"__name__": f"readme_{index}"})
+
+
+def test_the_readme_is_a_front_door():
+    text = README.read_text()
+    assert len(text.splitlines()) <= 150, "the README holds at most 150 lines: results prose lives in docs/"
+    assert text.count("![") == 1, "one picture"

@@ -23,7 +23,7 @@ METRICS = ("success_rate", "collision_rate", "timeout_rate", "nav_time", "discou
            "near_time", "collision_at_fault")
 """Summary metrics, in table order (defined in aemcarl.evaluate.metrics and docs/metrics.md)."""
 
-LABELS = {"orca": "ORCA", "rvo": "RVO", "linear": "Linear", "search_cv": "Search-CV",
+LABELS = {"orca": "ORCA", "rvo": "RVO", "linear": "Linear", "search_cv": "Search-CV", "ceiling": "Clairvoyant",
           "lm_sarl_linear": "LM-SARL-Linear",
           "rgl_linear": "RGL-Linear", "rgl_linear_world": "RGL-Linear (world frame)",
           "mp_rgl_onestep": "MP-RGL-Onestep", "mp_rgl_multistep": "MP-RGL-Multistep",

@@ -86,6 +86,10 @@ def load_policy(
         return OrcaPolicy(cfg.time_step, safety_space, cfg.kinematics, cfg.orca_backend), {}
     if name == "linear":
         return LinearPolicy(cfg.kinematics), {}
+    if name == "ceiling":
+        from aemcarl.policies.clairvoyant import ClairvoyantPolicy
+
+        return ClairvoyantPolicy(cfg), {}
     if name == "search_cv":
         from aemcarl.policies.search import SearchPolicy
 

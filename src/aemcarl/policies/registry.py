@@ -80,7 +80,7 @@ LEARNED: dict[str, LearnedPolicySpec] = {
         for k in (1, 2, 3)
     },
 }
-SCRIPTED = ("orca", "linear", "rvo", "search_cv")
+SCRIPTED = ("orca", "linear", "rvo", "search_cv", "ceiling")
 POLICY_NAMES = (*SCRIPTED, *LEARNED)
 
 

@@ -3,11 +3,11 @@
 Every control period the robot plans from what it sees: each person keeps their observed velocity
 for `horizon` seconds, and the clairvoyant planner's space-time A* (`aemcarl.plan`) searches the
 protocol's own actions over that predicted future for the earliest arrival, requiring a clearance
-that grows with how far ahead a step is (`margin + margin_growth * t`: a prediction is less sure
-the further it reaches). The robot takes the plan's first action and plans again next period
-(receding horizon). With no arrival within the horizon it takes the first action of the plan that
-survives longest and ends nearest the goal; with no safe plan at all, the same search with no
-margin, then the action of the largest clearance in the next step.
+that grows with how far ahead a step is (`base + growth * t`: a prediction is less sure the further
+it reaches; several buffers are tried, widest first). The robot takes the plan's first action and
+plans again next period (receding horizon). With no arrival within the horizon it takes the first
+action of the plan that survives longest and ends nearest the goal; with no plan under any buffer,
+the same search with none, then the action of the largest clearance in the next step.
 
 The first step of every plan is judged exactly as the simulator will judge it (the swept check
 uses each person's current velocity, which the robot observes); only the later steps are
@@ -35,10 +35,9 @@ class SearchConfig:
 
     horizon: float = 4.0
     """Seconds the plan looks ahead."""
-    margin: float = 0.15
-    """Clearance (m) required at the first step."""
-    margin_growth: float = 0.05
-    """Extra clearance (m) per second ahead."""
+    margins: tuple[tuple[float, float], ...] = ((0.15, 0.05),)
+    """Safety buffers tried in turn, each (clearance at the first step m, extra clearance per second ahead m/s):
+    the first that leaves a plan is used; after them, no buffer at all."""
     grid: float = 0.1
     """Metres per search cell."""
     max_expansions: int = 4000
@@ -70,14 +69,14 @@ class SearchPolicy:
         self.actions = CrowdSim(cfg).actions
         self.steps = max(1, int(round(config.horizon / cfg.time_step)))
         ahead = np.arange(self.steps + 1) * cfg.time_step
-        self._margins = config.margin + config.margin_growth * ahead
+        self._margins = [base + growth * ahead for base, growth in config.margins] + [np.zeros_like(ahead)]
         self.decision_seconds: list[float] = []
         """Wall time of every decision so far (for the control-period check)."""
 
     def _choose(self, state: CrowdState, b: int) -> np.ndarray:
         start = time.perf_counter()
         future = predicted_future(state, b, self.cfg, self.steps + 1)
-        for margins in (self._margins, np.zeros_like(self._margins)):
+        for margins in self._margins:
             plan = solve(future, self.cfg, margins, self.config.grid, self.config.max_expansions, horizon=self.steps)
             chain = plan.actions if plan.solved else plan.partial
             if chain is not None and len(chain):

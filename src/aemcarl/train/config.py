@@ -8,6 +8,8 @@ from dataclasses import dataclass, field
 from aemcarl.errors import ConfigError, unknown_name
 
 OPTIMIZERS = ("sgd", "adam")
+TEACHERS = ("orca", "ceiling")
+"""Who demonstrates in imitation: CrowdNav's ORCA robot, or the clairvoyant planner (non-reactive settings)."""
 DEVICES = ("cpu", "cuda")
 
 
@@ -22,7 +24,15 @@ class ImitationConfig:
     learning_rate: float = 0.01
     """SGD (momentum 0.9) learning rate of the imitation phase."""
     safety_space: float = 0.15
-    """Extra radius (m) of the demonstrating ORCA robot (CrowdNav: 0.15 when the robot is invisible)."""
+    """Extra radius (m) of the demonstrating ORCA robot (CrowdNav: 0.15 when the robot is invisible); for the
+    `ceiling` teacher the clearance its plans keep at every step."""
+    teacher: str = "orca"
+    """`orca` (CrowdNav) or `ceiling`: the clairvoyant planner's earliest collision-free arrivals, verified
+    (ORCA's own demonstrations collide in about half of the 5-human cases)."""
+
+    def __post_init__(self) -> None:
+        if self.teacher not in TEACHERS:
+            raise unknown_name("imitation teacher", self.teacher, TEACHERS)
 
 
 @dataclass(frozen=True)

@@ -353,8 +353,13 @@ class Trainer:
         """
         il = self.config.il
         if self.progress.il_epochs == 0:  # a resumed imitation has its demonstrations in the replay memory
-            demonstrator = OrcaPolicy(self.sim_cfg.time_step, safety_space=il.safety_space,
-                                      kinematics=self.sim_cfg.kinematics, backend=self.sim_cfg.orca_backend)
+            if il.teacher == "ceiling":
+                from aemcarl.policies.clairvoyant import ClairvoyantPolicy
+
+                demonstrator = ClairvoyantPolicy(self.sim_cfg, margin=il.safety_space)
+            else:
+                demonstrator = OrcaPolicy(self.sim_cfg.time_step, safety_space=il.safety_space,
+                                          kinematics=self.sim_cfg.kinematics, backend=self.sim_cfg.orca_backend)
             items = [(k, PHASE_OFFSETS["train"] + k) for k in range(il.episodes)]
             start = time.perf_counter()
             for ep in explore(self.sim_cfg, lambda sim, _i: demonstrator.act_batch(sim), self.policy, items,

@@ -1,0 +1,65 @@
+"""search_cv (receding-horizon search on constant-velocity predictions) and ceiling (the clairvoyant plan, played)."""
+
+import numpy as np
+import pytest
+
+from aemcarl.errors import ConfigError
+from aemcarl.evaluate.runner import run_episodes
+from aemcarl.policies.loading import load_policy
+from aemcarl.policies.search import SearchConfig, SearchPolicy, predicted_future
+from aemcarl.sim import make_config
+from aemcarl.sim.simulator import CrowdSim, sample_episode
+
+PAPER = make_config("paper", human_num=5)
+
+
+def test_search_cv_reaches_the_goal_and_picks_protocol_actions():
+    policy, _ = load_policy("search_cv", PAPER)
+    records, _ = run_episodes(policy, PAPER, "test", range(4), batch_size=2)
+    assert [r.outcome for r in records] == ["success"] * 4
+    sim = CrowdSim(PAPER)
+    sim.reset([sample_episode(PAPER, "test", 0)[1]])
+    action = policy.act_batch(sim)[0]
+    assert any(np.array_equal(action, a) for a in sim.actions)
+    observation = {"robot": sim.state.robot_rows()[0], "humans": sim.state.human_rows()[0]}
+    np.testing.assert_array_equal(policy.act(observation), action)  # the same decision from an observation
+
+
+def test_the_prediction_is_constant_velocity_from_what_is_observed():
+    sim = CrowdSim(PAPER)
+    sim.reset([sample_episode(PAPER, "test", 1)[1]])
+    for _ in range(3):
+        sim.step(np.zeros((1, 2)))
+    future = predicted_future(sim.state, 0, PAPER, 6)
+    np.testing.assert_allclose(future.pos[5], sim.state.human_pos[0] + 5 * PAPER.time_step * sim.state.human_vel[0])
+    np.testing.assert_array_equal(future.vel[3], sim.state.human_vel[0])
+    assert future.time[0] == sim.state.time[0]
+
+
+def test_a_wider_buffer_is_tried_first():
+    policy = SearchPolicy(PAPER, SearchConfig(margins=((0.3, 0.1), (0.1, 0.0))))
+    assert [m[0] for m in policy._margins] == [0.3, 0.1, 0.0]
+    assert policy._margins[0][-1] == pytest.approx(0.3 + 0.1 * policy.steps * PAPER.time_step)
+
+
+def test_the_clairvoyant_policy_plays_its_verified_plans():
+    policy, _ = load_policy("ceiling", PAPER)
+    records, _ = run_episodes(policy, PAPER, "test", range(6), batch_size=3)
+    assert all(r.outcome == "success" for r in records) and policy.solved == 6
+    with pytest.raises(ConfigError, match="not an observation"):
+        policy.act({"robot": np.zeros(9), "humans": np.zeros((0, 5))})
+    with pytest.raises(ConfigError, match="the robot is visible"):
+        load_policy("ceiling", make_config("paper", robot_visible=True))
+
+
+def test_the_ceiling_teaches(tmp_path):
+    from aemcarl.train.config import ImitationConfig, RLConfig, TrainConfig
+    from aemcarl.train.trainer import Trainer
+
+    config = TrainConfig(policy="sarl", sim_preset="paper", il=ImitationConfig(episodes=8, epochs=1, teacher="ceiling"),
+                         rl=RLConfig(episodes=0, val_cases=2))
+    trainer = Trainer(config, tmp_path, show_progress=False, workers=0)
+    trainer.fit()
+    assert len(trainer.memory) > 0 and trainer.config.il.teacher == "ceiling"
+    with pytest.raises(ConfigError, match="unknown imitation teacher"):
+        ImitationConfig(teacher="oracle")

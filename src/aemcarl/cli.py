@@ -6,6 +6,7 @@ User mistakes (`AemcarlError`) print one line on stderr and exit with code 2.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import difflib
 import json
 import math
@@ -486,6 +487,23 @@ def _write_result(result: dict, path: Path) -> None:
     atomic_write(path, lambda tmp: Path(tmp).write_text(buffer.getvalue()))
 
 
+def _suite_ceilings(suite: object, args: argparse.Namespace) -> None:
+    """The ceiling of every non-reactive setting of `suite` on its cases, into the cache the report reads."""
+    from aemcarl.evaluate.ceiling import compute_ceiling, progress_bar
+    from aemcarl.plan.clairvoyant import reactive_reason
+
+    configs = {}
+    for cell in suite.cells():
+        cfg = cell.sim_config(suite.preset)
+        if not reactive_reason(cfg):
+            configs[json.dumps(dataclasses.asdict(cfg), sort_keys=True, default=str)] = (cell, cfg)
+    cases = range(suite.first_case, suite.first_case + suite.cases)
+    for cell, cfg in configs.values():
+        where = cell.recording or f"{cell.humans} humans"
+        bar = None if args.no_progress else progress_bar(len(cases), f"ceiling {cell.scenario} {where}")
+        compute_ceiling(cfg, cases, 0.0, suite.phase, args.workers, progress=bar)
+
+
 def cmd_ceiling(args: argparse.Namespace) -> int:
     """Achievable success of a non-reactive case set: verified clairvoyant arrivals, per margin, cached."""
     from aemcarl.evaluate.ceiling import CACHE, compute_ceiling, progress_bar
@@ -688,6 +706,8 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
         runs.append({"seconds": seconds, "workers": args.workers, "backend": backend, "episodes": played})
     save_json({"runs": runs}, timing)
     total = sum(r["seconds"] for r in runs)
+    if args.ceiling:
+        _suite_ceilings(suite, args)
     written = write_report(out, suite, log, runs, render=not args.no_render)
     print(f"benchmark {suite.name}: {len(log.rows)} episodes in {out} ({seconds / 60:.1f} min this run, "
           f"{total / 60:.1f} min in all)")
@@ -887,6 +907,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"episodes simulated together in a task (default {DEFAULT_BATCH})")
     p.add_argument("--results-page", default=None, help="also write a Markdown results page (e.g. docs/results.md)")
     p.add_argument("--no-render", action="store_true", help="skip the trajectory plots and GIFs")
+    p.add_argument("--ceiling", action="store_true",
+                   help="also the clairvoyant ceiling of every non-reactive setting (a ceiling row in the tables and "
+                        "a line in the success plot; cached, so a second run only reads it)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_benchmark)
 

@@ -16,6 +16,7 @@ import numpy as np
 
 from aemcarl.benchmark.execute import EpisodeLog
 from aemcarl.benchmark.suite import Cell, PolicyEntry, Suite
+from aemcarl.evaluate.ceiling import cached_ceiling
 from aemcarl.evaluate.metrics import summarize
 
 METRICS = ("success_rate", "collision_rate", "timeout_rate", "nav_time", "discounted_return", "danger_frequency",
@@ -64,10 +65,14 @@ def summarize_cells(suite: Suite, log: EpisodeLog) -> list[dict]:
         records = log.records(cell)
         if not records:
             continue
-        rows.append({"cell": cell.key, "policy": cell.policy, "scenario": cell.scenario,
-                     "recording": cell.recording, "humans": cell.humans, "visible": cell.visible,
-                     "human_policy": cell.human_policy,
-                     **summarize(records)})
+        row = {"cell": cell.key, "policy": cell.policy, "scenario": cell.scenario,
+               "recording": cell.recording, "humans": cell.humans, "visible": cell.visible,
+               "human_policy": cell.human_policy, **summarize(records)}
+        ceiling = cached_ceiling(cell.sim_config(suite.preset), [r.case for r in records], phase=suite.phase)
+        if ceiling is not None:  # a non-reactive cell whose cases `aemcarl ceiling` (or --ceiling) has solved
+            row["ceiling"] = ceiling
+            row["success_over_ceiling"] = row["success_rate"] / ceiling if ceiling else float("nan")
+        rows.append(row)
     return rows
 
 
@@ -203,6 +208,10 @@ def markdown_tables(rows: list[dict], with_paper: bool = True) -> str:
                 parts.append(f"| {label(policy)} | "
                              + " | ".join(_fmt(cells[h]["success_rate"], 3) if h in cells else "-" for h in crowds)
                              + " |")
+            ceilings = {r["humans"]: r["ceiling"] for r in group if "ceiling" in r}
+            if ceilings:
+                parts.append("| **ceiling** (clairvoyant, verified: achievable success) | "
+                             + " | ".join(_fmt(ceilings.get(h), 3) for h in crowds) + " |")
             parts.append("")
         parts.extend(seed_spread(group, crowds))
         for humans in crowds:
@@ -285,6 +294,10 @@ def plot_versus_humans(rows: list[dict], metric: str, ylabel: str, path: Path) -
                 # an interval may sit a rounding error off its estimate (all or no successes): clip at 0
                 yerr = np.clip([y - ci[:, 0], ci[:, 1] - y], 0.0, None)
                 ax.errorbar(x, y, yerr=yerr, marker="o", capsize=3, label=label(policy))
+            ceiling = sorted({(r["humans"], r["ceiling"]) for r in group if "ceiling" in r and r["humans"]})
+            if metric == "success_rate" and ceiling:
+                ax.plot(*zip(*ceiling, strict=True), color="black", linewidth=2.5, linestyle="--",
+                        label="ceiling (clairvoyant)", zorder=5)
             ax.set_xlabel("number of humans")
             ax.set_ylabel(ylabel)
             ax.set_title(_title(*key), fontsize=10)

@@ -162,3 +162,17 @@ def progress_bar(total: int, label: str) -> Callable[[int, int], None]:
             bar.close()
 
     return update
+
+
+def cached_ceiling(cfg: SimConfig, cases: Sequence[int], margin: float = 0.0, phase: str = "test",
+                   cache: Path = CACHE) -> float | None:
+    """The ceiling of `cases` if the cache holds every one of them (no search), else None."""
+    from aemcarl.plan.clairvoyant import reactive_reason
+
+    if reactive_reason(cfg):
+        return None
+    known = _read(Path(cache) / f"{cache_key(cfg, phase, margin, DEFAULT_GRID, DEFAULT_EXPANSIONS)}.jsonl")
+    wanted = list(cases)
+    if not wanted or any(c not in known for c in wanted):
+        return None
+    return sum(known[c].solvable for c in wanted) / len(wanted)

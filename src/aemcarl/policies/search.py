@@ -5,9 +5,9 @@ for `horizon` seconds, and the clairvoyant planner's space-time A* (`aemcarl.pla
 protocol's own actions over that predicted future for the earliest arrival, requiring a clearance
 that grows with how far ahead a step is (`base + growth * t`: a prediction is less sure the further
 it reaches; several buffers are tried, widest first). The robot takes the plan's first action and
-plans again next period (receding horizon). With no arrival within the horizon it takes the first
-action of the plan that survives longest and ends nearest the goal; with no plan under any buffer,
-the same search with none, then the action of the largest clearance in the next step.
+plans again next period (receding horizon). A buffer is used if under it the robot arrives or
+outlasts the horizon (then the plan ending nearest the goal); if none does, the plan that lasts
+longest under any of them, and with no step possible at all, the action of the largest clearance.
 
 The first step of every plan is judged exactly as the simulator will judge it (the swept check
 uses each person's current velocity, which the robot observes); only the later steps are
@@ -76,12 +76,20 @@ class SearchPolicy:
     def _choose(self, state: CrowdState, b: int) -> np.ndarray:
         start = time.perf_counter()
         future = predicted_future(state, b, self.cfg, self.steps + 1)
-        for margins in self._margins:
+        fallback: np.ndarray | None = None
+        for margins in self._margins:  # the widest buffer under which the robot arrives or outlasts the horizon
             plan = solve(future, self.cfg, margins, self.config.grid, self.config.max_expansions, horizon=self.steps)
             chain = plan.actions if plan.solved else plan.partial
-            if chain is not None and len(chain):
+            if chain is None or not len(chain):
+                continue
+            if plan.solved or len(chain) >= self.steps:
                 self.decision_seconds.append(time.perf_counter() - start)
                 return chain[0]
+            if fallback is None or len(chain) > len(fallback):
+                fallback = chain  # no buffer lasts the horizon: the plan that lasts longest
+        if fallback is not None:
+            self.decision_seconds.append(time.perf_counter() - start)
+            return fallback[0]
         one = evaluate_step(state.select(np.array([b])), self.actions[None], self.cfg)  # nothing safe: widest berth
         self.decision_seconds.append(time.perf_counter() - start)
         return self.actions[int(np.argmax(one.d_min[0]))]

@@ -53,6 +53,12 @@ def space_time_search(pos, vel, mask, times, human_radius, start_x, start_y, sta
     cand_a = np.empty(k_count, dtype=np.int64)
     cand_x, cand_y, cand_t = np.empty(k_count), np.empty(k_count), np.empty(k_count)
     cand_f, cand_d = np.empty(k_count), np.empty(k_count)
+    n = pos.shape[1]
+    near_pos, near_vel = np.empty((n, 2)), np.empty((n, 2))
+    near_radius, near_mask = np.empty(n), np.zeros(n, dtype=np.bool_)
+    step = 0.0  # the robot's largest displacement in one step
+    for a in range(k_count):
+        step = max(step, abs(actions[a, 0]) * dt if unicycle else np.hypot(actions[a, 0], actions[a, 1]) * dt)
     best_leaf, best_depth, best_d = 0, 0, d0
     last = min(horizon, len(times) - 1)
     while len(heap) > 0:
@@ -69,11 +75,22 @@ def space_time_search(pos, vel, mask, times, human_radius, start_x, start_y, sta
         expansions += 1
         rx, ry, rtheta = node_x[node], node_y[node], node_theta[node]
         timeout = times[k] >= timeout_at
+        # Only people who could come within the margin during this step can change its verdict: one farther
+        # than both displacements, both radii and the margin keeps a clearance above the margin whatever the action.
+        near = 0
+        for i in range(n):
+            if mask[k, i]:
+                continue
+            gap = np.hypot(pos[k, i, 0] - rx, pos[k, i, 1] - ry) - human_radius[i] - robot_radius
+            if gap - step - np.hypot(vel[k, i, 0], vel[k, i, 1]) * dt <= margins[k] + 1e-9:
+                near_pos[near], near_vel[near] = pos[k, i], vel[k, i]
+                near_radius[near], near_mask[near] = human_radius[i], False
+                near += 1
         count = 0
         for a in range(k_count):
             px, py, _vx, _vy, theta, clearance, hit, at_goal = candidate_outcome(
-                rx, ry, rtheta, goal_x, goal_y, robot_radius, pos[k], vel[k], human_radius, mask[k],
-                actions[a, 0], actions[a, 1], unicycle, dt)
+                rx, ry, rtheta, goal_x, goal_y, robot_radius, near_pos[:near], near_vel[:near], near_radius[:near],
+                near_mask[:near], actions[a, 0], actions[a, 1], unicycle, dt)
             if hit or clearance < margins[k]:
                 continue
             if at_goal:

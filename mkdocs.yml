@@ -23,6 +23,7 @@ nav:
   - Benchmark: benchmark.md
   - Shipped checkpoints: checkpoints.md
   - Results: results.md
+  - The ceiling: ceiling.md
   - API reference: reference.md
 markdown_extensions:
   - tables

@@ -553,7 +553,7 @@ def cmd_report(args: argparse.Namespace) -> int:
         if not (Path(folder) / "summary.json").is_file():
             raise ConfigError(f"--results {folder!r}: no summary.json there (a folder `aemcarl benchmark` wrote)")
     out = Path(args.out or f"docs/{args.page}.md")
-    rows = ceiling_rows(workers=args.workers, progress=not args.no_progress)
+    rows = ceiling_rows(margins=tuple(args.margin), workers=args.workers, progress=not args.no_progress)
     success = policy_success([Path(f) for f in args.results])
     figure = out.parent / "figures" / "ceiling_vs_humans.png"
     ceiling_figure(rows, figure, success)
@@ -889,6 +889,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, help="the page to write (default docs/PAGE.md)")
     p.add_argument("--results", nargs="*", default=[],
                    help="benchmark result folders whose policies' success the page sets against the ceiling")
+    p.add_argument("--margin", type=non_negative_float, nargs="+", default=[0.0, 0.1, 0.2],
+                   help="ceiling: the clearances (m) of its rows (default 0 0.1 0.2)")
     p.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1,
                    help="processes (default: one per core)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -38,7 +38,7 @@ def test_the_prediction_is_constant_velocity_from_what_is_observed():
 
 def test_a_wider_buffer_is_tried_first():
     policy = SearchPolicy(PAPER, SearchConfig(margins=((0.3, 0.1), (0.1, 0.0))))
-    assert [m[0] for m in policy._margins] == [0.3, 0.1, 0.0]
+    assert [m[0] for m in policy._margins] == [0.3, 0.1]
     assert policy._margins[0][-1] == pytest.approx(0.3 + 0.1 * policy.steps * PAPER.time_step)
 
 

@@ -74,6 +74,7 @@ def ceiling_page(rows: list[dict], success: dict[tuple, dict[str, float]] | None
     """The Markdown page."""
     from aemcarl.benchmark.report import label
 
+    margins = " ".join(f"{m:g}" for m in dict.fromkeys(r["margin"] for r in rows))
     lines = ["# The ceiling: how much success is achievable", "",
              "With an invisible robot the people never react to it, and on a replayed recording they follow "
              "their tracks: the people's whole future is fixed by the test case, so whether a collision-free "
@@ -86,8 +87,8 @@ def ceiling_page(rows: list[dict], success: dict[tuple, dict[str, float]] | None
              "millimetres); 0.1 and 0.2 m ask for a comfortable clearance at every step.", "",
              "Paper preset (0.2 s steps, 20 s limit, collision first), invisible robot, ORCA humans; "
              "500 test cases per crowd, 200 replayed crossings per recording. Reproduce: "
-             "`aemcarl report ceiling --out docs/ceiling.md` (or one cell: `aemcarl ceiling --preset paper "
-             "--humans 20 --margin 0 0.1 0.2`).", "",
+             f"`aemcarl report ceiling --margin {margins}` "
+             "(or one cell: `aemcarl ceiling --preset paper --humans 20 --margin 0 0.1 0.2`).", "",
              "| setting | margin (m) | cases | ceiling | solvable | not shown (search limit) | mean earliest arrival "
              "(s) | search, core s per case |", "|---|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
@@ -121,7 +122,9 @@ def ceiling_figure(rows: list[dict], path: Path, success: dict[tuple, dict[str, 
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7, 4.2))
-    for margin, style in zip(MARGINS, ("-", "--", ":"), strict=True):
+    styles = ("-", "--", ":", "-.")
+    for i, margin in enumerate(dict.fromkeys(r["margin"] for r in rows)):
+        style = styles[i % len(styles)]
         points = sorted((r["humans"], r["ceiling"]) for r in rows if r["margin"] == margin and r["humans"])
         if points:
             ax.plot(*zip(*points, strict=True), style, color="black", linewidth=2,

@@ -36,8 +36,7 @@ class SearchConfig:
     horizon: float = 4.0
     """Seconds the plan looks ahead."""
     margins: tuple[tuple[float, float], ...] = ((0.15, 0.05),)
-    """Safety buffers tried in turn, each (clearance at the first step m, extra clearance per second ahead m/s):
-    the first that leaves a plan is used; after them, no buffer at all."""
+    """Safety buffers tried in turn, each (clearance at the first step m, extra clearance per second ahead m/s)."""
     grid: float = 0.1
     """Metres per search cell."""
     max_expansions: int = 4000
@@ -69,7 +68,7 @@ class SearchPolicy:
         self.actions = CrowdSim(cfg).actions
         self.steps = max(1, int(round(config.horizon / cfg.time_step)))
         ahead = np.arange(self.steps + 1) * cfg.time_step
-        self._margins = [base + growth * ahead for base, growth in config.margins] + [np.zeros_like(ahead)]
+        self._margins = [base + growth * ahead for base, growth in config.margins]
         self.decision_seconds: list[float] = []
         """Wall time of every decision so far (for the control-period check)."""
 

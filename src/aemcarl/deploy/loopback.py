@@ -230,8 +230,11 @@ def play(robot: LoopbackRobot, fault: Fault, config: BridgeConfig, period: float
         result.max_gap, result.min_gap = float(gaps.max()), float(gaps.min())
         if result.max_gap > 2 * period:
             result.violations.append(f"a gap of {result.max_gap:.3f} s between commands (> 2 periods)")
-        if result.min_gap < 0.5 * period:
+        if result.min_gap < 0.25 * period:  # a late tick may land near the next one; a burst lands far closer
             result.violations.append(f"two commands {result.min_gap:.3f} s apart (a burst: > 1 per period)")
+        span = times[-1] - times[0]
+        if len(times) > span / period + 2:
+            result.violations.append(f"{len(times)} commands in {span:.2f} s: more than one per period")
     if fault.status_check is not None:
         robot.collect()
         problem = fault.status_check(before, dict(robot.last_status or {}))

@@ -575,6 +575,10 @@ def cmd_train(args: argparse.Namespace) -> int:
         from aemcarl.errors import unknown_name
 
         raise unknown_name("preset", args.preset, TRAIN_PRESETS)
+    if args.schedule is not None:
+        from aemcarl.train.config import with_schedule
+
+        base = with_schedule(base, args.schedule)
     policy = args.policy
     if args.gru_steps not in (None, "adaptive"):
         if policy != "aemcarl" or args.gru_steps not in ("1", "2", "3"):
@@ -988,6 +992,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--init-from", default=None,
                    help="start from these weights (a shipped name or a .pt of the same policy), e.g. to train on "
                         "denser crowds; add --il-episodes 0 to skip imitation")
+    p.add_argument("--schedule", default=None,
+                   help="named schedule: default, aemcarl_paper (the official AEMCARL configuration) or crowdnav "
+                        "(CrowdNav's SARL); the flags below change one value of it at a time")
     p.add_argument("--il-episodes", type=count_int, default=None, help="ORCA demonstrations (default 3000)")
     p.add_argument("--il-epochs", type=count_int, default=None, help="imitation epochs (default 50)")
     p.add_argument("--il-policy", default=None,

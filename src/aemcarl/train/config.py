@@ -135,10 +135,15 @@ class OptimConfig:
     """RL learning rate."""
     momentum: float = 0.9
     """SGD momentum."""
+    betas: tuple[float, float] = (0.9, 0.999)
+    """Adam's moment decay rates (torch's defaults; the AEMCARL README runs (0.9, 0.99))."""
+    eps: float = 1e-8
+    """Adam's epsilon (torch's default; the AEMCARL README runs 1e-3)."""
 
     def __post_init__(self) -> None:
         if self.name not in OPTIMIZERS:
             raise unknown_name("optimizer", self.name, OPTIMIZERS)
+        object.__setattr__(self, "betas", tuple(float(b) for b in self.betas))  # a JSON list comes back a tuple
 
 
 @dataclass(frozen=True)
@@ -157,6 +162,8 @@ class TrainConfig:
     """Torch / exploration seed (episode seeds follow CrowdNav's train offsets)."""
     device: str = "cpu"
     """`cpu` or `cuda`."""
+    schedule: str = "default"
+    """The named schedule (`SCHEDULES`) the imitation, RL and optimizer values came from (flags may change some)."""
     init_from: str | None = None
     """Weights that start the run: a shipped policy name or a `.pt` of the same policy (fine-tuning, e.g. a
     curriculum from the 5-human circle to denser crowds); with `il.episodes = 0` imitation is skipped."""
@@ -215,3 +222,33 @@ TRAIN_PRESETS = {
     "crowdnav": TrainConfig(),
     "paper": TrainConfig(sim_preset="paper"),
 }
+
+
+SCHEDULES: dict[str, tuple[ImitationConfig, RLConfig, OptimConfig]] = {
+    "default": (ImitationConfig(), RLConfig(), OptimConfig()),
+    # The official AEMCARL configuration (its env/policy/train configs and the settings its README runs).
+    "aemcarl_paper": (ImitationConfig(episodes=200, epochs=50, learning_rate=0.01),
+                      RLConfig(episodes=10000, train_batches=100, batch_size=100, target_update=50,
+                               epsilon_start=0.5, epsilon_end=0.1, epsilon_decay=4000, capacity=100000),
+                      OptimConfig("adam", 0.001, betas=(0.9, 0.99), eps=1e-3)),
+    # CrowdNav's SARL configuration (train.config: SGD with momentum 0.9 in both phases).
+    "crowdnav": (ImitationConfig(episodes=3000, epochs=50, learning_rate=0.01),
+                 RLConfig(episodes=10000, train_batches=100, batch_size=100, target_update=50,
+                          epsilon_start=0.5, epsilon_end=0.1, epsilon_decay=4000, capacity=100000),
+                 OptimConfig("sgd", 0.001)),
+}
+"""Named training schedules: imitation, RL and optimizer values, by name (`aemcarl train --schedule`)."""
+
+
+def with_schedule(config: TrainConfig, name: str) -> TrainConfig:
+    """`config` with the imitation, RL and optimizer values of schedule `name` (its other fields kept)."""
+    if name not in SCHEDULES:
+        raise unknown_name("schedule", name, SCHEDULES)
+    il, rl, optim = SCHEDULES[name]
+    return dataclasses.replace(config, il=il, rl=rl, optim=optim, schedule=name)
+
+
+def gradient_steps(config: TrainConfig) -> int:
+    """Gradient steps of a whole run: imitation epochs over the demonstrations' batches are not counted."""
+    return config.rl.episodes * config.rl.train_batches
+

@@ -212,7 +212,8 @@ class Trainer:
 
     def _optimizer(self, name: str, lr: float) -> torch.optim.Optimizer:
         if name == "adam":  # the fused kernel is ~15% faster per step here, same update
-            return torch.optim.Adam(self.model.parameters(), lr=lr, fused=True)
+            optim = self.config.optim
+            return torch.optim.Adam(self.model.parameters(), lr=lr, betas=optim.betas, eps=optim.eps, fused=True)
         return torch.optim.SGD(self.model.parameters(), lr=lr, momentum=self.config.optim.momentum)
 
     # ------------------------------------------------------------ checkpoints

@@ -1,0 +1,40 @@
+"""Named training schedules: the values they set, one flag changing one value, the run recording them."""
+
+import json
+
+import pytest
+
+from aemcarl.cli import main
+from aemcarl.train.config import SCHEDULES, TRAIN_PRESETS, TrainConfig, gradient_steps, with_schedule
+
+
+def test_the_official_aemcarl_schedule():
+    config = with_schedule(TRAIN_PRESETS["paper"], "aemcarl_paper")
+    assert (config.il.episodes, config.il.epochs, config.il.learning_rate) == (200, 50, 0.01)
+    assert (config.rl.episodes, config.rl.train_batches, config.rl.batch_size) == (10000, 100, 100)
+    assert (config.optim.name, config.optim.learning_rate, config.optim.betas, config.optim.eps) == (
+        "adam", 0.001, (0.9, 0.99), 1e-3)
+    assert (config.rl.target_update, config.rl.epsilon_decay, config.rl.capacity) == (50, 4000, 100000)
+    assert gradient_steps(config) == 1_000_000 and config.sim_preset == "paper"
+    assert TrainConfig.from_dict(json.loads(json.dumps(config.to_dict()))) == config
+
+
+def test_crowdnav_is_sgd_and_default_is_todays():
+    assert SCHEDULES["crowdnav"][2].name == "sgd" and gradient_steps(with_schedule(TrainConfig(), "crowdnav")) == 1e6
+    assert with_schedule(TrainConfig(), "default") == TrainConfig()
+
+
+def test_a_flag_changes_one_value_and_the_run_records_the_schedule(tmp_path):
+    out = tmp_path / "run"
+    assert main(["train", "--policy", "sarl", "--preset", "paper", "--schedule", "aemcarl_paper", "--il-episodes", "4",
+                 "--il-epochs", "1", "--episodes", "0", "--val-cases", "2", "--test-cases", "0", "--workers", "0",
+                 "--no-progress", "--out", str(out)]) == 0
+    config = json.loads((out / "config.json").read_text())
+    config = config["train"]
+    assert config["schedule"] == "aemcarl_paper" and config["il"]["episodes"] == 4 and config["il"]["epochs"] == 1
+    assert config["rl"]["train_batches"] == 100 and config["optim"]["betas"] == [0.9, 0.99]
+
+
+def test_an_unknown_schedule_is_a_one_line_error(capsys):
+    assert main(["train", "--policy", "sarl", "--schedule", "paper_budget"]) == 2
+    assert "unknown schedule 'paper_budget'" in capsys.readouterr().err

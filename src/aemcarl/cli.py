@@ -570,6 +570,13 @@ def cmd_train(args: argparse.Namespace) -> int:
 
     from aemcarl.train.config import TRAIN_PRESETS
 
+    if args.status is not None:
+        from aemcarl.train.status import run_status
+
+        print("\n".join(run_status(Path(args.status)).lines()))
+        return 0
+    if args.policy is None:
+        raise ConfigError("train: --policy is required (or --status RUN to see where a run stands)")
     base = TRAIN_PRESETS.get(args.preset)
     if base is None:
         from aemcarl.errors import unknown_name
@@ -977,7 +984,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_ros2)
 
     p = sub.add_parser("train", help="train a learned policy (imitation + RL), resumable")
-    p.add_argument("--policy", required=True,
+    p.add_argument("--status", default=None, metavar="RUN",
+                   help="print where the run in folder RUN stands (progress, ETA, last validations) and exit")
+    p.add_argument("--policy", required=False,
                    help="learned policy (cadrl, sarl, rgl_linear, aemcarl, ...; an unknown name lists all)")
     p.add_argument("--gru-steps", default=None, help="aemcarl: 1, 2, 3 or adaptive (default adaptive)")
     p.add_argument("--reward", default=None, help="vanilla or adaptive (default: the policy's own)")

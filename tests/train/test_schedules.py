@@ -38,3 +38,17 @@ def test_a_flag_changes_one_value_and_the_run_records_the_schedule(tmp_path):
 def test_an_unknown_schedule_is_a_one_line_error(capsys):
     assert main(["train", "--policy", "sarl", "--schedule", "paper_budget"]) == 2
     assert "unknown schedule 'paper_budget'" in capsys.readouterr().err
+
+
+def test_status_of_a_run_and_of_no_run(tmp_path, capsys):
+    out = tmp_path / "run"
+    main(["train", "--policy", "sarl", "--preset", "paper", "--il-episodes", "4", "--il-epochs", "2", "--episodes", "20",
+          "--val-interval", "10", "--val-cases", "2", "--test-cases", "0", "--workers", "0", "--num-envs", "4",
+          "--sync-interval", "10", "--no-progress", "--out", str(out)])
+    capsys.readouterr()
+    assert main(["train", "--status", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "phase done" in text and "imitation epochs 2 / 2; RL episodes 20 / 20" in text
+    assert "validation at episode 20: success" in text
+    assert main(["train", "--status", str(tmp_path / "none")]) == 2
+    assert "no training run there" in capsys.readouterr().err

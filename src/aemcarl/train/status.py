@@ -1,0 +1,68 @@
+"""Where a training run stands, read from its folder alone (config.json, log.csv): no torch, no checkpoint load.
+
+What `aemcarl train --status RUN` prints while a run trains in the background, or after it died:
+phase, imitation epochs and RL episodes done out of the schedule's, elapsed training time, an ETA
+from the RL rate so far, and the last validations.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from aemcarl.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class RunStatus:
+    """A run's progress."""
+
+    path: Path
+    policy: str
+    schedule: str
+    phase: str
+    il_epochs: tuple[int, int]
+    rl_episodes: tuple[int, int]
+    seconds: float
+    eta_seconds: float | None
+    validations: list[dict]
+
+    def lines(self, last: int = 3) -> list[str]:
+        """Human-readable lines: progress, time, the last `last` validations."""
+        (epochs, of_epochs), (episodes, of_episodes) = self.il_epochs, self.rl_episodes
+        eta = "-" if self.eta_seconds is None else f"{self.eta_seconds / 3600:.2f} h"
+        out = [f"{self.path}: {self.policy}, schedule {self.schedule}, phase {self.phase}",
+               f"imitation epochs {epochs} / {of_epochs}; RL episodes {episodes} / {of_episodes} "
+               f"({episodes / of_episodes:.1%})" if of_episodes else f"imitation epochs {epochs} / {of_epochs}",
+               f"trained {self.seconds / 3600:.2f} h; ETA {eta}"]
+        for v in self.validations[-last:]:
+            out.append(f"validation at episode {v['episode']}: success {float(v['success_rate']):.3f}, "
+                       f"collision {float(v['collision_rate']):.3f}, return {float(v['discounted_return']):.3f}")
+        return out
+
+
+def run_status(path: Path) -> RunStatus:
+    """The status of the run in folder `path`; a one-line ConfigError if it holds no run."""
+    path = Path(path)
+    config_file, log_file = path / "config.json", path / "log.csv"
+    if not config_file.is_file():
+        raise ConfigError(f"--status {str(path)!r}: no training run there (no config.json)")
+    config = json.loads(config_file.read_text())["train"]
+    rows = list(csv.DictReader(log_file.open())) if log_file.is_file() else []
+    il = [r for r in rows if r["phase"] == "il"]
+    rl = [r for r in rows if r["phase"] == "rl"]
+    validations = [r for r in rows if r["phase"] == "val"]
+    episodes = max((int(float(r["episode"])) for r in rl + validations if r["episode"]), default=0)
+    total = int(config["rl"]["episodes"])
+    seconds = float(rows[-1]["time"]) if rows else 0.0
+    eta = None
+    if episodes and total > episodes:
+        rl_start = float(il[-1]["time"]) if il else 0.0
+        eta = (seconds - rl_start) / episodes * (total - episodes)
+    finished = episodes >= total and (path / "best.pt").is_file() and bool(validations)
+    phase = "done" if finished else ("rl" if episodes or rl else "il" if rows else "starting")
+    epochs = max((int(float(r["epoch"])) + 1 for r in il if r["epoch"]), default=0)
+    return RunStatus(path, config["policy"], config.get("schedule", "default"), phase,
+                     (epochs, int(config["il"]["epochs"])), (episodes, total), seconds, eta, validations)

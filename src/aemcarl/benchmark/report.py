@@ -283,7 +283,8 @@ def plot_versus_humans(rows: list[dict], metric: str, ylabel: str, path: Path) -
     groups = {k: g for k, g in _groups(rows).items() if len({r["humans"] for r in g} - {None}) > 1}
     if not groups:
         return None
-    fig, axes = plt.subplots(1, len(groups), figsize=(5.5 * len(groups), 4.2), dpi=100, squeeze=False)
+    fig, axes = plt.subplots(1, len(groups), figsize=(5.5 * len(groups) + 2.4, 4.2), dpi=100, squeeze=False)
+    policies = list(dict.fromkeys(r["policy"] for r in rows))
     try:
         for ax, (key, group) in zip(axes.flat, groups.items(), strict=True):
             for policy in dict.fromkeys(r["policy"] for r in group):
@@ -293,7 +294,7 @@ def plot_versus_humans(rows: list[dict], metric: str, ylabel: str, path: Path) -
                 ci = np.array([r[f"{metric}_ci"] for r in mine], dtype=float)
                 # an interval may sit a rounding error off its estimate (all or no successes): clip at 0
                 yerr = np.clip([y - ci[:, 0], ci[:, 1] - y], 0.0, None)
-                ax.errorbar(x, y, yerr=yerr, marker="o", capsize=3, label=label(policy))
+                ax.errorbar(x, y, yerr=yerr, capsize=3, label=label(policy), **_line_style(policy, policies))
             ceiling = sorted({(r["humans"], r["ceiling"]) for r in group if "ceiling" in r and r["humans"]})
             if metric == "success_rate" and ceiling:
                 ax.plot(*zip(*ceiling, strict=True), color="black", linewidth=2.5, linestyle="--",
@@ -305,11 +306,27 @@ def plot_versus_humans(rows: list[dict], metric: str, ylabel: str, path: Path) -
             ax.set_xticks(sorted({r["humans"] for r in group}))
             if metric.endswith("_rate"):
                 ax.set_ylim(-0.02, 1.02)
-        axes.flat[0].legend(fontsize=8)
+        axes.flat[-1].legend(fontsize=8, loc="center left", bbox_to_anchor=(1.02, 0.5))  # outside the data
         save_figure(fig, path)
     finally:
         plt.close(fig)
     return path
+
+
+MARKERS = ("o", "s", "^", "v", "D", "P", "X", "<", ">", "h", "*", "p", "d", "8")
+
+
+def _line_style(policy: str, policies: list[str]) -> dict:
+    """A distinct colour and marker per method (14 and more told apart); AEMCARL drawn on top, thicker, in red."""
+    import matplotlib
+
+    i = policies.index(policy)
+    palette = [*matplotlib.colormaps["tab10"].colors, *matplotlib.colormaps["Dark2"].colors]  # 18 distinct hues
+    style = {"color": palette[i % len(palette)], "marker": MARKERS[i % len(MARKERS)], "linewidth": 1.2,
+             "markersize": 5, "zorder": 2}
+    if policy == "aemcarl":
+        style.update(color="#d62728", linewidth=3.0, markersize=8, zorder=10)
+    return style
 
 
 def plot_gru_usage(rows: list[dict], path: Path) -> Path | None:

@@ -234,16 +234,38 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     for path in args.render or []:  # before the episode: a bad name must not cost a whole run
         check_render_path(path)
     case_seed(args.phase, args.case)
+    if args.beside_ceiling:
+        from aemcarl.plan.clairvoyant import require_non_reactive
+
+        require_non_reactive(cfg)
     policy, _ = _make_policy(args, cfg)
     _first_compile_notice()
     records, trajectories = run_episodes(policy, cfg, args.phase, [args.case], batch_size=1, keep_trajectories=True)
     rec = records[0]
     print(f"{args.phase} case {rec.case} (seed {rec.seed}): {rec.outcome} after {rec.time:.2f} s, "
           f"min separation {rec.min_separation:.3f} m, path {rec.path_length:.2f} m")
+    panels = {f"{args.policy}: {rec.outcome}": trajectories[rec.case]}
+    if args.beside_ceiling:  # the clairvoyant plan of the same case beside it
+        from aemcarl.policies.clairvoyant import ClairvoyantPolicy
+
+        plan, plan_trajectories = run_episodes(ClairvoyantPolicy(cfg), cfg, args.phase, [args.case], batch_size=1,
+                                               keep_trajectories=True)
+        print(f"clairvoyant plan: {plan[0].outcome} after {plan[0].time:.2f} s, "
+              f"min separation {plan[0].min_separation:.3f} m")
+        panels[f"clairvoyant plan: {plan[0].outcome}"] = plan_trajectories[args.case]
     for path in args.render or []:
-        out = save_render(trajectories[rec.case], path)
+        out = save_render(trajectories[rec.case], path) if len(panels) == 1 else _render_panels(panels, Path(path))
         print(f"wrote {out}")
     return 0
+
+
+def _render_panels(panels: dict, path: Path) -> Path:
+    """Panels side by side: an animation for .gif / .mp4, the whole paths for an image."""
+    from aemcarl.envs.render import ANIMATION_FORMATS, animate_side_by_side, plot_side_by_side
+
+    if path.suffix.lower() in ANIMATION_FORMATS:
+        return animate_side_by_side(panels, path)
+    return plot_side_by_side(panels, path)
 
 
 def _fmt_ci(summary: dict, key: str, digits: int = 3) -> str:
@@ -506,7 +528,7 @@ def _suite_ceilings(suite: object, args: argparse.Namespace) -> None:
 
 def cmd_ceiling(args: argparse.Namespace) -> int:
     """Achievable success of a non-reactive case set: verified clairvoyant arrivals, per margin, cached."""
-    from aemcarl.evaluate.ceiling import CACHE, compute_ceiling, progress_bar
+    from aemcarl.evaluate.ceiling import compute_ceiling, progress_bar
     from aemcarl.plan.clairvoyant import require_non_reactive
     from aemcarl.sim.simulator import sample_episode
 
@@ -514,7 +536,7 @@ def cmd_ceiling(args: argparse.Namespace) -> int:
     case_seed(args.phase, args.cases - 1)
     require_non_reactive(cfg)
     sample_episode(cfg, args.phase, 0)  # a scenario that cannot be built fails now, before the bar
-    cache = Path(args.cache) if args.cache else CACHE
+    cache = Path(args.cache) if args.cache else None
     results = []
     for margin in args.margin:
         bar = None if args.no_progress else progress_bar(args.cases, f"ceiling margin {margin:g} m")
@@ -864,6 +886,9 @@ def build_parser() -> argparse.ArgumentParser:
         if name == "simulate":
             p.add_argument("--case", type=count_int, default=0, help="case number (default 0)")
             p.add_argument("--render", action="append", help="write a .png, .gif or .mp4 (repeatable)")
+            p.add_argument("--beside-ceiling", action="store_true",
+                           help="also play the clairvoyant plan of the case and render it beside (non-reactive "
+                                "settings)")
         else:
             p.add_argument("--cases", type=positive_int, default=500, help="number of cases from 0 (default 500)")
             p.add_argument("--batch", type=positive_int, default=DEFAULT_BATCH,

@@ -57,7 +57,7 @@ def test_a_reactive_setting_is_refused_with_the_reason():
     with pytest.raises(ConfigError, match="the robot is visible"):
         roll_out(dataclasses.replace(PAPER, robot_visible=True), sample_episode(PAPER, "test", 0)[1])
     with pytest.raises(ConfigError, match="mixed crowd"):
-        compute_ceiling(dataclasses.replace(PAPER, human_policy="mixed"), range(2), cache=None)
+        compute_ceiling(dataclasses.replace(PAPER, human_policy="mixed"), range(2), use_cache=False)
 
 
 def test_the_cache_answers_without_searching_again(tmp_path):

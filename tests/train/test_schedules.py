@@ -2,8 +2,6 @@
 
 import json
 
-import pytest
-
 from aemcarl.cli import main
 from aemcarl.train.config import SCHEDULES, TRAIN_PRESETS, TrainConfig, gradient_steps, with_schedule
 
@@ -42,9 +40,9 @@ def test_an_unknown_schedule_is_a_one_line_error(capsys):
 
 def test_status_of_a_run_and_of_no_run(tmp_path, capsys):
     out = tmp_path / "run"
-    main(["train", "--policy", "sarl", "--preset", "paper", "--il-episodes", "4", "--il-epochs", "2", "--episodes", "20",
-          "--val-interval", "10", "--val-cases", "2", "--test-cases", "0", "--workers", "0", "--num-envs", "4",
-          "--sync-interval", "10", "--no-progress", "--out", str(out)])
+    main(["train", "--policy", "sarl", "--preset", "paper", "--il-episodes", "4", "--il-epochs", "2",
+          "--episodes", "20", "--val-interval", "10", "--val-cases", "2", "--test-cases", "0", "--workers", "0",
+          "--num-envs", "4", "--sync-interval", "10", "--no-progress", "--out", str(out)])
     capsys.readouterr()
     assert main(["train", "--status", str(out)]) == 0
     text = capsys.readouterr().out

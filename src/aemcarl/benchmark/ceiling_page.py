@@ -13,7 +13,7 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from aemcarl.evaluate.ceiling import CACHE, compute_ceiling, progress_bar
+from aemcarl.evaluate.ceiling import compute_ceiling, progress_bar
 from aemcarl.sim.config import SimConfig, make_config
 
 CROWDS = (5, 10, 15, 20, 25, 30)
@@ -42,7 +42,7 @@ SETTINGS = (*(Setting(f"{n} humans", n, None, 500) for n in CROWDS),
 
 
 def ceiling_rows(settings: tuple[Setting, ...] = SETTINGS, margins: tuple[float, ...] = MARGINS, workers: int = 1,
-                 cache: Path = CACHE, progress: bool = True) -> list[dict]:
+                 cache: Path | None = None, progress: bool = True) -> list[dict]:
     """One row per (setting, margin): the ceiling summary (computing only what the cache lacks)."""
     rows = []
     for setting in settings:

@@ -5,7 +5,7 @@ For each test case of a non-reactive setting (invisible robot, or a replay) the 
 simulator; a case counts as solvable only if that replay succeeds with the asked clearance. The
 share of solvable cases is the ceiling, a lower bound of the best achievable success rate.
 
-Cases are cached one JSON line each in `results/ceiling/<key>.jsonl`, the key a digest of the
+Cases are cached one JSON line each in `results/ceiling/<key>.jsonl` (`$AEMCARL_CEILING_CACHE`), the key a digest of the
 simulator config, the phase, the margin and the search settings, so a later run (or `evaluate
 --ceiling`) computes only the cases it has not seen; an interrupted run keeps every finished case.
 """
@@ -26,8 +26,10 @@ from pathlib import Path
 from aemcarl.plan.clairvoyant import DEFAULT_EXPANSIONS, DEFAULT_GRID, CaseCeiling, ceiling_of, require_non_reactive
 from aemcarl.sim.config import SimConfig
 
-CACHE = Path(os.environ.get("AEMCARL_CEILING_CACHE", "results/ceiling"))
-"""Where case ceilings are cached (beside the results; `AEMCARL_CEILING_CACHE` moves it)."""
+
+def default_cache() -> Path:
+    """Where case ceilings are cached: `results/ceiling` beside the results, or `$AEMCARL_CEILING_CACHE`."""
+    return Path(os.environ.get("AEMCARL_CEILING_CACHE", "results/ceiling"))
 CHUNK = 10
 SEARCH_VERSION = 1
 """Bumped when the search changes what it finds: old cache entries then no longer match."""
@@ -84,11 +86,16 @@ class Ceiling:
 
 def compute_ceiling(cfg: SimConfig, cases: Sequence[int], margin: float = 0.0, phase: str = "test",
                     workers: int = 1, grid: float = DEFAULT_GRID, max_expansions: int = DEFAULT_EXPANSIONS,
-                    cache: Path | None = CACHE, progress: Callable[[int, int], None] | None = None) -> Ceiling:
-    """The ceiling of `cases` of `phase`, from the cache where known; `progress(done, solvable)` per chunk."""
+                    cache: Path | None = None, progress: Callable[[int, int], None] | None = None,
+                    use_cache: bool = True) -> Ceiling:
+    """The ceiling of `cases` of `phase`, from the cache where known; `progress(done, solvable)` per chunk.
+
+    `cache` is the cache folder (default `default_cache()`); `use_cache=False` neither reads nor writes one.
+    """
     require_non_reactive(cfg)
     start = time.perf_counter()
-    path = None if cache is None else Path(cache) / f"{cache_key(cfg, phase, margin, grid, max_expansions)}.jsonl"
+    folder = Path(cache) if cache is not None else default_cache()
+    path = folder / f"{cache_key(cfg, phase, margin, grid, max_expansions)}.jsonl" if use_cache else None
     known = _read(path) if path is not None else {}
     wanted = list(cases)
     missing = [c for c in wanted if c not in known]
@@ -165,13 +172,14 @@ def progress_bar(total: int, label: str) -> Callable[[int, int], None]:
 
 
 def cached_ceiling(cfg: SimConfig, cases: Sequence[int], margin: float = 0.0, phase: str = "test",
-                   cache: Path = CACHE) -> float | None:
+                   cache: Path | None = None) -> float | None:
     """The ceiling of `cases` if the cache holds every one of them (no search), else None."""
     from aemcarl.plan.clairvoyant import reactive_reason
 
     if reactive_reason(cfg):
         return None
-    known = _read(Path(cache) / f"{cache_key(cfg, phase, margin, DEFAULT_GRID, DEFAULT_EXPANSIONS)}.jsonl")
+    folder = Path(cache) if cache is not None else default_cache()
+    known = _read(folder / f"{cache_key(cfg, phase, margin, DEFAULT_GRID, DEFAULT_EXPANSIONS)}.jsonl")
     wanted = list(cases)
     if not wanted or any(c not in known for c in wanted):
         return None

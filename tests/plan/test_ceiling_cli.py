@@ -1,0 +1,51 @@
+"""`aemcarl ceiling`, `evaluate --ceiling` and `simulate --beside-ceiling` from the command line."""
+
+import json
+
+import pytest
+
+from aemcarl.cli import main
+
+
+@pytest.fixture(autouse=True)
+def _cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("AEMCARL_CEILING_CACHE", str(tmp_path / "cache"))  # not the project's results/
+
+
+def test_ceiling_json_per_margin(capsys, tmp_path):
+    assert main(["ceiling", "--preset", "paper", "--humans", "5", "--cases", "3", "--margin", "0", "0.2",
+                 "--workers", "1", "--json", "--no-progress", "--cache", str(tmp_path / "c")]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert [r["margin"] for r in out["results"]] == [0.0, 0.2]
+    assert all(len(r["per_case"]) == 3 and r["ceiling"] == 1.0 for r in out["results"])
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["ceiling", "--preset", "paper", "--visible", "--cases", "2"], "the robot is visible"),
+    (["evaluate", "--policy", "orca", "--visible", "--cases", "2", "--ceiling"], "--ceiling needs a non-reactive"),
+    (["simulate", "--policy", "orca", "--visible", "--beside-ceiling"], "the robot is visible"),
+])
+def test_reactive_settings_are_refused(argv, message, capsys):
+    assert main(argv) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_a_negative_margin_is_a_usage_error(capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(["ceiling", "--preset", "paper", "--margin", "-0.1"])
+    assert exit_.value.code == 2 and "--margin" in capsys.readouterr().err
+
+
+def test_evaluate_with_the_ceiling(capsys):
+    assert main(["evaluate", "--policy", "linear", "--preset", "paper", "--humans", "10", "--cases", "6",
+                 "--workers", "1", "--ceiling", "--json", "--no-progress"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["ceiling"] == 1.0 and result["failures"] == result["solvable_failures"] > 0
+    assert result["success_over_ceiling"] == result["success_rate"]
+    assert "collision_at_fault" in result
+
+
+def test_simulate_beside_the_clairvoyant_plan(tmp_path, capsys):
+    assert main(["simulate", "--policy", "linear", "--preset", "paper", "--humans", "5", "--case", "1",
+                 "--beside-ceiling", "--render", str(tmp_path / "both.png")]) == 0
+    assert "clairvoyant plan: success" in capsys.readouterr().out and (tmp_path / "both.png").stat().st_size > 1000

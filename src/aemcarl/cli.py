@@ -327,6 +327,9 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 
         if reactive_reason(cfg):
             raise ConfigError(f"--ceiling needs a non-reactive setting: {reactive_reason(cfg)}")
+        if args.seeds is not None:
+            raise ConfigError("--ceiling with --seeds: the ceiling is the cases', the same for every seed; "
+                              "run --ceiling once without --seeds")
     if args.seeds is not None:
         return _evaluate_seeds(args, cfg, out_path)
     policy, manifest = _make_policy(args, cfg)  # in this process too: a bad name or checkpoint fails here, at once

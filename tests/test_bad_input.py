@@ -105,7 +105,7 @@ CASES = [
     (["cases", "--start", "499", "--count", "5"], "out of range for phase 'test'"),
     (["cases", "--phase", "tran"], "did you mean 'train'?"),
     (["train", "--policy", "sarll"], "did you mean 'sarl'?"),
-    (["train"], "the following arguments are required: --policy"),
+    (["train"], "train: --policy is required (or --status RUN"),
     (["train", "--policy", "aemcarl", "--gru-steps", "4"], "--gru-steps '4'"),
     (["train", "--policy", "sarl", "--gru-steps", "2"], "with --policy aemcarl"),
     (["train", "--policy", "aemcarl", "--reward", "gentle"], "unknown reward 'gentle'"),

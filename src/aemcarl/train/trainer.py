@@ -123,11 +123,12 @@ class RunDir:
                     f"run dir {str(self.path)!r} already holds a {saved.get('policy')!r} run: "
                     "pass --resume to continue it, or choose another --out"
                 )
-            mine = config.to_dict()
+            # through the config type: a JSON list is a tuple again, a field added since the run began has its default
+            mine, theirs = config.to_dict(), type(config).from_dict(saved).to_dict()
             for key in mine:
-                if mine[key] != saved.get(key):
+                if mine[key] != theirs.get(key):
                     raise ConfigError(
-                        f"--resume: run dir {str(self.path)!r} was started with {key}={saved.get(key)!r}, "
+                        f"--resume: run dir {str(self.path)!r} was started with {key}={theirs.get(key)!r}, "
                         f"this command asks for {key}={mine[key]!r}"
                     )
         elif resume:

@@ -575,10 +575,12 @@ def cmd_report(args: argparse.Namespace) -> int:
     from aemcarl.io import atomic_write
 
     for folder in args.results:
-        if not (Path(folder) / "summary.json").is_file():
-            raise ConfigError(f"--results {folder!r}: no summary.json there (a folder `aemcarl benchmark` wrote)")
+        if not ((Path(folder) / "summary.json").is_file() or Path(folder).suffix == ".json" and Path(folder).is_file()):
+            raise ConfigError(f"--results {folder!r}: neither a folder `aemcarl benchmark` wrote (summary.json) nor "
+                              "the .json of `aemcarl evaluate --out`")
     out = Path(args.out or f"docs/{args.page}.md")
-    rows = ceiling_rows(margins=tuple(args.margin), workers=args.workers, progress=not args.no_progress)
+    rows = ceiling_rows(margins=tuple(args.margin), workers=args.workers, progress=not args.no_progress,
+                        only_cached=args.cached_only)
     success = policy_success([Path(f) for f in args.results])
     figure = out.parent / "figures" / "ceiling_vs_humans.png"
     ceiling_figure(rows, figure, success)
@@ -927,9 +929,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("page", help="ceiling: achievable success per setting and margin (docs/ceiling.md)")
     p.add_argument("--out", default=None, help="the page to write (default docs/PAGE.md)")
     p.add_argument("--results", nargs="*", default=[],
-                   help="benchmark result folders whose policies' success the page sets against the ceiling")
+                   help="benchmark result folders, or `evaluate --out` .json files, whose policies' success the "
+                        "page sets against the ceiling")
     p.add_argument("--margin", type=non_negative_float, nargs="+", default=[0.0, 0.1, 0.2],
                    help="ceiling: the clearances (m) of its rows (default 0 0.1 0.2)")
+    p.add_argument("--cached-only", action="store_true",
+                   help="ceiling: search nothing; rows the cache does not hold whole say so")
     p.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1,
                    help="processes (default: one per core)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -42,23 +42,44 @@ SETTINGS = (*(Setting(f"{n} humans", n, None, 500) for n in CROWDS),
 
 
 def ceiling_rows(settings: tuple[Setting, ...] = SETTINGS, margins: tuple[float, ...] = MARGINS, workers: int = 1,
-                 cache: Path | None = None, progress: bool = True) -> list[dict]:
-    """One row per (setting, margin): the ceiling summary (computing only what the cache lacks)."""
+                 cache: Path | None = None, progress: bool = True, only_cached: bool = False) -> list[dict]:
+    """One row per (setting, margin): the ceiling summary (computing only what the cache lacks).
+
+    With `only_cached` nothing is searched: a (setting, margin) the cache does not hold whole gets a row
+    without figures (`ceiling` None), so a page can be written while the rest is still being computed.
+    """
     rows = []
     for setting in settings:
         for margin in margins:
             bar = progress_bar(setting.cases, f"{setting.label}, margin {margin:g}") if progress else None
             result = compute_ceiling(setting.config(), range(setting.cases), margin, workers=workers, cache=cache,
-                                     progress=bar)
-            rows.append({"setting": setting.label, "humans": setting.humans, "recording": setting.recording,
-                         **result.summary()})
+                                     progress=None if only_cached else bar, only_cached=only_cached)
+            head = {"setting": setting.label, "humans": setting.humans, "recording": setting.recording}
+            rows.append({**head, **result.summary()} if result is not None else
+                        {**head, "margin": margin, "cases": setting.cases, "ceiling": None})
     return rows
 
 
 def policy_success(results: list[Path]) -> dict[tuple, dict[str, float]]:
-    """{(humans, recording): {policy: success}} of the invisible-robot paper cells of benchmark folders."""
+    """{(humans, recording): {policy: success}} of invisible-robot paper-preset results.
+
+    Each result is a benchmark folder (its `summary.json`, every cell) or the JSON `aemcarl evaluate --out`
+    wrote (one policy in one setting; its name says the lookahead where it is not the policy's own).
+    """
     found: dict[tuple, dict[str, float]] = {}
     for folder in results:
+        if Path(folder).is_file():
+            run = json.loads(Path(folder).read_text())
+            protocol = run["protocol"]
+            paper = protocol.get("time_step") == 0.2 and protocol.get("human_policy") == "orca"
+            if protocol.get("robot_visible") or not paper:
+                continue
+            key = ((protocol["human_num"], None) if protocol["scenario"] == "circle_crossing"
+                   else (None, protocol.get("recording")))
+            name = run["policy"] + (f" ({protocol['lookahead']})" if protocol.get("lookahead") == "constant_velocity"
+                                    and run["policy"] not in ("search_cv",) else "")
+            found.setdefault(key, {})[name] = run["success_rate"]
+            continue
         summary = json.loads((Path(folder) / "summary.json").read_text())
         if summary.get("protocol", {}).get("preset") != "paper":
             continue
@@ -85,30 +106,36 @@ def ceiling_page(rows: list[dict], success: dict[tuple, dict[str, float]] | None
              "replay succeeds with the asked clearance at every step. The ceiling is therefore a lower bound "
              "of the achievable success rate. Margin 0 is the protocol's rule (plans then pass people within "
              "millimetres); 0.1 and 0.2 m ask for a comfortable clearance at every step.", "",
-             "Paper preset (0.2 s steps, 20 s limit, collision first), invisible robot, ORCA humans; "
+             "Paper preset (0.2 s steps, 20 s limit, stretched with the circle widened for 25 and 30 humans; "
+             "collision first), invisible robot, ORCA humans; "
              "500 test cases per crowd, 200 replayed crossings per recording. Reproduce: "
              f"`aemcarl report ceiling --margin {margins}` "
              "(or one cell: `aemcarl ceiling --preset paper --humans 20 --margin 0 0.1 0.2`).", "",
              "| setting | margin (m) | cases | ceiling | solvable | not shown (search limit) | mean earliest arrival "
              "(s) | search, core s per case |", "|---|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
+        if r["ceiling"] is None:
+            lines.append(f"| {r['setting']} | {r['margin']:g} | {r['cases']} | not computed yet | | | | |")
+            continue
         arrival = "-" if r["mean_arrival"] is None else f"{r['mean_arrival']:.2f}"
         lines.append(f"| {r['setting']} | {r['margin']:g} | {r['cases']} | {r['ceiling']:.3f} | {r['solvable']} | "
                      f"{r['exhausted']} | {arrival} | {r['search_core_seconds'] / max(1, r['cases']):.2f} |")
-    total = sum(r["search_core_seconds"] for r in rows)
-    lines += ["", f"All {len(rows)} rows: {total / 3600:.2f} core hours of search (cached per case in "
+    done = [r for r in rows if r["ceiling"] is not None]
+    total = sum(r["search_core_seconds"] for r in done)
+    lines += ["", f"The {len(done)} computed rows: {total / 3600:.2f} core hours of search (cached per case in "
               "`results/ceiling/`).", ""]
     if success:
-        zero = {(r["humans"], r["recording"]): r["ceiling"] for r in rows if r["margin"] == 0}
+        zero = {(r["humans"], r["recording"]): r["ceiling"] for r in done if r["margin"] == 0}
         keys = [k for k in zero if k in success]
         policies = list(dict.fromkeys(p for k in keys for p in success[k]))
         lines += ["## The policies against it", "",
-                  "Success as a share of the zero-margin ceiling, from the benchmark results (the same test cases):",
+                  "Success as a share of the zero-margin ceiling (success itself in brackets), from the results "
+                  "the page was given (the same test cases):",
                   "", "| method | " + " | ".join(f"{h} humans" if h else f"replay {rec}" for h, rec in keys) + " |",
                   "|---" * (len(keys) + 1) + "|"]
         for policy in policies:
-            cells = [f"{success[k][policy] / zero[k]:.3f}" if policy in success[k] and zero[k] else "-"
-                     for k in keys]
+            cells = [f"{success[k][policy] / zero[k]:.3f} ({success[k][policy]:.3f})"
+                     if policy in success[k] and zero[k] else "-" for k in keys]
             lines.append(f"| {label(policy)} | " + " | ".join(cells) + " |")
         lines.append("")
     return "\n".join(lines)
@@ -125,7 +152,8 @@ def ceiling_figure(rows: list[dict], path: Path, success: dict[tuple, dict[str, 
     styles = ("-", "--", ":", "-.")
     for i, margin in enumerate(dict.fromkeys(r["margin"] for r in rows)):
         style = styles[i % len(styles)]
-        points = sorted((r["humans"], r["ceiling"]) for r in rows if r["margin"] == margin and r["humans"])
+        points = sorted((r["humans"], r["ceiling"]) for r in rows
+                        if r["margin"] == margin and r["humans"] and r["ceiling"] is not None)
         if points:
             ax.plot(*zip(*points, strict=True), style, color="black", linewidth=2,
                     label=f"ceiling, margin {margin:g} m")

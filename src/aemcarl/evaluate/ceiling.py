@@ -87,10 +87,11 @@ class Ceiling:
 def compute_ceiling(cfg: SimConfig, cases: Sequence[int], margin: float = 0.0, phase: str = "test",
                     workers: int = 1, grid: float = DEFAULT_GRID, max_expansions: int = DEFAULT_EXPANSIONS,
                     cache: Path | None = None, progress: Callable[[int, int], None] | None = None,
-                    use_cache: bool = True) -> Ceiling:
+                    use_cache: bool = True, only_cached: bool = False) -> Ceiling | None:
     """The ceiling of `cases` of `phase`, from the cache where known; `progress(done, solvable)` per chunk.
 
-    `cache` is the cache folder (default `default_cache()`); `use_cache=False` neither reads nor writes one.
+    `cache` is the cache folder (default `default_cache()`); `use_cache=False` neither reads nor writes one;
+    `only_cached=True` searches nothing and returns None unless the cache holds every case.
     """
     require_non_reactive(cfg)
     start = time.perf_counter()
@@ -99,6 +100,8 @@ def compute_ceiling(cfg: SimConfig, cases: Sequence[int], margin: float = 0.0, p
     known = _read(path) if path is not None else {}
     wanted = list(cases)
     missing = [c for c in wanted if c not in known]
+    if only_cached and missing:
+        return None
     done_before = len(wanted) - len(missing)
     solved_before = sum(known[c].solvable for c in wanted if c in known)
     if progress is not None:

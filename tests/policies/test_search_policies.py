@@ -63,3 +63,14 @@ def test_the_ceiling_teaches(tmp_path):
     assert len(trainer.memory) > 0 and trainer.config.il.teacher == "ceiling"
     with pytest.raises(ConfigError, match="unknown imitation teacher"):
         ImitationConfig(teacher="oracle")
+
+
+def test_search_cv_runs_on_a_robot_through_the_navigator():
+    from aemcarl.deploy import Navigator, RobotState
+
+    nav = Navigator.from_checkpoint("search_cv")
+    assert nav.provenance["policy"] == "search_cv" and nav.control_period == PAPER.time_step
+    command = nav.act(RobotState(position=(0.0, -4.0), velocity=(0.0, 0.0), goal=(0.0, 4.0)), [[3.0, 0.0, 0, 0, 0.3]])
+    assert command[1] > 0.5  # nobody in the way: toward the goal
+    with pytest.raises(ConfigError, match="no network"):
+        Navigator.from_checkpoint("search_cv", backend="onnx")

@@ -243,6 +243,8 @@ class Navigator:
 
     @classmethod
     def _build(cls, name_or_path: str | Path, lookahead: str, backend: str, kinematics: str | None) -> Navigator:
+        if str(name_or_path) == "search_cv":
+            return cls._search(lookahead, backend, kinematics)
         if backend not in BACKENDS:
             raise unknown_name("backend", backend, BACKENDS)
         if lookahead not in LOOKAHEADS:
@@ -264,6 +266,21 @@ class Navigator:
         from aemcarl.deploy.export import onnx_bytes
 
         return cls(OnnxPlanner(onnx_bytes(policy, about)), cfg, about)
+
+    @classmethod
+    def _search(cls, lookahead: str, backend: str, kinematics: str | None) -> Navigator:
+        """`search_cv` on a robot: the space-time search on constant-velocity predictions, no network."""
+        from aemcarl.policies.search import SearchPolicy
+        from aemcarl.sim.config import make_config
+
+        if backend != "torch":
+            raise ConfigError(f"search_cv has no network to run on {backend!r}: it is compiled search (numba) alone")
+        if lookahead != "constant_velocity":
+            raise ConfigError(f"search_cv predicts the people at constant velocity, not {lookahead!r}")
+        cfg = make_config("paper", **({"kinematics": kinematics} if kinematics else {}))
+        about = {"policy": "search_cv", "lookahead": "constant_velocity", "backend": "numba", "commit": None,
+                 "command": None, "version": None}
+        return cls(_SearchPlanner(SearchPolicy(cfg)), cfg, about)
 
     @classmethod
     def _from_onnx(cls, path: Path, lookahead: str, kinematics: str | None) -> Navigator:
@@ -346,6 +363,16 @@ class _TorchPlanner:
     def choose(self, state: CrowdState, actions: np.ndarray, cfg: SimConfig, reward: Reward) -> int:
         """The torch policy's own choice, as its `act` makes it (constant velocity, or its learned predictor)."""
         return int(self.policy.choose(state, self.policy.observed_lookahead(state))[0])
+
+
+class _SearchPlanner:
+    def __init__(self, policy: Any) -> None:
+        self.policy = policy
+
+    def choose(self, state: CrowdState, actions: np.ndarray, cfg: SimConfig, reward: Reward) -> int:
+        """The index of the search's first action in the action table."""
+        action = self.policy.act_batch_state(state)[0]
+        return int(np.flatnonzero((actions == action).all(axis=1))[0])
 
 
 class OnnxPlanner:

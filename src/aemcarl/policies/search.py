@@ -98,7 +98,11 @@ class SearchPolicy:
 
     def act_batch(self, sim: CrowdSim) -> np.ndarray:
         """(B, 2) the first action of each env's plan."""
-        return np.stack([self._choose(sim.state, b) for b in range(sim.batch_size)])
+        return self.act_batch_state(sim.state)
+
+    def act_batch_state(self, state: CrowdState) -> np.ndarray:
+        """(B, 2) the first action of each env's plan, from a state alone (what a robot has)."""
+        return np.stack([self._choose(state, b) for b in range(state.batch_size)])
 
     def act(self, observation: dict) -> np.ndarray:
         """(2,) the first action of the plan from one observation."""

@@ -30,3 +30,9 @@ def test_rows_page_and_figure(tmp_path):
 def test_an_unknown_page_is_a_one_line_error(capsys):
     assert main(["report", "ceilings"]) == 2
     assert "unknown report page 'ceilings'" in capsys.readouterr().err
+
+
+def test_cached_only_searches_nothing(tmp_path):
+    rows = ceiling_rows(TINY[:1], (0.0,), cache=tmp_path / "empty", progress=False, only_cached=True)
+    assert rows[0]["ceiling"] is None and not (tmp_path / "empty").exists()
+    assert "| 5 humans | 0 | 3 | not computed yet |" in ceiling_page(rows)

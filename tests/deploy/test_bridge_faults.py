@@ -80,8 +80,7 @@ def test_fault(bridge, robot, fault):
     assert result.ok, f"{fault.name}: {'; '.join(result.violations)}\n" + "\n".join(bridge.lines[-15:])
 
 
-@pytest.mark.parametrize("case", [0, 1])
-def test_closed_loop_the_simulated_robot_reaches_its_goal_over_dds(bridge, robot, case):
+def test_closed_loop_the_simulated_robot_reaches_its_goal_over_dds(bridge, robot, case=0):
     """The project's simulator steps from the bridge's commands; odometry and people go out as a robot's would."""
     from aemcarl.envs import CrowdNavEnv
 

@@ -584,7 +584,10 @@ def cmd_report(args: argparse.Namespace) -> int:
     success = policy_success([Path(f) for f in args.results])
     figure = out.parent / "figures" / "ceiling_vs_humans.png"
     ceiling_figure(rows, figure, success)
-    page = ceiling_page(rows, success) + f"\n![ceiling vs humans](figures/{figure.name})\n"
+    import shlex
+
+    command = "aemcarl " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else None
+    page = ceiling_page(rows, success, command) + f"\n![ceiling vs humans](figures/{figure.name})\n"
     atomic_write(out, lambda tmp: Path(tmp).write_text(page))
     print(f"wrote {out} and {figure}")
     return 0

@@ -91,8 +91,9 @@ def policy_success(results: list[Path]) -> dict[tuple, dict[str, float]]:
     return found
 
 
-def ceiling_page(rows: list[dict], success: dict[tuple, dict[str, float]] | None = None) -> str:
-    """The Markdown page."""
+def ceiling_page(rows: list[dict], success: dict[tuple, dict[str, float]] | None = None,
+                 command: str | None = None) -> str:
+    """The Markdown page; `command` is the one that wrote it (said on the page)."""
     from aemcarl.benchmark.report import label
 
     margins = " ".join(f"{m:g}" for m in dict.fromkeys(r["margin"] for r in rows))
@@ -109,8 +110,9 @@ def ceiling_page(rows: list[dict], success: dict[tuple, dict[str, float]] | None
              "Paper preset (0.2 s steps, 20 s limit, stretched with the circle widened for 25 and 30 humans; "
              "collision first), invisible robot, ORCA humans; "
              "500 test cases per crowd, 200 replayed crossings per recording. Reproduce: "
-             f"`aemcarl report ceiling --margin {margins}` "
-             "(or one cell: `aemcarl ceiling --preset paper --humans 20 --margin 0 0.1 0.2`).", "",
+             f"`{command or f'aemcarl report ceiling --margin {margins}'}` "
+             "(one cell: `aemcarl ceiling --preset paper --humans 20 --margin 0 0.1 0.2`; the policies' results: "
+             "`aemcarl evaluate --policy P --preset paper --humans N --cases 500 --out P_N.json`).", "",
              "| setting | margin (m) | cases | ceiling | solvable | not shown (search limit) | mean earliest arrival "
              "(s) | search, core s per case |", "|---|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows:

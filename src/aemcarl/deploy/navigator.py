@@ -211,10 +211,10 @@ class Navigator:
     turns first, then drives, within one period).
     """
 
-    def __init__(self, planner: _Planner, cfg: SimConfig, provenance: dict, limit: CrowdLimit = NO_LIMIT) -> None:
+    def __init__(self, planner: _Planner, cfg: SimConfig, provenance: dict) -> None:
         self._planner = planner
-        self.limit = limit
-        """Which people reach the network (default: all of them)."""
+        self.limit = NO_LIMIT
+        """Which people reach the network (default: all of them; `from_checkpoint(limit=...)` sets it)."""
         self.cfg = cfg
         self.kinematics = cfg.kinematics
         self.control_period = cfg.time_step

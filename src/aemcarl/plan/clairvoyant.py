@@ -27,6 +27,7 @@ import numpy as np
 
 from aemcarl.errors import ConfigError
 from aemcarl.plan.kernels import space_time_search
+from aemcarl.sim.actions import action_table
 from aemcarl.sim.config import SimConfig
 from aemcarl.sim.scenarios import Case
 from aemcarl.sim.simulator import CrowdSim
@@ -41,7 +42,7 @@ DEFAULT_EXPANSIONS = 200_000
 
 def reactive_reason(cfg: SimConfig) -> str:
     """Why the people of `cfg` react to the robot ('' when they do not: a clairvoyant plan exists)."""
-    if "replay" in (cfg.scenario,):
+    if cfg.scenario == "replay":
         return ""
     if cfg.human_policy == "mixed":
         return "a mixed crowd holds people who see the robot"
@@ -136,7 +137,8 @@ def solve(future: CrowdFuture, cfg: SimConfig, margin: float | np.ndarray = 0.0,
     if not (np.isfinite(margins).all() and (margins >= 0).all()):
         raise ConfigError(f"margin must be a clearance >= 0 m, got {margin!r}")
     start = time.perf_counter()
-    table = np.ascontiguousarray(CrowdSim(cfg).actions)
+    table = np.ascontiguousarray(action_table(cfg.kinematics, cfg.robot_v_pref, cfg.speed_samples,
+                                              cfg.rotation_samples))
     unicycle = cfg.kinematics == "unicycle"
     speeds = np.abs(table[:, 0]) if unicycle else np.hypot(table[:, 0], table[:, 1])
     reach = float(speeds.max()) * cfg.time_step

@@ -117,8 +117,10 @@ def test_a_bad_fault_is_logged_in_one_line_rate_limited(bridge, robot):
 
 
 def test_the_status_topic_reports_decisions_and_overruns(robot):
+    from aemcarl.deploy.loopback import standard_inputs
+
     robot.drive()
-    time.sleep(0.6)
+    robot.stream(lambda now, _k: standard_inputs(now), 1.2)  # inputs keep coming: two whole status windows of driving
     status = robot.collect() and robot.last_status
     assert status is not None and status["state"] == "driving"
     assert 0 < status["decision_ms_p50"] <= status["decision_ms_p99"] < 1e3 / RATE

@@ -1,7 +1,8 @@
 """Headless rendering to files: trajectory plots (PNG) and animations (GIF, MP4).
 
 A trajectory is a list of snapshots `{"robot": (9,), "humans": (N, 5), "human_mask": (N,),
-"time": s}`, optionally with `"human_weights": (N,)` (e.g. attention, drawn as colour) and
+"time": s}`, optionally with `"obstacles"` (polygons (V, 2): walls drawn as thick lines, closed
+polygons filled grey), `"human_weights": (N,)` (e.g. attention, drawn as colour) and
 `"token_steps": (N + 1,)` (e.g. AEMCARL's GRU steps per token, drawn as a bar chart).
 MP4 uses the ffmpeg binary shipped by `imageio-ffmpeg`; without it, ask for a GIF.
 """
@@ -16,7 +17,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib import cm  # noqa: E402
-from matplotlib.patches import Circle  # noqa: E402
+from matplotlib.patches import Circle, Polygon  # noqa: E402
 
 from aemcarl.errors import ConfigError, DependencyNotInstalled  # noqa: E402
 from aemcarl.sim.config import SimConfig  # noqa: E402
@@ -39,8 +40,18 @@ def _grab(fig: plt.Figure) -> np.ndarray:
     return np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
 
 
+def _draw_obstacles(ax: plt.Axes, snap: dict) -> None:
+    """Walls as thick dark lines, closed polygons filled grey."""
+    for shape in snap.get("obstacles", ()):
+        if len(shape) == 2:
+            ax.plot(shape[:, 0], shape[:, 1], color="dimgray", lw=4, solid_capstyle="butt", zorder=1)
+        else:
+            ax.add_patch(Polygon(shape, closed=True, facecolor="darkgray", edgecolor="dimgray", zorder=1))
+
+
 def _limits(trajectory: list[dict]) -> tuple[np.ndarray, np.ndarray]:
     points = [t["robot"][0:2] for t in trajectory] + [trajectory[0]["robot"][5:7]]
+    points.extend(v for shape in trajectory[0].get("obstacles", ()) for v in shape)
     for t in trajectory:
         present = ~t["human_mask"].astype(bool)
         points.extend(t["humans"][present, 0:2])
@@ -59,6 +70,7 @@ def _draw(ax: plt.Axes, trajectory: list[dict], index: int, low: np.ndarray, hig
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     snap = trajectory[index]
+    _draw_obstacles(ax, snap)
     robot = snap["robot"]
     path = np.array([t["robot"][0:2] for t in trajectory[: index + 1]])
     ax.plot(path[:, 0], path[:, 1], color="gold", lw=1.5, zorder=1)
@@ -120,6 +132,7 @@ def _draw_paths(ax: plt.Axes, trajectory: list[dict], title: str = "", limits: t
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
+    _draw_obstacles(ax, trajectory[0])
     robot = np.array([t["robot"][0:2] for t in trajectory])
     humans = np.array([t["humans"][:, 0:2] for t in trajectory])
     masks = np.array([t["human_mask"] for t in trajectory]).astype(bool)

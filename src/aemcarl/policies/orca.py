@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from aemcarl.policies.base import state_from_observation, velocity_to_action
-from aemcarl.sim.humans.orca import OrcaBackend
+from aemcarl.sim.humans.orca import OrcaBackend, StaticWorlds
 from aemcarl.sim.humans.orca_numba import robot_world
 from aemcarl.sim.simulator import CrowdSim
 from aemcarl.sim.state import CrowdState
@@ -30,12 +30,12 @@ class OrcaPolicy:
         self.orca = OrcaBackend(time_step, backend)
 
     def velocities(self, state: CrowdState) -> np.ndarray:
-        """(B, 2) ORCA velocities of the robot (agent 0 of each env's ORCA world)."""
+        """(B, 2) ORCA velocities of the robot (agent 0 of each env's ORCA world), static obstacles avoided."""
         world = robot_world(
             state.robot_pos, state.robot_vel, state.robot_goal, state.robot_radius, state.robot_v_pref,
             state.human_pos, state.human_vel, state.human_radius, state.human_mask, self.safety_space,
         )
-        return self.orca(*world)[:, 0]
+        return self.orca(*world, obstacles=StaticWorlds.of(state))[:, 0]
 
     def act_batch(self, sim: CrowdSim) -> np.ndarray:
         """ORCA actions for all envs of `sim`."""

@@ -24,7 +24,7 @@ import numba
 import numpy as np
 
 from aemcarl.sim.config import SimConfig
-from aemcarl.sim.dynamics import Event, StepOutcome
+from aemcarl.sim.dynamics import Event, StepOutcome, is_collision
 from aemcarl.sim.state import CrowdState
 
 QUADRATURE_NODES = 32
@@ -102,6 +102,6 @@ class AdaptiveReward:
         p = collision_probability(center, radius, state.human_pos, state.human_vel, state.human_mask,
                                   r.sigma_xy, r.sigma_theta, r.dt_obstacle)
         shaped = r.collision_penalty * r.beta * p
-        return np.select([outcome.event == Event.SUCCESS, outcome.event == Event.COLLISION],
+        return np.select([outcome.event == Event.SUCCESS, is_collision(outcome.event)],
                          [r.success_reward, r.collision_penalty], default=shaped)
 

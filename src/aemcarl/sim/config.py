@@ -12,7 +12,9 @@ from dataclasses import dataclass, field
 
 from aemcarl.errors import ConfigError, unknown_name
 
-SCENARIOS = ("circle_crossing", "square_crossing", "mixed", "replay", "lively")
+OBSTACLE_SCENES = ("corridor", "doorway", "pillars", "circle_obstacles", "room")
+"""Scenarios with static obstacles (`aemcarl.sim.scenes`)."""
+SCENARIOS = ("circle_crossing", "square_crossing", "mixed", "replay", "lively", *OBSTACLE_SCENES)
 ORCA_BACKENDS = ("numba", "rvo2")
 KINEMATICS = ("holonomic", "unicycle")
 OUTCOME_ORDERS = ("timeout_first", "collision_first")
@@ -64,7 +66,8 @@ class SimConfig:
     outcome_order: str = "timeout_first"
     """`timeout_first` (CrowdNav: a collision on the last step reads as timeout) or `collision_first`."""
     scenario: str = "circle_crossing"
-    """Test scenario: circle_crossing, square_crossing, mixed, replay or lively (standing people and groups)."""
+    """Test scenario: circle_crossing, square_crossing, mixed, replay, lively (standing people and groups), or a
+    scene with static obstacles: corridor, doorway, pillars, circle_obstacles, room (`aemcarl.sim.scenes`)."""
     train_scenario: str = "circle_crossing"
     """Scenario of the train and val phases (CrowdNav's `train_val_sim`)."""
     human_num: int = 5

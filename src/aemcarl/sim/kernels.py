@@ -63,20 +63,67 @@ def candidate_outcome(rx, ry, robot_theta, goal_x, goal_y, robot_radius, human_p
     return px, py, vx, vy, theta, best, hit, at_goal
 
 
+@numba.njit(cache=True, inline="always")
+def _point_segment(px, py, ax, ay, bx, by):
+    """Distance from (px, py) to the segment (a, b)."""
+    sx, sy = bx - ax, by - ay
+    denom = sx * sx + sy * sy
+    u = 0.0
+    if denom != 0:
+        u = min(max(((px - ax) * sx + (py - ay) * sy) / denom, 0.0), 1.0)
+    cx, cy = ax + u * sx - px, ay + u * sy - py
+    return np.sqrt(cx * cx + cy * cy)
+
+
+@numba.njit(cache=True, inline="always")
+def segment_distance(p0x, p0y, p1x, p1y, ax, ay, bx, by):
+    """Distance between the segments (p0, p1) and (a, b): 0 where they cross."""
+    d1x, d1y, d2x, d2y = p1x - p0x, p1y - p0y, bx - ax, by - ay
+    denom = d1x * d2y - d1y * d2x
+    if denom != 0:
+        t = ((ax - p0x) * d2y - (ay - p0y) * d2x) / denom
+        u = ((ax - p0x) * d1y - (ay - p0y) * d1x) / denom
+        if 0.0 <= t <= 1.0 and 0.0 <= u <= 1.0:
+            return 0.0
+    return min(min(_point_segment(p0x, p0y, ax, ay, bx, by), _point_segment(p1x, p1y, ax, ay, bx, by)),
+               min(_point_segment(ax, ay, p0x, p0y, p1x, p1y), _point_segment(bx, by, p0x, p0y, p1x, p1y)))
+
+
+@numba.njit(cache=True, inline="always")
+def obstacle_clearance(rx, ry, px, py, robot_radius, vertices, following):
+    """Smallest gap between the robot's disc swept from (rx, ry) to (px, py) and every obstacle edge.
+
+    The robot-human sweep's rule for static obstacles: inf with none, < 0 a collision.
+    """
+    best = np.inf
+    for v in range(following.shape[0]):
+        n = following[v]
+        if n < 0:
+            continue
+        gap = segment_distance(rx, ry, px, py, vertices[v, 0], vertices[v, 1], vertices[n, 0], vertices[n, 1])
+        best = min(best, gap - robot_radius)
+    return best
+
+
 @numba.njit(cache=True)
 def step_outcome(
     robot_pos, robot_theta, robot_goal, robot_radius, human_pos, human_vel, human_radius, human_mask,
-    time, actions, unicycle, dt, timeout_at, discomfort, timeout_first,
+    time, actions, unicycle, dt, timeout_at, discomfort, timeout_first, obstacle_vertices, obstacle_next,
 ):
-    """Robot motion, swept clearance minimum, collision, goal and event of (B, K) candidate actions."""
+    """Robot motion, swept clearance minima (people, obstacles), collision, goal and event of (B, K) actions.
+
+    A collision with a person outranks one with an obstacle in the same step (event 3 over 5).
+    """
     batch, k_count = actions.shape[0], actions.shape[1]
     new_pos = np.empty((batch, k_count, 2))
     new_vel = np.empty((batch, k_count, 2))
     new_theta = np.empty((batch, k_count))
     d_min = np.empty((batch, k_count))
+    wall_min = np.full((batch, k_count), np.inf)
     collision = np.zeros((batch, k_count), dtype=np.bool_)
     reached = np.zeros((batch, k_count), dtype=np.bool_)
     event = np.zeros((batch, k_count), dtype=np.int64)
+    walls = obstacle_next.shape[1] > 0
     for b in range(batch):
         timeout = time[b] >= timeout_at
         for k in range(k_count):
@@ -87,14 +134,21 @@ def step_outcome(
             new_pos[b, k, 0], new_pos[b, k, 1] = px, py
             new_vel[b, k, 0], new_vel[b, k, 1] = vx, vy
             new_theta[b, k] = theta
-            d_min[b, k], collision[b, k], reached[b, k] = best, hit, at_goal
+            hit_wall = False
+            if walls:
+                gap = obstacle_clearance(robot_pos[b, 0], robot_pos[b, 1], px, py, robot_radius[b],
+                                         obstacle_vertices[b], obstacle_next[b])
+                wall_min[b, k] = gap
+                hit_wall = gap < 0
+            d_min[b, k], collision[b, k], reached[b, k] = best, hit or hit_wall, at_goal
             danger = best < discomfort
+            crash = 3 if hit else 5 if hit_wall else 0
             if timeout_first:
-                e = 4 if timeout else 3 if hit else 2 if at_goal else 1 if danger else 0
+                e = 4 if timeout else crash if crash else 2 if at_goal else 1 if danger else 0
             else:
-                e = 3 if hit else 2 if at_goal else 4 if timeout else 1 if danger else 0
+                e = crash if crash else 2 if at_goal else 4 if timeout else 1 if danger else 0
             event[b, k] = e
-    return new_pos, new_vel, new_theta, d_min, collision, reached, event
+    return new_pos, new_vel, new_theta, d_min, wall_min, collision, reached, event
 
 
 @numba.njit(cache=True)

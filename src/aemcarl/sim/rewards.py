@@ -26,7 +26,10 @@ class Reward(Protocol):
 
 
 class VanillaReward:
-    """CrowdNav: +1 goal, -0.25 collision, (d_min - 0.2) * 0.5 * dt in danger, 0 on timeout or else."""
+    """CrowdNav: +1 goal, -0.25 collision, (d_min - 0.2) * 0.5 * dt in danger, 0 on timeout or else.
+
+    A collision with a static obstacle is penalised as one with a person.
+    """
 
     def __init__(self, cfg: SimConfig) -> None:
         self.reward: RewardConfig = cfg.reward
@@ -34,6 +37,7 @@ class VanillaReward:
         self._by_event = np.zeros(len(Event))
         self._by_event[Event.SUCCESS] = cfg.reward.success_reward
         self._by_event[Event.COLLISION] = cfg.reward.collision_penalty
+        self._by_event[Event.COLLISION_OBSTACLE] = cfg.reward.collision_penalty
         self._danger = int(Event.DANGER)  # a plain int: an Enum member lookup per step costs microseconds
 
     def __call__(self, state: CrowdState, outcome: StepOutcome) -> np.ndarray:

@@ -15,7 +15,7 @@ from typing import NamedTuple
 import numpy as np
 
 from aemcarl.errors import ConfigError, ScenarioError, unknown_name
-from aemcarl.sim.config import SimConfig
+from aemcarl.sim.config import OBSTACLE_SCENES, SimConfig
 from aemcarl.sim.scenario_kernels import CIRCLE, SQUARE, STATIC, place_humans
 
 CASE_FIELDS = ("px", "py", "gx", "gy", "radius", "v_pref")
@@ -46,6 +46,8 @@ class Case(NamedTuple):
     """Replay scenarios: time (s) into the recording at which the episode starts."""
     human_ids: np.ndarray | None = None
     """Replay scenarios: the recorded pedestrian id behind each human row."""
+    obstacles: tuple[np.ndarray, ...] = ()
+    """Static obstacles: polygons (V, 2), counter-clockwise, or walls (2, 2) (`sim.obstacles`)."""
 
 
 def case_seed(phase: str, case: int) -> int:
@@ -122,6 +124,10 @@ def sample_case(seed: int, cfg: SimConfig, scenario: str | None = None, human_nu
     human_num = episode_crowd(cfg, seed) if human_num is None else human_num
     if scenario == "lively":
         return lively_case(seed, cfg, human_num)
+    if scenario in OBSTACLE_SCENES:
+        from aemcarl.sim.scenes import scene_case
+
+        return scene_case(seed, cfg, scenario, human_num)
     if scenario not in ("circle_crossing", "square_crossing", "mixed"):
         raise ConfigError(f"scenario {scenario!r} has no seeded sampler (replay episodes come from a recording)")
     radius = crossing_radius(cfg, human_num) if scenario == "circle_crossing" else cfg.circle_radius

@@ -16,6 +16,7 @@ from aemcarl.sim.actions import action_table
 from aemcarl.sim.config import RewardConfig, SimConfig
 from aemcarl.sim.dynamics import RobotMotion, StepOutcome, evaluate_step, human_overlaps
 from aemcarl.sim.humans import HumanStep, TrackedHumanModel, make_human_model
+from aemcarl.sim.obstacles import vertex_count
 from aemcarl.sim.recordings import sample_replay_case
 from aemcarl.sim.rewards import Reward, make_reward
 from aemcarl.sim.scenarios import Case, case_seed, sample_case
@@ -31,6 +32,7 @@ class StepResult(NamedTuple):
     event: np.ndarray  # (B,) `Event` values
     d_min: np.ndarray  # (B,) smallest robot-human clearance during the step (m)
     human_overlaps: np.ndarray  # (B,) overlapping human pairs before the step
+    wall_clearance: np.ndarray | None = None  # (B,) smallest robot-obstacle gap during the step (inf: none)
 
 
 class Lookahead(NamedTuple):
@@ -102,9 +104,10 @@ def _select(outcome: StepOutcome, chosen: np.ndarray) -> StepOutcome:
     rows = np.arange(len(chosen))[:, None]
     k = chosen[:, None]
     motion = outcome.motion
+    wall = outcome.wall_clearance[rows, k] if outcome.wall_clearance is not None else None
     return StepOutcome(outcome.event[rows, k], outcome.d_min[rows, k], outcome.collision[rows, k],
                        outcome.reached_goal[rows, k],
-                       RobotMotion(motion.pos[rows, k], motion.vel[rows, k], motion.theta[rows, k]))
+                       RobotMotion(motion.pos[rows, k], motion.vel[rows, k], motion.theta[rows, k]), wall)
 
 
 class CrowdSim:
@@ -149,11 +152,15 @@ class CrowdSim:
         if len(indices) != len(cases):
             raise ConfigError(f"{len(cases)} cases for {len(indices)} envs")
         needed = max(len(c.humans) for c in cases)
+        vertices = max(vertex_count(c.obstacles) for c in cases)
         if self.state is None:
-            self.state = CrowdState.from_cases([cases[0]] * self.batch_size, human_slots=needed)
-        elif needed > self.state.human_num:
+            self.state = CrowdState.from_cases([cases[0]] * self.batch_size, human_slots=needed,
+                                               obstacle_slots=vertices)
+        if needed > self.state.human_num:
             self.state = self.state.with_slots(needed)
-        new = CrowdState.from_cases(cases, human_slots=self.state.human_num)
+        if vertices > self.state.obstacle_slots:
+            self.state = self.state.with_obstacle_slots(vertices)
+        new = CrowdState.from_cases(cases, human_slots=self.state.human_num, obstacle_slots=self.state.obstacle_slots)
         self.state.assign(np.asarray(indices), new)
         tracked = self.tracks_envs
         for index, case in zip(indices, cases, strict=True):
@@ -242,7 +249,8 @@ class CrowdSim:
         s.time = s.time + self.cfg.time_step
         self._human_step = None
         self._looked = None
-        return StepResult(reward, outcome.event[:, 0], outcome.d_min[:, 0], overlaps)
+        wall = outcome.wall_clearance[:, 0] if outcome.wall_clearance is not None else np.full(len(reward), np.inf)
+        return StepResult(reward, outcome.event[:, 0], outcome.d_min[:, 0], overlaps, wall)
 
     def discrete_actions(self, indices: np.ndarray) -> np.ndarray:
         """(B, 2) actions of discrete action indices (B,)."""

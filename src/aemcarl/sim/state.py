@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aemcarl.sim.obstacles import pack, unpack, vertex_count
 from aemcarl.sim.scenarios import Case
 
 ROBOT_FIELDS = ("px", "py", "vx", "vy", "radius", "gx", "gy", "v_pref", "theta")
@@ -48,6 +49,13 @@ class CrowdState:
     human_v_pref: np.ndarray  # (B, N)
     human_mask: np.ndarray  # (B, N) bool, True = padding
     time: np.ndarray  # (B,) global time (s), accumulated step by step as CrowdNav does
+    obstacle_vertices: np.ndarray = None  # (B, V, 2) static obstacles' vertices (`sim.obstacles`); V = 0: none
+    obstacle_next: np.ndarray = None  # (B, V) int64: the vertex ending each vertex's edge, -1 = padding
+
+    def __post_init__(self) -> None:
+        if self.obstacle_vertices is None:  # an open plane (every CrowdNav scenario)
+            self.obstacle_vertices = np.zeros((self.robot_pos.shape[0], 0, 2))
+            self.obstacle_next = np.zeros((self.robot_pos.shape[0], 0), dtype=np.int64)
 
     @property
     def batch_size(self) -> int:
@@ -59,10 +67,21 @@ class CrowdState:
         """Number of human slots N (padding included)."""
         return self.human_pos.shape[1]
 
-    @classmethod
-    def from_cases(cls, cases: list[Case], human_slots: int | None = None) -> CrowdState:
-        """Stack initial cases, padding to `human_slots` humans (default: the largest case, at least one slot).
+    @property
+    def obstacle_slots(self) -> int:
+        """Number of obstacle vertex slots V (padding included; 0 on an open plane)."""
+        return self.obstacle_next.shape[1]
 
+    def obstacles(self, b: int) -> tuple[np.ndarray, ...]:
+        """The obstacles of env `b` as polygons (V_i, 2)."""
+        return unpack(self.obstacle_vertices[b], self.obstacle_next[b])
+
+    @classmethod
+    def from_cases(cls, cases: list[Case], human_slots: int | None = None,
+                   obstacle_slots: int | None = None) -> CrowdState:
+        """Stack initial cases, padding to `human_slots` humans and `obstacle_slots` obstacle vertices.
+
+        Defaults: the largest case's crowd (at least one slot) and the most obstacle vertices any case has.
         An empty crowd still gets one (masked) slot, so every consumer sees a (B, N >= 1) layout.
         """
         slots = max(1, *(len(c.humans) for c in cases)) if human_slots is None else max(1, human_slots)
@@ -75,6 +94,12 @@ class CrowdState:
             humans[b, :n] = case.humans
             mask[b, :n] = False
         robots = np.stack([c.robot for c in cases])
+        needed = max(vertex_count(c.obstacles) for c in cases)
+        vertex_slots = needed if obstacle_slots is None else max(needed, obstacle_slots)
+        vertices = np.zeros((batch, vertex_slots, 2))
+        following = np.full((batch, vertex_slots), -1, dtype=np.int64)
+        for b, case in enumerate(cases):
+            vertices[b], following[b] = pack(case.obstacles, vertex_slots)
         return cls(
             robot_pos=robots[:, 0:2].copy(),
             robot_vel=np.zeros((batch, 2)),
@@ -89,6 +114,8 @@ class CrowdState:
             human_v_pref=humans[..., 5].copy(),
             human_mask=mask,
             time=np.zeros(batch),
+            obstacle_vertices=vertices,
+            obstacle_next=following,
         )
 
     def with_slots(self, slots: int) -> CrowdState:
@@ -100,6 +127,14 @@ class CrowdState:
             pad = np.full((array.shape[0], extra, *array.shape[2:]), value, dtype=array.dtype)
             grown[name] = np.concatenate([array, pad], axis=1)
         return dataclasses.replace(self, **grown)
+
+    def with_obstacle_slots(self, slots: int) -> CrowdState:
+        """A copy with `slots` (>= `obstacle_slots`) obstacle vertex slots, the new ones padding."""
+        extra = slots - self.obstacle_slots
+        batch = self.batch_size
+        return dataclasses.replace(
+            self, obstacle_vertices=np.concatenate([self.obstacle_vertices, np.zeros((batch, extra, 2))], axis=1),
+            obstacle_next=np.concatenate([self.obstacle_next, np.full((batch, extra), -1, dtype=np.int64)], axis=1))
 
     def select(self, index: np.ndarray | slice | int) -> CrowdState:
         """The sub-batch at `index` (a copy for fancy indices, a view for slices)."""
@@ -119,10 +154,13 @@ class CrowdState:
         return CrowdState(**{f.name: getattr(self, f.name).copy() for f in dataclasses.fields(self)})
 
     def snapshot(self, b: int) -> dict:
-        """Copy of env `b` for a trajectory (rendering): robot row, human rows, padding mask, time."""
+        """Copy of env `b` for a trajectory (rendering): robot row, human rows, padding mask, time, obstacles."""
         rows = self.select(b)
-        return {"robot": rows.robot_rows()[0], "humans": rows.human_rows()[0],
+        snap = {"robot": rows.robot_rows()[0], "humans": rows.human_rows()[0],
                 "human_mask": self.human_mask[b].copy(), "time": float(self.time[b])}
+        if self.obstacle_slots and (self.obstacle_next[b] >= 0).any():
+            snap["obstacles"] = self.obstacles(b)
+        return snap
 
     def robot_rows(self) -> np.ndarray:
         """(B, 9) robot full states in `ROBOT_FIELDS` order."""

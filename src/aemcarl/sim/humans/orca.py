@@ -13,6 +13,7 @@ import numpy as np
 from aemcarl.errors import DependencyNotInstalled
 from aemcarl.sim.config import SimConfig
 from aemcarl.sim.humans.base import HumanStep, integrate
+from aemcarl.sim.obstacles import RvoObstacles, rvo_batch, rvo_obstacles
 from aemcarl.sim.state import CrowdState
 
 PYRVO_HINT = 'pip install --no-deps "pyrvo==0.4.3"'
@@ -43,22 +44,32 @@ class OrcaSolver:
         self._sim = None
         self._radius: list[float] = []
         self._max_speed: list[float] = []
+        self._obstacles: tuple[bytes, ...] = ()
 
     def solve(
-        self, pos: np.ndarray, vel: np.ndarray, radius: np.ndarray, max_speed: np.ndarray, pref_vel: np.ndarray
+        self, pos: np.ndarray, vel: np.ndarray, radius: np.ndarray, max_speed: np.ndarray, pref_vel: np.ndarray,
+        obstacles: tuple[np.ndarray, ...] = (),
     ) -> np.ndarray:
-        """(M, 2) new velocities of M agents with given positions, velocities, radii, speed caps and goals."""
+        """(M, 2) new velocities of M agents with given positions, velocities, radii, speed caps and goals.
+
+        `obstacles`: static polygons (`sim.obstacles`), added in order and processed as RVO2 requires.
+        """
         count = len(pos)
         if count == 0:
             return np.zeros((0, 2))
         pos_l, vel_l, pref_l = pos.tolist(), vel.tolist(), pref_vel.tolist()
         radius_l, speed_l = radius.tolist(), max_speed.tolist()
+        geometry = tuple(np.ascontiguousarray(p).tobytes() for p in obstacles)
         sim = self._sim
-        if sim is None or sim.get_num_agents() != count:
+        if sim is None or sim.get_num_agents() != count or geometry != self._obstacles:
             sim = self._rvo.RVOSimulator(self.time_step, *self.params, 0.3, 1.0)
+            for poly in obstacles:
+                sim.add_obstacle([tuple(v) for v in np.asarray(poly).tolist()])
+            if obstacles:
+                sim.process_obstacles()
             for i in range(count):
                 sim.add_agent(pos_l[i], *self.params, radius_l[i], speed_l[i], vel_l[i])
-            self._sim, self._radius, self._max_speed = sim, radius_l, speed_l
+            self._sim, self._radius, self._max_speed, self._obstacles = sim, radius_l, speed_l, geometry
         else:
             for i in range(count):
                 sim.set_agent_position(i, pos_l[i])
@@ -103,21 +114,67 @@ class OrcaBackend:
 
     def __call__(
         self, pos: np.ndarray, vel: np.ndarray, radius: np.ndarray, max_speed: np.ndarray, pref: np.ndarray,
-        present: np.ndarray, solve: np.ndarray,
+        present: np.ndarray, solve: np.ndarray, obstacles: StaticWorlds | None = None,
     ) -> np.ndarray:
-        """(B, A, 2) new velocities of the agents marked `solve`; absent agents do not exist."""
+        """(B, A, 2) new velocities of the agents marked `solve`; absent agents do not exist.
+
+        `obstacles`: each env's static obstacles (None: an open plane, as in every CrowdNav scenario).
+        """
+        batch = pos.shape[0]
         if self.backend == "numba":
             from aemcarl.sim.humans.orca_numba import orca_velocities
 
-            return orca_velocities(pos, vel, radius, max_speed, pref, present, solve, self.time_step, 10.0, 10, 5.0)
+            tables, roots = (obstacles or StaticWorlds.empty(batch)).rvo()
+            return orca_velocities(pos, vel, radius, max_speed, pref, present, solve, self.time_step, 10.0, 10, 5.0,
+                                   tables, roots, 5.0)
         out = np.zeros(pos.shape)
-        while len(self._solvers) < pos.shape[0]:
+        while len(self._solvers) < batch:
             self._solvers.append(OrcaSolver(self.time_step))
-        for b in range(pos.shape[0]):
+        for b in range(batch):
             idx = np.flatnonzero(present[b])
-            new = self._solvers[b].solve(pos[b, idx], vel[b, idx], radius[b, idx], max_speed[b, idx], pref[b, idx])
+            polygons = obstacles.polygons[b] if obstacles is not None else ()
+            new = self._solvers[b].solve(pos[b, idx], vel[b, idx], radius[b, idx], max_speed[b, idx], pref[b, idx],
+                                         polygons)
             out[b, idx] = new
         return np.where(solve[..., None], out, 0.0)
+
+
+class StaticWorlds:
+    """The static obstacles of B envs, with RVO2's preprocessing of each geometry done once.
+
+    Tables are cached per geometry (a scene's walls are shared by all its cases), so a step costs a
+    lookup, not a k-d tree build.
+    """
+
+    _tables: dict[bytes, RvoObstacles] = {}
+
+    def __init__(self, polygons: list[tuple[np.ndarray, ...]]) -> None:
+        self.polygons = polygons
+
+    @classmethod
+    def empty(cls, batch: int) -> StaticWorlds:
+        """B envs without obstacles."""
+        return cls([()] * batch)
+
+    @classmethod
+    def of(cls, state: CrowdState) -> StaticWorlds | None:
+        """The obstacles of every env of `state` (None when no env has any)."""
+        if state.obstacle_slots == 0 or (state.obstacle_next < 0).all():
+            return None
+        return cls([state.obstacles(b) for b in range(state.batch_size)])
+
+    def rvo(self) -> tuple[tuple[np.ndarray, ...], np.ndarray]:
+        """The flat float32 RVO2 tables of all envs and each env's tree root (`obstacles.rvo_batch`)."""
+        tables = []
+        for polygons in self.polygons:
+            key = b"|".join(np.ascontiguousarray(p).tobytes() for p in polygons)
+            if key not in self._tables:
+                if len(self._tables) > 4096:  # many seeded geometries: keep the cache bounded
+                    self._tables.clear()
+                self._tables[key] = rvo_obstacles(polygons)
+            tables.append(self._tables[key])
+        *flat, roots = rvo_batch(tables)
+        return tuple(flat), roots
 
 
 class OrcaHumans:
@@ -128,12 +185,15 @@ class OrcaHumans:
         self.orca = OrcaBackend(cfg.time_step, cfg.orca_backend)
 
     def step(self, state: CrowdState) -> HumanStep:
-        """One ORCA step for every env; the visible robot is one more agent moving at its velocity."""
+        """One ORCA step for every env; the visible robot is one more agent moving at its velocity.
+
+        Static obstacles are RVO2's: hard constraints of every human's linear program.
+        """
         from aemcarl.sim.humans.orca_numba import human_world
 
         world = human_world(
             state.human_pos, state.human_vel, state.human_goal, state.human_radius, state.human_v_pref,
             state.human_mask, state.robot_pos, state.robot_vel, state.robot_radius, self.cfg.robot_visible,
         )
-        velocities = self.orca(*world)[:, : state.human_num]
+        velocities = self.orca(*world, obstacles=StaticWorlds.of(state))[:, : state.human_num]
         return integrate(state, velocities, self.cfg.time_step)

@@ -1,9 +1,10 @@
-"""A compiled float32 ORCA, operation for operation the RVO2 2.0 library's (agents only, no obstacles).
+"""A compiled float32 ORCA, operation for operation the RVO2 2.0 library's, static obstacles included.
 
 Why: each call into RVO2 through Python costs ~0.3 us and a step of B envs needs ~8 calls per
 agent; this kernel takes every agent of every env in one call. It reproduces RVO2's
 `Agent::computeNeighbors` (the `max_neighbors` nearest within `neighbor_dist`, in insertion-sorted
-order), `computeNewVelocity` and `linearProgram1-3` in float32 with RVO2's operation order
+order; the obstacle edges its obstacle k-d tree returns), `computeNewVelocity` (obstacle lines first,
+kept hard by `linearProgram3`) and `linearProgram1-3` in float32 with RVO2's operation order
 (division as multiplication by a reciprocal, as its `Vector2::operator/` does). It is checked
 bit for bit against the RVO2 library (`tests/sim/test_orca_backends.py`): equal up to exact
 distance ties in the neighbour order, which RVO2's k-d tree breaks by its own traversal.
@@ -18,6 +19,7 @@ F0 = np.float32(0.0)
 F1 = np.float32(1.0)
 HALF = np.float32(0.5)
 EPS = np.float32(1e-5)
+INF = np.float32(np.inf)
 
 
 @numba.njit(cache=True, inline="always")
@@ -93,15 +95,18 @@ def _lp2(lines, n_lines, radius, opt_x, opt_y, direction_opt, result):
 
 
 @numba.njit(cache=True)
-def _lp3(lines, n_lines, begin, radius, result):
+def _lp3(lines, n_lines, n_obstacle, begin, radius, result):
     distance = F0
     proj = np.empty((n_lines, 4), dtype=np.float32)
     temp = np.empty(2, dtype=np.float32)
     for i in range(begin, n_lines):
         dix, diy, pix, piy = lines[i, 0], lines[i, 1], lines[i, 2], lines[i, 3]
         if _det(dix, diy, pix - result[0], piy - result[1]) > distance:
-            count = 0
-            for j in range(i):
+            for j in range(n_obstacle):  # obstacle lines stay hard constraints
+                for d in range(4):
+                    proj[j, d] = lines[j, d]
+            count = n_obstacle
+            for j in range(n_obstacle, i):
                 djx, djy, pjx, pjy = lines[j, 0], lines[j, 1], lines[j, 2], lines[j, 3]
                 determinant = _det(dix, diy, djx, djy)
                 if abs(determinant) <= EPS:
@@ -127,19 +132,215 @@ def _lp3(lines, n_lines, begin, radius, result):
 
 
 @numba.njit(cache=True)
+def _obstacle_neighbours(ax, ay, range_sq, point, nxt, tree, root, stack, nb_idx, nb_dist):
+    """Obstacle edges near (ax, ay), sorted by squared distance, into `nb_idx`; returns their count.
+
+    RVO2's `queryObstacleTreeRecursive` (near side first, an edge only when the agent is on its right)
+    and `insertObstacleNeighbor`, the recursion as an explicit stack in the same order.
+    """
+    count = 0
+    if root < 0:
+        return 0
+    stack[0, 0], stack[0, 1] = root, 0
+    top = 1
+    while top > 0:
+        top -= 1
+        node, stage = stack[top, 0], stack[top, 1]
+        o1 = tree[node, 0]
+        o2 = nxt[o1]
+        vx, vy = point[o2, 0] - point[o1, 0], point[o2, 1] - point[o1, 1]
+        left_of = _det(point[o1, 0] - ax, point[o1, 1] - ay, vx, vy)
+        if stage == 0:
+            stack[top, 0], stack[top, 1] = node, 1
+            top += 1
+            child = tree[node, 1] if left_of >= F0 else tree[node, 2]
+            if child >= 0:
+                stack[top, 0], stack[top, 1] = child, 0
+                top += 1
+            continue
+        dist_sq_line = left_of * left_of / (vx * vx + vy * vy)
+        if dist_sq_line < range_sq:
+            if left_of < F0:
+                r = ((ax - point[o1, 0]) * vx + (ay - point[o1, 1]) * vy) / (vx * vx + vy * vy)
+                if r < F0:
+                    dx, dy = ax - point[o1, 0], ay - point[o1, 1]
+                elif r > F1:
+                    dx, dy = ax - point[o2, 0], ay - point[o2, 1]
+                else:
+                    dx, dy = ax - (point[o1, 0] + r * vx), ay - (point[o1, 1] + r * vy)
+                dist_sq = dx * dx + dy * dy
+                if dist_sq < range_sq:
+                    i = count
+                    count += 1
+                    while i != 0 and dist_sq < nb_dist[i - 1]:
+                        nb_dist[i] = nb_dist[i - 1]
+                        nb_idx[i] = nb_idx[i - 1]
+                        i -= 1
+                    nb_dist[i] = dist_sq
+                    nb_idx[i] = o1
+            child = tree[node, 2] if left_of >= F0 else tree[node, 1]
+            if child >= 0:
+                stack[top, 0], stack[top, 1] = child, 0
+                top += 1
+    return count
+
+
+@numba.njit(cache=True, inline="always")
+def _put(lines, n, dx, dy, px, py):
+    lines[n, 0], lines[n, 1], lines[n, 2], lines[n, 3] = dx, dy, px, py
+    return n + 1
+
+
+@numba.njit(cache=True)
+def _obstacle_lines(ax, ay, vx, vy, ra, inv_tho, point, direction, nxt, prev, convex, nb_idx, n_nb, lines):
+    """RVO2's obstacle ORCA lines of one agent (`Agent::computeNewVelocity`, first part); returns their count."""
+    n = 0
+    radius_sq = ra * ra
+    scale = ra * inv_tho
+    for k in range(n_nb):
+        o1 = nb_idx[k]
+        o2 = nxt[o1]
+        r1x, r1y = point[o1, 0] - ax, point[o1, 1] - ay
+        r2x, r2y = point[o2, 0] - ax, point[o2, 1] - ay
+        covered = False
+        for j in range(n):
+            c1 = _det(inv_tho * r1x - lines[j, 2], inv_tho * r1y - lines[j, 3], lines[j, 0], lines[j, 1]) - inv_tho * ra
+            c2 = _det(inv_tho * r2x - lines[j, 2], inv_tho * r2y - lines[j, 3], lines[j, 0], lines[j, 1]) - inv_tho * ra
+            if c1 >= -EPS and c2 >= -EPS:
+                covered = True
+                break
+        if covered:
+            continue
+        dist_sq1 = r1x * r1x + r1y * r1y
+        dist_sq2 = r2x * r2x + r2y * r2y
+        ox, oy = point[o2, 0] - point[o1, 0], point[o2, 1] - point[o1, 1]
+        s = (-r1x * ox + -r1y * oy) / (ox * ox + oy * oy)
+        lx, ly = -r1x - s * ox, -r1y - s * oy
+        dist_sq_line = lx * lx + ly * ly
+        if s < F0 and dist_sq1 <= radius_sq:  # collision with the left vertex
+            if convex[o1]:
+                inv = F1 / np.sqrt(r1y * r1y + r1x * r1x)
+                n = _put(lines, n, -r1y * inv, r1x * inv, F0, F0)
+            continue
+        if s > F1 and dist_sq2 <= radius_sq:  # collision with the right vertex
+            if convex[o2] and _det(r2x, r2y, direction[o2, 0], direction[o2, 1]) >= F0:
+                inv = F1 / np.sqrt(r2y * r2y + r2x * r2x)
+                n = _put(lines, n, -r2y * inv, r2x * inv, F0, F0)
+            continue
+        if s >= F0 and s <= F1 and dist_sq_line <= radius_sq:  # collision with the edge
+            n = _put(lines, n, -direction[o1, 0], -direction[o1, 1], F0, F0)
+            continue
+        if s < F0 and dist_sq_line <= radius_sq:  # seen obliquely: the left vertex defines the obstacle
+            if not convex[o1]:
+                continue
+            o2 = o1
+            leg = np.sqrt(dist_sq1 - radius_sq)
+            inv = F1 / dist_sq1
+            llx, lly = (r1x * leg - r1y * ra) * inv, (r1x * ra + r1y * leg) * inv
+            rlx, rly = (r1x * leg + r1y * ra) * inv, (-r1x * ra + r1y * leg) * inv
+        elif s > F1 and dist_sq_line <= radius_sq:  # the right vertex defines it
+            if not convex[o2]:
+                continue
+            o1 = o2
+            leg = np.sqrt(dist_sq2 - radius_sq)
+            inv = F1 / dist_sq2
+            llx, lly = (r2x * leg - r2y * ra) * inv, (r2x * ra + r2y * leg) * inv
+            rlx, rly = (r2x * leg + r2y * ra) * inv, (-r2x * ra + r2y * leg) * inv
+        else:
+            if convex[o1]:
+                leg = np.sqrt(dist_sq1 - radius_sq)
+                inv = F1 / dist_sq1
+                llx, lly = (r1x * leg - r1y * ra) * inv, (r1x * ra + r1y * leg) * inv
+            else:
+                llx, lly = -direction[o1, 0], -direction[o1, 1]
+            if convex[o2]:
+                leg = np.sqrt(dist_sq2 - radius_sq)
+                inv = F1 / dist_sq2
+                rlx, rly = (r2x * leg + r2y * ra) * inv, (-r2x * ra + r2y * leg) * inv
+            else:
+                rlx, rly = direction[o1, 0], direction[o1, 1]
+        left_neighbour = prev[o1]
+        left_foreign = False
+        right_foreign = False
+        if convex[o1] and _det(llx, lly, -direction[left_neighbour, 0], -direction[left_neighbour, 1]) >= F0:
+            llx, lly = -direction[left_neighbour, 0], -direction[left_neighbour, 1]
+            left_foreign = True
+        if convex[o2] and _det(rlx, rly, direction[o2, 0], direction[o2, 1]) <= F0:
+            rlx, rly = direction[o2, 0], direction[o2, 1]
+            right_foreign = True
+        lcx, lcy = inv_tho * (point[o1, 0] - ax), inv_tho * (point[o1, 1] - ay)
+        rcx, rcy = inv_tho * (point[o2, 0] - ax), inv_tho * (point[o2, 1] - ay)
+        cvx, cvy = rcx - lcx, rcy - lcy
+        same = o1 == o2
+        t = HALF if same else ((vx - lcx) * cvx + (vy - lcy) * cvy) / (cvx * cvx + cvy * cvy)
+        t_left = (vx - lcx) * llx + (vy - lcy) * lly
+        t_right = (vx - rcx) * rlx + (vy - rcy) * rly
+        if (t < F0 and t_left < F0) or (same and t_left < F0 and t_right < F0):  # the left cut-off circle
+            wx, wy = vx - lcx, vy - lcy
+            inv = F1 / np.sqrt(wx * wx + wy * wy)
+            ux, uy = wx * inv, wy * inv
+            n = _put(lines, n, uy, -ux, lcx + scale * ux, lcy + scale * uy)
+            continue
+        if t > F1 and t_right < F0:  # the right cut-off circle
+            wx, wy = vx - rcx, vy - rcy
+            inv = F1 / np.sqrt(wx * wx + wy * wy)
+            ux, uy = wx * inv, wy * inv
+            n = _put(lines, n, uy, -ux, rcx + scale * ux, rcy + scale * uy)
+            continue
+        if t < F0 or t > F1 or same:
+            d_cut = INF
+        else:
+            ex, ey = vx - (lcx + t * cvx), vy - (lcy + t * cvy)
+            d_cut = ex * ex + ey * ey
+        if t_left < F0:
+            d_left = INF
+        else:
+            ex, ey = vx - (lcx + t_left * llx), vy - (lcy + t_left * lly)
+            d_left = ex * ex + ey * ey
+        if t_right < F0:
+            d_right = INF
+        else:
+            ex, ey = vx - (rcx + t_right * rlx), vy - (rcy + t_right * rly)
+            d_right = ex * ex + ey * ey
+        if d_cut <= d_left and d_cut <= d_right:  # the cut-off line
+            dx, dy = -direction[o1, 0], -direction[o1, 1]
+            n = _put(lines, n, dx, dy, lcx + scale * -dy, lcy + scale * dx)
+            continue
+        if d_left <= d_right:  # the left leg
+            if left_foreign:
+                continue
+            n = _put(lines, n, llx, lly, lcx + scale * -lly, lcy + scale * llx)
+            continue
+        if right_foreign:  # the right leg
+            continue
+        dx, dy = -rlx, -rly
+        n = _put(lines, n, dx, dy, rcx + scale * -dy, rcy + scale * dx)
+    return n
+
+
+@numba.njit(cache=True)
 def _solve_world(
     pos, vel, radius, max_speed, pref, group_start, solve, time_step, neighbor_dist, max_neighbors,
-    time_horizon,
+    time_horizon, obstacles, roots, time_horizon_obst,
 ):
-    """New velocities (M, 2) float32 of agents `solve`d; agents of group g are rows group_start[g]..[g+1]-1."""
+    """New velocities (M, 2) float32 of agents `solve`d; agents of group g are rows group_start[g]..[g+1]-1.
+
+    `obstacles` are the flat RVO2 tables of every group (`sim.obstacles.rvo_batch`), group g's tree rooted
+    at `roots[g]` (-1: none).
+    """
+    point, direction, nxt, prev, convex, tree = obstacles
     m = pos.shape[0]
     out = np.zeros((m, 2), dtype=np.float32)
     inv_horizon = F1 / time_horizon
     inv_step = F1 / time_step
+    inv_tho = F1 / time_horizon_obst
     range_sq0 = neighbor_dist * neighbor_dist
     nb_idx = np.empty(max_neighbors, dtype=np.int64)
     nb_dist = np.empty(max_neighbors, dtype=np.float32)
-    lines = np.empty((max_neighbors, 4), dtype=np.float32)
+    ob_idx = np.empty(point.shape[0], dtype=np.int64)
+    ob_dist = np.empty(point.shape[0], dtype=np.float32)
+    stack = np.empty((2 * tree.shape[0] + 2, 2), dtype=np.int64)
+    lines = np.empty((point.shape[0] + max_neighbors, 4), dtype=np.float32)
     result = np.empty(2, dtype=np.float32)
     for g in range(group_start.shape[0] - 1):
         lo, hi = group_start[g], group_start[g + 1]
@@ -147,6 +348,12 @@ def _solve_world(
             if not solve[a]:
                 continue
             ax, ay = pos[a, 0], pos[a, 1]
+            n_obst = 0
+            if roots[g] >= 0:  # Agent::computeNeighbors: obstacles within time_horizon_obst * max_speed + radius
+                reach = time_horizon_obst * max_speed[a] + radius[a]
+                n_ob = _obstacle_neighbours(ax, ay, reach * reach, point, nxt, tree, roots[g], stack, ob_idx, ob_dist)
+                n_obst = _obstacle_lines(ax, ay, vel[a, 0], vel[a, 1], radius[a], inv_tho, point, direction, nxt,
+                                         prev, convex, ob_idx, n_ob, lines)
             # neighbours: insertion-sorted by squared distance, as Agent::insertAgentNeighbor
             count = 0
             range_sq = range_sq0
@@ -208,13 +415,14 @@ def _solve_world(
                     dirx, diry = uy_, -ux_
                     scale = comb * inv_step - w_len
                     ux, uy = scale * ux_, scale * uy_
-                lines[k, 0] = dirx
-                lines[k, 1] = diry
-                lines[k, 2] = vx + HALF * ux
-                lines[k, 3] = vy + HALF * uy
-            fail = _lp2(lines, count, max_speed[a], pref[a, 0], pref[a, 1], False, result)
-            if fail < count:
-                _lp3(lines, count, fail, max_speed[a], result)
+                lines[n_obst + k, 0] = dirx
+                lines[n_obst + k, 1] = diry
+                lines[n_obst + k, 2] = vx + HALF * ux
+                lines[n_obst + k, 3] = vy + HALF * uy
+            total = n_obst + count
+            fail = _lp2(lines, total, max_speed[a], pref[a, 0], pref[a, 1], False, result)
+            if fail < total:
+                _lp3(lines, total, n_obst, fail, max_speed[a], result)
             out[a, 0] = result[0]
             out[a, 1] = result[1]
     return out
@@ -223,11 +431,13 @@ def _solve_world(
 @numba.njit(cache=True, nogil=True)
 def orca_velocities(
     pos, vel, radius, max_speed, pref, present, solve, time_step, neighbor_dist, max_neighbors, time_horizon,
+    obstacles, roots, time_horizon_obst,
 ):
     """(B, A, 2) new velocities of agents `solve`d in B separate worlds of `present` agents.
 
     Inputs are float64 (B, A[, 2]) arrays, rounded to float32 on entry exactly as RVO2's
     `Vector2(float, float)` rounds Python floats; outputs are the float32 results widened to float64.
+    `obstacles`, `roots`: every world's static obstacles as `sim.obstacles.rvo_batch` flattens them.
     """
     batch, agents = present.shape
     m = 0
@@ -256,7 +466,8 @@ def orca_velocities(
                 row += 1
         group_start[b + 1] = row
     flat = _solve_world(f_pos, f_vel, f_radius, f_speed, f_pref, group_start, f_solve, np.float32(time_step),
-                        np.float32(neighbor_dist), max_neighbors, np.float32(time_horizon))
+                        np.float32(neighbor_dist), max_neighbors, np.float32(time_horizon), obstacles, roots,
+                        np.float32(time_horizon_obst))
     out = np.zeros((batch, agents, 2))
     row = 0
     for b in range(batch):

@@ -14,7 +14,8 @@ The ellipse stretched along the relative velocity makes pedestrians evade early.
 symmetric head-on pair still deadlocks in any deterministic social force model (real crowds break
 the tie by convention), so, as a stated deviation, each repulsion gets a component of
 `side_bias` times its size toward the walker's right (the pass-on-the-right convention).
-Speeds are capped at v_pref.
+Speeds are capped at v_pref. Static obstacles push with Helbing and Molnar's wall term and a step
+never enters one (`walls`).
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ import numpy as np
 
 from aemcarl.sim.config import SimConfig
 from aemcarl.sim.humans.base import HumanStep, goal_direction, integrate
+from aemcarl.sim.humans.walls import slide_along_walls, wall_repulsion
 from aemcarl.sim.state import CrowdState
 
 
@@ -84,7 +86,7 @@ class SocialForceHumans:
         self.params = params or SocialForceParams()
 
     def step(self, state: CrowdState) -> HumanStep:
-        """Semi-implicit Euler step of `social_force_acceleration`."""
+        """Semi-implicit Euler step of `social_force_acceleration`, walls pushing and then held (`walls`)."""
         dt = self.cfg.time_step
         desired = goal_direction(state) * state.human_v_pref[..., None]
         pos, vel, radius, absent = state.human_pos, state.human_vel, state.human_radius, state.human_mask
@@ -95,7 +97,9 @@ class SocialForceHumans:
             radius = np.concatenate([radius, state.robot_radius[:, None]], axis=1)
             absent = np.concatenate([absent, np.zeros((state.batch_size, 1), dtype=bool)], axis=1)
         accel = social_force_acceleration(pos, vel, desired, radius, absent, self.params)[:, : state.human_num]
+        if state.obstacle_slots:
+            accel = accel + wall_repulsion(state)
         new_vel = state.human_vel + accel * dt
         speed = np.sqrt((new_vel * new_vel).sum(-1))
         cap = np.minimum(1.0, state.human_v_pref / np.maximum(speed, 1e-12))
-        return integrate(state, new_vel * cap[..., None], dt)
+        return integrate(state, slide_along_walls(state, new_vel * cap[..., None], dt), dt)

@@ -1095,6 +1095,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except AemcarlError as exc:
         print(f"aemcarl: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # the reader went away (`aemcarl ... | head`): stop quietly, as Unix tools do
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
 
 
 if __name__ == "__main__":

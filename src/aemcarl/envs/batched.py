@@ -73,6 +73,7 @@ class BatchedCrowdEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
         self.slots = human_slots(self.cfg)
+        self._redraw = True
         self._seeds: Iterator[int] = iter(seeds) if seeds is not None else count(PHASE_OFFSETS[phase])
         self._driver: EpisodeDriver | None = None
         self._restart(self._seeds)
@@ -83,7 +84,7 @@ class BatchedCrowdEnv(VectorEnv):
         if self._driver is not None:
             self._driver.close()
         self._driver = EpisodeDriver(self.cfg, ((seed, seed) for seed in seeds), self.num_envs, self.phase,
-                                     prefetch=self.num_envs if self.prefetch else 0)
+                                     prefetch=self.num_envs if self.prefetch else 0, redraw=self._redraw)
         self.sim = self._driver.sim
 
     def _start(self, envs: list[int]) -> None:
@@ -98,6 +99,8 @@ class BatchedCrowdEnv(VectorEnv):
         """Start every env on the next seeds of the stream.
 
         `seed=s` restarts the stream at s, s + 1, ...; `options={"phase": p, "case": k}` at case k of phase p.
+        Seeds of a stream never fail for a crowd that fits (a slow one moves to a derived seed with a
+        `RedrawWarning`, `aemcarl.sim.simulator.redrawable_case`); case k of a phase is CrowdNav's, unchanged.
         """
         options = dict(options or {})
         for key in options:
@@ -106,6 +109,7 @@ class BatchedCrowdEnv(VectorEnv):
         if "phase" in options:
             case_seed(options["phase"], 0)  # a known phase, or the one-line error
             self.phase = options["phase"]
+        self._redraw = "case" not in options
         if "case" in options:
             seed = case_seed(self.phase, int(options["case"]))
         if seed is not None:

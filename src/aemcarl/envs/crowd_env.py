@@ -13,7 +13,7 @@ from aemcarl.sim.actions import action_table
 from aemcarl.sim.config import SimConfig, make_config
 from aemcarl.sim.dynamics import event_name, terminated_truncated
 from aemcarl.sim.scenarios import PHASE_OFFSETS, case_seed
-from aemcarl.sim.simulator import CrowdSim, sample_seeded
+from aemcarl.sim.simulator import CrowdSim, redrawable_case, sample_seeded
 from aemcarl.sim.state import CrowdState
 
 ACTION_TYPES = ("discrete", "continuous")
@@ -170,9 +170,16 @@ class CrowdNavEnv(gym.Env):
             episode_seed = self._next_seed
         self._next_seed = episode_seed + 1
         self.phase, self.seed_value = phase, episode_seed
-        self.sim.reset([sample_seeded(self.cfg, episode_seed, phase)])
+        info = {"seed": episode_seed, "phase": phase, "time": 0.0}
+        if case is not None:  # the protocol's case: CrowdNav's seed, exactly
+            self.sim.reset([sample_seeded(self.cfg, episode_seed, phase)])
+        else:  # a Gymnasium seed never fails for a crowd that fits: a slow one moves to a derived seed
+            drawn, used = redrawable_case(self.cfg, episode_seed, phase)
+            self.sim.reset([drawn])
+            if used != episode_seed:
+                info["redrawn_seed"] = used
         self.trajectory = [self.sim.state.snapshot(0)] if self.record_trajectory else []
-        return self._observation(), {"seed": episode_seed, "phase": phase, "time": 0.0}
+        return self._observation(), info
 
     def step(self, action: Any):  # noqa: D102
         if self.sim.state is None:

@@ -48,12 +48,14 @@ class EpisodeDriver:
             A case is a pure function of its seed, so the episodes are the same either way; with it,
             CrowdNav's rejection sampling of a crowded case runs on the other core instead of
             stalling the whole batch (worth it from ~15 humans; the helper takes ~1 s to start).
+        redraw: Gymnasium seeds (`sample_seeded(redraw=True)`): a seed whose crowd places slowly moves to a
+            derived seed. Off for the protocol's case seeds.
 
     """
 
     def __init__(self, cfg: SimConfig, items: Iterable[Item], batch_size: int, phase: str = "test",
-                 human_num: int | None = None, prefetch: int = 0) -> None:
-        self.cfg, self.phase, self.human_num = cfg, phase, human_num
+                 human_num: int | None = None, prefetch: int = 0, redraw: bool = False) -> None:
+        self.cfg, self.phase, self.human_num, self.redraw = cfg, phase, human_num, redraw
         self.sim = CrowdSim(cfg, batch_size=batch_size)
         self._pool: ThreadPoolExecutor | None = None
         self._items: Iterator[tuple[Item, Case | None]] = (
@@ -76,7 +78,8 @@ class EpisodeDriver:
             self.playing[b] = item
             if item is None:
                 continue
-            cases.append(case if case is not None else sample_seeded(self.cfg, item[1], self.phase, self.human_num))
+            cases.append(case if case is not None else
+                         sample_seeded(self.cfg, item[1], self.phase, self.human_num, self.redraw))
             started.append(int(b))
         if cases:
             self.sim.reset(cases, started)
@@ -92,7 +95,8 @@ class EpisodeDriver:
             batch = list(islice(items, chunk))
             if batch:
                 seeds = [seed for _, seed in batch]
-                queue.append((batch, self._pool.submit(_draw_cases, self.cfg, seeds, self.phase, self.human_num)))
+                queue.append((batch, self._pool.submit(_draw_cases, self.cfg, seeds, self.phase, self.human_num,
+                                                       self.redraw)))
 
         for _ in range(4):
             submit()
@@ -136,6 +140,6 @@ class EpisodeDriver:
         return keep
 
 
-def _draw_cases(cfg: SimConfig, seeds: list[int], phase: str, human_num: int | None) -> list[Case]:
+def _draw_cases(cfg: SimConfig, seeds: list[int], phase: str, human_num: int | None, redraw: bool) -> list[Case]:
     """The cases of `seeds` (in the prefetching helper process)."""
-    return [sample_seeded(cfg, seed, phase, human_num) for seed in seeds]
+    return [sample_seeded(cfg, seed, phase, human_num, redraw) for seed in seeds]

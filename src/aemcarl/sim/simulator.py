@@ -7,11 +7,12 @@ drawing. The env, the batched env, the episode driver and the lookahead planner 
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from typing import NamedTuple
 
 import numpy as np
 
-from aemcarl.errors import ConfigError, unknown_name
+from aemcarl.errors import ConfigError, ScenarioError, unknown_name
 from aemcarl.sim.actions import action_table
 from aemcarl.sim.config import RewardConfig, SimConfig
 from aemcarl.sim.dynamics import RobotMotion, StepOutcome, evaluate_step, human_overlaps
@@ -67,12 +68,59 @@ def sample_episode(cfg: SimConfig, phase: str, case: int, human_num: int | None 
     return seed, sample_seeded(cfg, seed, phase, human_num)
 
 
-def sample_seeded(cfg: SimConfig, seed: int, phase: str = "test", human_num: int | None = None) -> Case:
-    """Initial state drawn from `seed` with the scenario of `phase`."""
+def sample_seeded(cfg: SimConfig, seed: int, phase: str = "test", human_num: int | None = None,
+                  redraw: bool = False) -> Case:
+    """Initial state drawn from `seed` with the scenario of `phase`.
+
+    `redraw` (Gymnasium seeds): a seed whose crowd takes more than `REDRAW_AFTER_DRAWS` draws to place
+    is replaced by its derived seeds in turn (`redrawn_seed`), with a warning; the case is then a
+    pure function of the seed still. Case seeds of the protocol (evaluation, training) never redraw.
+    """
+    if redraw:
+        return redrawable_case(cfg, seed, phase, human_num)[0]
     scenario = cfg.scenario if phase == "test" else cfg.train_scenario
     if scenario == "replay":
         return sample_replay_case(seed, cfg)
     return sample_case(seed, cfg, scenario=scenario, human_num=human_num)
+
+
+REDRAW_AFTER_DRAWS = 10_000_000
+"""Placement draws (~0.3 s here) after which a Gymnasium seed moves to its derived seed."""
+REDRAW_STREAM = 0x72647277  # "rdrw"
+REDRAWS = 8
+
+
+class RedrawWarning(UserWarning):
+    """A Gymnasium seed's crowd did not place quickly; the episode comes from a derived seed."""
+
+
+def redrawn_seed(seed: int, attempt: int) -> int:
+    """The `attempt`-th seed derived from `seed` (attempt 0 is `seed` itself)."""
+    if attempt == 0:
+        return seed
+    return int(np.random.SeedSequence([seed, REDRAW_STREAM, attempt]).generate_state(1, np.uint32)[0])
+
+
+def redrawable_case(cfg: SimConfig, seed: int, phase: str = "train", human_num: int | None = None) -> tuple[Case, int]:
+    """The case of `seed`, or of its first derived seed that places within `REDRAW_AFTER_DRAWS`; and that seed.
+
+    A config whose crowd does not fit at all still fails, after `REDRAWS` tries, with the one-line error.
+    """
+    quick = dataclasses.replace(cfg, placement_draws=min(cfg.placement_draws, REDRAW_AFTER_DRAWS))
+    for attempt in range(REDRAWS):
+        used = redrawn_seed(seed, attempt)
+        try:
+            case = sample_seeded(quick, used, phase, human_num)
+        except ScenarioError as exc:
+            if attempt == REDRAWS - 1:
+                raise ScenarioError(f"{exc} (seed {seed} and {REDRAWS - 1} derived seeds tried)") from None
+            continue
+        if attempt:
+            warnings.warn(f"seed {seed}: its crowd did not place within {REDRAW_AFTER_DRAWS:,} draws; the episode "
+                          f"is drawn from derived seed {used} (aemcarl.sim.simulator.redrawn_seed({seed}, {attempt}))",
+                          RedrawWarning, stacklevel=3)
+        return case, used
+    raise AssertionError("unreachable")
 
 
 def constant_velocity(state: CrowdState, dt: float) -> HumanStep:

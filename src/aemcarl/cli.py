@@ -816,6 +816,7 @@ def cmd_ros2(args: argparse.Namespace) -> int:
     except ImportError:
         raise ConfigError("the ROS 2 bridge needs cyclonedds: pip install 'aemcarl[deploy]'") from None
     from aemcarl.deploy import Navigator
+    from aemcarl.deploy.contract import load_obstacles
     from aemcarl.deploy.navigator import CrowdLimit
     from aemcarl.deploy.ros2 import BridgeConfig, Ros2Bridge, dds_config_from_environment
 
@@ -830,17 +831,21 @@ def cmd_ros2(args: argparse.Namespace) -> int:
         dds_config=dds_config_from_environment(args.dds_from_environment),
     )
     limit = CrowdLimit(args.max_people or None, args.view_radius or None)
+    walls = load_obstacles(args.obstacles) if args.obstacles else None
     if args.backend == "torch":
         import torch
 
         torch.set_num_threads(1)
     navigator = Navigator.from_checkpoint(args.checkpoint, lookahead=args.lookahead, backend=args.backend,
                                           kinematics=args.kinematics, limit=limit)
+    if walls is not None:
+        navigator.set_obstacles(walls)
     bridge = Ros2Bridge(navigator, config)
     network = "CYCLONEDDS_URI" if config.dds_config else "loopback only"
     print(f"aemcarl ros2: {navigator!r} on DDS domain {config.domain_id} ({network}); "
           f"{config.odom_topic}, {config.goal_topic}, {config.people_topic} -> {config.cmd_topic} "
-          f"at {1 / bridge.period:.1f} Hz, status on {config.status_topic}", flush=True)
+          f"at {1 / bridge.period:.1f} Hz, status on {config.status_topic}"
+          + (f"; {len(walls)} static obstacle segments" if walls is not None else ""), flush=True)
 
     import signal
 
@@ -1011,6 +1016,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--view-radius", type=non_negative_float, default=DEFAULT_VIEW_RADIUS,
                    help=f"only people within R m reach the network (default {DEFAULT_VIEW_RADIUS:g}; 0: any distance)")
     p.add_argument("--status-topic", default="/aemcarl/status", help="std_msgs/String JSON status out")
+    p.add_argument("--obstacles", default=None,
+                   help="static obstacles: a .json or .yaml list of [x0, y0, x1, y1] segments in the odometry frame")
     p.add_argument("--status-interval", type=positive_float, default=5.0,
                    help="seconds between status lines and messages (default 5)")
     p.add_argument("--domain-id", type=count_int, default=0, help="ROS_DOMAIN_ID (default 0)")

@@ -6,8 +6,10 @@ catch centimetres, millimetres and sign errors with a one-line error instead of 
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -61,3 +63,57 @@ DEFAULT_MAX_PEOPLE = 30
 (measured here: AEMCARL decides on 30 people in ~35 ms on one core, on 300 in ~400 ms, twice its 0.2 s period)."""
 DEFAULT_VIEW_RADIUS = 10.0
 """Metres around the robot within which tracked people reach the network in `aemcarl ros2` by default."""
+
+
+def load_obstacles(path: str | Path) -> np.ndarray:
+    """(M, 4) static obstacle segments x0, y0, x1, y1 (m) from a JSON or YAML file; a one-line error otherwise.
+
+    JSON: a list of segments, or `{"segments": [...]}`. YAML: the same, as a flow list or one `- [x0, y0,
+    x1, y1]` line per segment (optionally under `segments:`; `#` comments). Coordinates are in the frame
+    of the odometry and the people.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ConfigError(f"--obstacles {str(path)!r}: cannot read it ({exc.strerror})") from None
+    if path.suffix.lower() not in (".json", ".yaml", ".yml"):
+        raise ConfigError(f"--obstacles {str(path)!r}: expected a .json, .yaml or .yml file of segments")
+    data: object
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError:
+        if path.suffix.lower() == ".json":
+            raise ConfigError(f"--obstacles {str(path)!r}: not valid JSON") from None
+        data = _yaml_segments(text, path)
+    if isinstance(data, dict):
+        data = data.get("segments")
+    try:
+        array = np.asarray(data, dtype=np.float64).reshape(-1, 4) if data else np.zeros((0, 4))
+    except (TypeError, ValueError):
+        raise ConfigError(f"--obstacles {str(path)!r}: expected a list of [x0, y0, x1, y1] segments") from None
+    if not np.isfinite(array).all():
+        raise ConfigError(f"--obstacles {str(path)!r}: segments must be finite numbers")
+    if np.all(array[:, :2] == array[:, 2:], axis=1).any():
+        raise ConfigError(f"--obstacles {str(path)!r}: a segment's two end points are the same")
+    return array
+
+
+def _yaml_segments(text: str, path: Path) -> list:
+    """The segments of the small YAML this accepts: `- [x0, y0, x1, y1]` lines, optionally under `segments:`."""
+    rows = []
+    for number, raw in enumerate(text.splitlines(), 1):
+        line = raw.split("#", 1)[0].strip()
+        if not line or line == "segments:":
+            continue
+        if line.startswith("segments:"):
+            line = line[len("segments:"):].strip()
+        if line.startswith("- "):
+            line = line[2:].strip()
+        try:
+            value = json.loads(line)
+        except json.JSONDecodeError:
+            raise ConfigError(f"--obstacles {str(path)!r} line {number}: expected - [x0, y0, x1, y1], "
+                              f"got {raw.strip()!r}") from None
+        rows.extend(value if value and isinstance(value[0], list) else [value])
+    return rows

@@ -17,6 +17,12 @@ and moves them one step with the predictor before valuing the candidates among t
 lookahead the predicted people only enter the network's rows; the collision sweep and the reward
 use their current velocities, as in torch).
 
+An obstacle-aware network (`FeatureSpec.obstacle_tokens` T > 0) reads two more inputs, computed by the
+runtime with `aemcarl.sim.obstacles.nearest_points` from each candidate's position:
+
+    obstacles     (K, T, 2)  float32  the closest points of the T nearest obstacle edges
+    obstacle_mask (K, T)     bool     True where there is no such edge
+
 K and N are dynamic. The rows the network reads (robot-centric, local maps, distance order) are
 built in the graph by the same torch code the simulator path uses, so a robot runtime needs the
 lookahead (numpy) and onnxruntime only. AEMCARL's adaptive halting is exported in its dense form
@@ -64,10 +70,12 @@ class CandidateValues(nn.Module):
         super().__init__()
         self.model, self.spec, self.unicycle = model, spec, unicycle
 
-    def forward(self, robot: torch.Tensor, humans: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:  # noqa: D102
+    def forward(self, robot: torch.Tensor, humans: torch.Tensor, mask: torch.Tensor,  # noqa: D102
+                obstacles: torch.Tensor | None = None, obstacle_mask: torch.Tensor | None = None) -> torch.Tensor:
         k = robot.shape[0]
+        tokens = (obstacles, obstacle_mask) if self.spec.obstacle_tokens else None
         rows, row_mask = features(robot, humans[None].expand(k, *humans.shape), mask[None].expand(k, mask.shape[0]),
-                                  self.spec, self.unicycle)
+                                  self.spec, self.unicycle, tokens)
         return self.model(rows, row_mask)
 
 
@@ -133,6 +141,17 @@ def onnx_bytes(policy: ValuePolicy, provenance: dict) -> bytes:
     names = ["robot", "humans", "mask"]
     shapes: dict = {"robot": {0: candidates}, "humans": {0: people}, "mask": {0: people}}
     inputs = {"robot": "(K, 9) float32", "humans": "(N, 5) float32", "mask": "(N,) bool"}
+    tokens = policy.spec.obstacle_tokens
+    if tokens:
+        if lookahead_model == "learned":
+            raise ConfigError("an obstacle-aware network with a learned predictor has no export yet")
+        points = torch.zeros(len(policy.actions), tokens, 2)
+        points[:, :, 0] = 2.0
+        example = (*example, points, torch.zeros(len(policy.actions), tokens, dtype=torch.bool))
+        names = [*names, "obstacles", "obstacle_mask"]
+        shapes.update(obstacles={0: candidates}, obstacle_mask={0: candidates})
+        inputs.update(obstacles=f"(K, {tokens}, 2) float32, each candidate's nearest obstacle points",
+                      obstacle_mask=f"(K, {tokens}) bool, True where there is none")
     if lookahead_model == "learned":
         observer = torch.tensor([0.0, -4.0, 0.0, 0.0, 0.3, 0.0, 4.0, 1.0, 0.0])
         example, names, shapes["observer"] = (*example, observer), [*names, "observer"], None
@@ -146,7 +165,7 @@ def onnx_bytes(policy: ValuePolicy, provenance: dict) -> bytes:
         )
     proto = program.model_proto
     meta = {"sim": dataclasses.asdict(policy.cfg), "gamma": policy.gamma, "provenance": provenance,
-            "lookahead": lookahead_model, "inputs": inputs}
+            "lookahead": lookahead_model, "inputs": inputs, "obstacle_tokens": tokens}
     entry = proto.metadata_props.add()
     entry.key, entry.value = ONNX_METADATA_KEY, json.dumps(meta)
     return onnx.shape_inference.infer_shapes(proto).SerializeToString()

@@ -43,6 +43,7 @@ from aemcarl.errors import ConfigError, unknown_name
 from aemcarl.policies.base import planned_values, state_from_observation
 from aemcarl.sim.actions import action_table
 from aemcarl.sim.config import SimConfig
+from aemcarl.sim.obstacles import nearest_points
 from aemcarl.sim.rewards import Reward, make_reward
 from aemcarl.sim.simulator import Lookahead, lookahead
 from aemcarl.sim.state import CrowdState
@@ -187,6 +188,21 @@ def usable_people(humans: Sequence[Sequence[float]] | np.ndarray) -> tuple[np.nd
     return rows[place_ok], int((~place_ok).sum()), int(repair.sum())
 
 
+def obstacle_segments(segments: Sequence[Sequence[float]] | np.ndarray) -> np.ndarray:
+    """(M, 4) float64 segments x0, y0, x1, y1; a one-line ValueError for anything else."""
+    try:
+        array = np.asarray(segments, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"obstacles must be (M, 4) numbers x0, y0, x1, y1, got {_short(segments)}") from None
+    if array.size == 0:
+        return np.zeros((0, 4))
+    if array.ndim != 2 or array.shape[1] != 4:
+        raise ValueError(f"obstacles must be (M, 4) segments x0, y0, x1, y1, got shape {array.shape}")
+    if not np.isfinite(array).all():
+        raise ValueError("obstacle segments must be finite numbers")
+    return array
+
+
 def _check_plausible(what: str, pos: np.ndarray, vel: np.ndarray, radius: np.ndarray, positive: bool) -> None:
     """Radii, speeds and coordinates a metre-based tracker can produce (catches cm / mm and sign errors)."""
     low_ok = radius > 0 if positive else radius >= 0
@@ -221,6 +237,9 @@ class Navigator:
         """Seconds between decisions the network was trained for (publish at 1 / control_period)."""
         self.provenance = provenance
         """The checkpoint's policy name, lookahead, backend, commit and command that trained it."""
+        self.obstacles = np.zeros((0, 4))
+        """Static obstacle segments (M, 4) x0, y0, x1, y1 (m, tracking frame) every decision avoids, unless
+        a call passes its own (`set_obstacles`, or `obstacles=` of `act` / `decide`)."""
         self.actions = action_table(cfg.kinematics, cfg.robot_v_pref, cfg.speed_samples, cfg.rotation_samples)
         self._reward = make_reward(cfg)
         self._warm_up()
@@ -303,18 +322,28 @@ class Navigator:
             self.act(robot, [[0.5 * i, 1.0, 0.0, -0.5, 0.3] for i in range(crowd)])
 
     # ------------------------------------------------------------------ control
+    def set_obstacles(self, segments: Sequence[Sequence[float]] | np.ndarray) -> None:
+        """Static obstacles for every later decision: (M, 4) segments x0, y0, x1, y1 (a map's walls)."""
+        self.obstacles = obstacle_segments(segments)
+
     def act(self, robot: RobotState | Sequence[float] | np.ndarray,
-            humans: Sequence[Sequence[float]] | np.ndarray = ()) -> np.ndarray:
+            humans: Sequence[Sequence[float]] | np.ndarray = (),
+            obstacles: Sequence[Sequence[float]] | np.ndarray | None = None) -> np.ndarray:
         """(2,) the command: (vx, vy) m/s for a holonomic robot, (v m/s, omega rad/s) for a unicycle.
 
         `robot`: a RobotState, or 9 numbers (px, py, vx, vy, radius, gx, gy, v_pref, theta).
         `humans`: (N, 5) tracked people (px, py, vx, vy, radius), any N >= 0, in any order.
+        `obstacles`: (M, 4) static segments x0, y0, x1, y1 (default: `self.obstacles`). Every policy's
+        lookahead keeps the robot off them (a candidate into a wall is a collision); obstacle-aware
+        networks (`aemcarl_obstacles`, `sarl_obstacles`) also see them, the others cannot.
         """
         row = robot_row(robot)
-        return self._command(row, self.limit.select(row[:2], human_rows(humans)))
+        walls = self.obstacles if obstacles is None else obstacle_segments(obstacles)
+        return self._command(row, self.limit.select(row[:2], human_rows(humans)), walls)
 
     def decide(self, robot: RobotState | Sequence[float] | np.ndarray,
-               humans: Sequence[Sequence[float]] | np.ndarray = ()) -> Decision:
+               humans: Sequence[Sequence[float]] | np.ndarray = (),
+               obstacles: Sequence[Sequence[float]] | np.ndarray | None = None) -> Decision:
         """`act` for a control loop: never raises; a zero command and the reason where `act` would raise.
 
         A robot state that is not valid (non-finite, implausible) is a stop, as is input outside the
@@ -328,15 +357,19 @@ class Navigator:
             people, dropped, repaired = usable_people(humans)
             people = self.limit.select(row[:2], people)
             considered = len(people)
-            command = self._command(row, people)
+            walls = self.obstacles if obstacles is None else obstacle_segments(obstacles)
+            command = self._command(row, people, walls)
         except Exception as exc:  # noqa: BLE001 - a control loop stops on any failure instead of dying
             reason = str(exc) if isinstance(exc, ValueError) else f"{type(exc).__name__}: {exc}"
             return Decision(np.zeros(2), True, " ".join(reason.split()), dropped, repaired, considered,
                             time.perf_counter() - start)
         return Decision(command, False, "", dropped, repaired, considered, time.perf_counter() - start)
 
-    def _command(self, row: np.ndarray, humans: np.ndarray) -> np.ndarray:
-        state = state_from_observation({"robot": row, "humans": humans})
+    def _command(self, row: np.ndarray, humans: np.ndarray, obstacles: np.ndarray) -> np.ndarray:
+        observed = {"robot": row, "humans": humans}
+        if len(obstacles):
+            observed["obstacles"] = obstacles
+        state = state_from_observation(observed)
         index = self._planner.choose(state, self.actions, self.cfg, self._reward)
         action = np.array(self.actions[index], dtype=np.float64)
         if self.kinematics == "unicycle":
@@ -387,12 +420,16 @@ class OnnxPlanner:
         """`learned`: the graph holds the policy's predictor and reads the people as observed now."""
 
     def values(self, robot: np.ndarray, humans: np.ndarray, mask: np.ndarray,
-               observer: np.ndarray | None = None) -> np.ndarray:
+               observer: np.ndarray | None = None, obstacles: np.ndarray | None = None,
+               obstacle_mask: np.ndarray | None = None) -> np.ndarray:
         """(K,) V(s'_a) of K candidate robot states (K, 9) among the people's next rows (N, 5).
 
         For a graph with a predictor: `humans` are the people now and `observer` (9,) the robot now.
+        For an obstacle-aware graph: each candidate's nearest obstacle points (K, T, 2) and where none (K, T).
         """
         feed = {"robot": robot.astype(np.float32), "humans": humans.astype(np.float32), "mask": mask}
+        if self.metadata.get("obstacle_tokens", 0):
+            feed["obstacles"], feed["obstacle_mask"] = obstacles.astype(np.float32), obstacle_mask
         if self.lookahead_model == "learned":
             if observer is None:
                 raise ValueError("this model predicts the people itself: pass the robot's state now as observer")
@@ -401,9 +438,16 @@ class OnnxPlanner:
 
     def candidate_values(self, state: CrowdState, look: Lookahead, b: int = 0) -> np.ndarray:
         """(K,) values of env `b`'s candidates in `look` (the lookahead of `state`)."""
+        tokens = self.metadata.get("obstacle_tokens", 0)
+        extra = {}
+        if tokens:  # the nearest obstacle points of every candidate, as the torch policy computes them
+            points, missing = nearest_points(look.robot[b : b + 1, :, 0:2], state.obstacle_vertices[b : b + 1],
+                                             state.obstacle_next[b : b + 1], tokens)
+            extra = {"obstacles": points[0], "obstacle_mask": missing[0]}
         if self.lookahead_model == "learned":
-            return self.values(look.robot[b], state.human_rows()[b], state.human_mask[b], state.robot_rows()[b])
-        return self.values(look.robot[b], look.human_rows[b], look.humans.mask[b])
+            return self.values(look.robot[b], state.human_rows()[b], state.human_mask[b], state.robot_rows()[b],
+                               **extra)
+        return self.values(look.robot[b], look.human_rows[b], look.humans.mask[b], **extra)
 
     def choose(self, state: CrowdState, actions: np.ndarray, cfg: SimConfig, reward: Reward) -> int:
         """The best candidate by r(s, a) + gamma V(s'_a), V from onnxruntime."""

@@ -20,7 +20,14 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from aemcarl.envs.crowd_env import action_space, env_config, human_slots, observation_space, observations_of
+from aemcarl.envs.crowd_env import (
+    action_space,
+    env_config,
+    human_slots,
+    observation_space,
+    observations_of,
+    segment_slots,
+)
 from aemcarl.errors import ConfigError, unknown_name
 from aemcarl.sim.config import SimConfig
 from aemcarl.sim.driver import EpisodeDriver
@@ -73,6 +80,7 @@ class BatchedCrowdEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
         self.slots = human_slots(self.cfg)
+        self.segment_rows = segment_slots(self.cfg)
         self._redraw = True
         self._seeds: Iterator[int] = iter(seeds) if seeds is not None else count(PHASE_OFFSETS[phase])
         self._driver: EpisodeDriver | None = None
@@ -125,7 +133,7 @@ class BatchedCrowdEnv(VectorEnv):
 
     def observations(self) -> dict[str, np.ndarray]:
         """Stacked observations (robot (B, 9), humans (B, N, 5), human_mask (B, N))."""
-        return observations_of(self.sim.state, self.slots)
+        return observations_of(self.sim.state, self.slots, self.segment_rows)
 
     def step(self, actions: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray, np.ndarray, dict]:
         """Step all envs with discrete indices (B,) or raw actions (B, 2)."""

@@ -10,14 +10,17 @@ from gymnasium import spaces
 
 from aemcarl.errors import ConfigError, unknown_name
 from aemcarl.sim.actions import action_table
-from aemcarl.sim.config import SimConfig, make_config
+from aemcarl.sim.config import OBSTACLE_SCENES, SimConfig, make_config
 from aemcarl.sim.dynamics import event_name, terminated_truncated
+from aemcarl.sim.obstacles import segments
 from aemcarl.sim.scenarios import PHASE_OFFSETS, case_seed
 from aemcarl.sim.simulator import CrowdSim, redrawable_case, sample_seeded
 from aemcarl.sim.state import CrowdState
 
 ACTION_TYPES = ("discrete", "continuous")
 REPLAY_HUMAN_SLOTS = 128
+OBSTACLE_SEGMENTS = 48
+"""Obstacle segment rows of an observation in a scene with obstacles (the shipped scenes use at most 32)."""
 OBSERVATION_BOUND = 1e3
 """Observation values (m, m/s, rad) stay within +-1 km; scenes are tens of metres."""
 
@@ -44,14 +47,27 @@ def human_slots(cfg: SimConfig) -> int:
     return max(cfg.human_num, 1)  # gymnasium spaces need one row; with no humans it is padding
 
 
+def segment_slots(cfg: SimConfig) -> int:
+    """Obstacle segment rows of an observation: `OBSTACLE_SEGMENTS` in a scene with obstacles, else none."""
+    return OBSTACLE_SEGMENTS if {cfg.scenario, cfg.train_scenario} & set(OBSTACLE_SCENES) else 0
+
+
 def observation_space(cfg: SimConfig) -> spaces.Dict:
-    """Robot full state (9), humans' observable states (N, 5) and their padding mask (N)."""
+    """Robot full state (9), humans' observable states (N, 5) and their padding mask (N).
+
+    In a scene with obstacles also its segments (M, 4) and their padding mask (M).
+    """
     n = human_slots(cfg)
-    return spaces.Dict({
+    keys = {
         "robot": spaces.Box(-OBSERVATION_BOUND, OBSERVATION_BOUND, shape=(9,), dtype=np.float64),
         "humans": spaces.Box(-OBSERVATION_BOUND, OBSERVATION_BOUND, shape=(n, 5), dtype=np.float64),
         "human_mask": spaces.MultiBinary(n),
-    })
+    }
+    m = segment_slots(cfg)
+    if m:
+        keys["obstacles"] = spaces.Box(-OBSERVATION_BOUND, OBSERVATION_BOUND, shape=(m, 4), dtype=np.float64)
+        keys["obstacle_mask"] = spaces.MultiBinary(m)
+    return spaces.Dict(keys)
 
 
 def action_space(cfg: SimConfig, action_type: str) -> spaces.Space:
@@ -67,8 +83,11 @@ def action_space(cfg: SimConfig, action_type: str) -> spaces.Space:
     return spaces.Box(np.array([0.0, -np.pi / 4]), np.array([cfg.robot_v_pref, np.pi / 4]), dtype=np.float64)
 
 
-def observations_of(state: CrowdState, slots: int) -> dict[str, np.ndarray]:
-    """Observations of all B envs, humans padded (or truncated) to `slots` rows, padding rows zero."""
+def observations_of(state: CrowdState, slots: int, segment_rows: int = 0) -> dict[str, np.ndarray]:
+    """Observations of all B envs, humans padded (or truncated) to `slots` rows, padding rows zero.
+
+    With `segment_rows`, also every env's obstacle segments (x0, y0, x1, y1), padded to that many rows.
+    """
     batch = state.batch_size
     humans = np.zeros((batch, slots, 5))
     mask = np.ones((batch, slots), dtype=np.int8)
@@ -76,7 +95,17 @@ def observations_of(state: CrowdState, slots: int) -> dict[str, np.ndarray]:
     humans[:, :n] = state.human_rows()[:, :n]
     mask[:, :n] = state.human_mask[:, :n]
     humans[mask.astype(bool)] = 0.0
-    return {"robot": state.robot_rows(), "humans": humans, "human_mask": mask}
+    out = {"robot": state.robot_rows(), "humans": humans, "human_mask": mask}
+    if segment_rows:
+        walls = np.zeros((batch, segment_rows, 4))
+        absent = np.ones((batch, segment_rows), dtype=np.int8)
+        for b in range(batch):
+            rows = segments(state.obstacle_vertices[b], state.obstacle_next[b])
+            if len(rows) > segment_rows:
+                raise ConfigError(f"a case has {len(rows)} obstacle segments; observations hold {segment_rows}")
+            walls[b, :len(rows)], absent[b, :len(rows)] = rows, 0
+        out["obstacles"], out["obstacle_mask"] = walls, absent
+    return out
 
 
 def human_full_states(state: CrowdState, b: int) -> np.ndarray:
@@ -105,6 +134,8 @@ class CrowdNavEnv(gym.Env):
     | robot | (9,) | px, py (m), vx, vy (m/s), radius (m), gx, gy (m), v_pref (m/s), theta (rad) |
     | humans | (N, 5) | per human px, py, vx, vy, radius; zero rows where padded |
     | human_mask | (N,) | 1 where the row is padding (no human there) |
+    | obstacles | (M, 4) | scenes with obstacles only: per segment x0, y0, x1, y1 (m); zero rows where padded |
+    | obstacle_mask | (M,) | scenes with obstacles only: 1 where the row is padding |
 
     ## Rewards
     The simulator's reward plugin (`cfg.reward.kind`); vanilla: +1 goal, -0.25 collision,
@@ -116,7 +147,8 @@ class CrowdNavEnv(gym.Env):
     does the same by case number. Unseeded resets continue with the next seed.
 
     ## Episode End
-    terminated on success (robot within its radius of the goal) or collision (swept disc overlap);
+    terminated on success (robot within its radius of the goal) or collision (swept disc overlap with a
+    person, or with a static obstacle: `info["event"] == "collision_obstacle"`);
     truncated on timeout (global time >= time_limit - 1; a circle widened for more than 20 humans
     stretches the limit with it, `SimConfig.episode_time_limit`). With `outcome_order="timeout_first"`
     (crowdnav preset) a collision on the timeout step reads as timeout, as in CrowdNav.
@@ -147,6 +179,7 @@ class CrowdNavEnv(gym.Env):
         self.render_mode = render_mode
         self.sim = CrowdSim(self.cfg, batch_size=1)
         self.slots = human_slots(self.cfg)
+        self.segment_rows = segment_slots(self.cfg)
         self.observation_space = observation_space(self.cfg)
         self.phase = "train"
         self.seed_value: int | None = None
@@ -221,5 +254,6 @@ class CrowdNavEnv(gym.Env):
         super().close()
 
     def _observation(self) -> dict[str, np.ndarray]:
-        return {key: value[0] for key, value in observations_of(self.sim.state, self.slots).items()}
+        observed = observations_of(self.sim.state, self.slots, self.segment_rows)
+        return {key: value[0] for key, value in observed.items()}
 

@@ -31,7 +31,8 @@ def robot_token(rows: torch.Tensor) -> torch.Tensor:
     robot = rows[:, :1, :ROBOT_DIM]
     vx, vy, radius = robot[..., 4:5], robot[..., 5:6], robot[..., 3:4]
     zero = torch.zeros_like(radius)
-    return torch.cat([robot, zero, zero, vx, vy, radius, zero, radius + radius], dim=-1)
+    extra = [zero] * (rows.shape[-1] - JOINT_DIM)  # columns beyond the 13 (an obstacle flag): 0 for the robot
+    return torch.cat([robot, zero, zero, vx, vy, radius, zero, radius + radius, *extra], dim=-1)
 
 
 class GatedMLPCell(nn.Module):
@@ -250,6 +251,7 @@ class AEMCARLValue(AttentionNetwork):
         gru_dims: HEM gate MLP sizes; the last is the token feature size (paper: 100, 50).
         layers, heads, feedforward: transformer encoder (authors' reading of (150, 150, 150), 2 heads).
         value_dims: value head on [f_TF, robot state] (paper: 150, 100, 100, 1).
+        input_dim: row width (13; 14 with the obstacle-token flag).
 
     Shape:
         rows (B, N, 13), mask (B, N) True = padding -> (B,). After a call, `last_steps` (B, N + 1)
@@ -260,10 +262,10 @@ class AEMCARLValue(AttentionNetwork):
     def __init__(
         self, halting: AdaptiveHalting | FixedSteps | None = None, gru_dims: Sequence[int] = (100, 50),
         layers: int = 3, heads: int = 2, feedforward: int = 150, dropout: float = 0.1,
-        value_dims: Sequence[int] = (150, 100, 100, 1),
+        value_dims: Sequence[int] = (150, 100, 100, 1), input_dim: int = JOINT_DIM,
     ) -> None:
         super().__init__()
-        self.hem = HEM(GatedMLPCell(JOINT_DIM, gru_dims), halting or AdaptiveHalting())
+        self.hem = HEM(GatedMLPCell(input_dim, gru_dims), halting or AdaptiveHalting())
         width = gru_dims[-1]
         self.tfm = Encoder([EncoderLayer(width, heads, feedforward, dropout) for _ in range(layers)])
         self.value = mlp(width + ROBOT_DIM, value_dims)

@@ -6,6 +6,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from aemcarl.errors import ConfigError
+from aemcarl.sim.obstacles import pack, wall
 from aemcarl.sim.simulator import CrowdSim
 from aemcarl.sim.state import PADDING, CrowdState
 
@@ -37,19 +39,36 @@ class ExplainedPolicy(Policy, Protocol):
 
 
 def state_from_observation(observation: dict) -> CrowdState:
-    """A one-env `CrowdState` holding what an observation shows (humans' goals unknown: their position)."""
+    """A one-env `CrowdState` holding what an observation shows (humans' goals unknown: their position).
+
+    Obstacle segments (`obstacles` (M, 4), `obstacle_mask`) become walls, one per unmasked segment.
+    """
     robot = np.asarray(observation["robot"], dtype=np.float64)[None]
     humans = np.asarray(observation["humans"], dtype=np.float64).reshape(1, -1, 5)
     mask = np.asarray(observation.get("human_mask", np.zeros(humans.shape[1])), dtype=bool).reshape(1, -1)
     if humans.shape[1] == 0:  # nobody in view: one masked slot, which no model attends to
         humans, mask = np.array([[[0.0, 0.0, 0.0, 0.0, PADDING["human_radius"]]]]), np.ones((1, 1), dtype=bool)
+    vertices, following = walls_from_segments(observation.get("obstacles"), observation.get("obstacle_mask"))
     return CrowdState(
         robot_pos=robot[:, 0:2], robot_vel=robot[:, 2:4], robot_theta=robot[:, 8], robot_goal=robot[:, 5:7],
         robot_radius=robot[:, 4], robot_v_pref=robot[:, 7],
         human_pos=humans[..., 0:2], human_vel=humans[..., 2:4], human_goal=humans[..., 0:2].copy(),
         human_radius=humans[..., 4], human_v_pref=np.ones(humans.shape[:2]), human_mask=mask,
-        time=np.zeros(1),
+        time=np.zeros(1), obstacle_vertices=vertices, obstacle_next=following,
     )
+
+
+def walls_from_segments(segments: np.ndarray | None, mask: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(1, 2M, 2) vertices and (1, 2M) next indices of M segments (x0, y0, x1, y1) as walls; masked rows dropped."""
+    if segments is None:
+        return np.zeros((1, 0, 2)), np.zeros((1, 0), dtype=np.int64)
+    rows = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
+    if mask is not None:
+        rows = rows[~np.asarray(mask, dtype=bool).reshape(-1)]
+    if not np.isfinite(rows).all():
+        raise ConfigError("obstacle segments must be finite numbers")
+    vertices, following = pack([wall(*row) for row in rows], 2 * len(rows))
+    return vertices[None], following[None]
 
 
 def planned_values(reward: np.ndarray, next_values: np.ndarray, gamma: float, time_step: float,

@@ -16,6 +16,7 @@ from aemcarl.models.graph import GCNValue, ModelPredictive, ModelPredictiveRGL, 
 from aemcarl.models.rows import JOINT_DIM, LOCAL_MAP_DIM, WORLD_HUMAN_DIM, WORLD_ROBOT_DIM
 from aemcarl.policies.value_planner import FeatureSpec, ValuePolicy
 from aemcarl.sim.config import RewardConfig, SimConfig
+from aemcarl.sim.obstacles import OBSTACLE_TOKENS
 
 
 @dataclass(frozen=True)
@@ -80,6 +81,14 @@ LEARNED: dict[str, LearnedPolicySpec] = {
         for k in (1, 2, 3)
     },
 }
+OBSTACLE_FEATURES = FeatureSpec(obstacle_tokens=OBSTACLE_TOKENS)
+"""Rows of the obstacle-aware policies: people, then the nearest obstacle points, a kind flag on every row."""
+LEARNED.update({
+    # Obstacle-aware: static obstacles as extra tokens (`FeatureSpec.obstacle_tokens`), trained among walls.
+    "aemcarl_obstacles": LearnedPolicySpec(
+        "aemcarl_obstacles", lambda: AEMCARLValue(input_dim=JOINT_DIM + 1), OBSTACLE_FEATURES, reward="adaptive"),
+    "sarl_obstacles": LearnedPolicySpec("sarl_obstacles", lambda: SARL(input_dim=JOINT_DIM + 1), OBSTACLE_FEATURES),
+})
 SCRIPTED = ("orca", "linear", "rvo", "search_cv", "ceiling")
 POLICY_NAMES = (*SCRIPTED, *LEARNED)
 

@@ -20,6 +20,7 @@ from aemcarl.models.transform import local_maps, robot_centric, world_frame
 from aemcarl.policies.base import planned_values, state_from_observation
 from aemcarl.sim.actions import action_table
 from aemcarl.sim.config import SimConfig
+from aemcarl.sim.obstacles import nearest_points
 from aemcarl.sim.rewards import make_reward
 from aemcarl.sim.simulator import LOOKAHEAD_MODELS, CrowdSim, Lookahead, lookahead
 from aemcarl.sim.state import CrowdState
@@ -37,6 +38,10 @@ class FeatureSpec:
     """Order humans farthest first, padding last (LSTM-RL)."""
     frame: str = "robot"
     """"robot": the shared robot-centric rows; "world": untransformed states (RGL's own input)."""
+    obstacle_tokens: int = 0
+    """Static obstacles as this many extra tokens: the closest points of the nearest edges, each a row like a
+    standing person of radius 0, and one more column on every row, 1 for an obstacle token, 0 for a person
+    (0: the network sees no obstacles; every pre-obstacle policy)."""
 
     def __post_init__(self) -> None:
         if self.local_map and self.sort_by_distance:
@@ -45,14 +50,29 @@ class FeatureSpec:
             raise unknown_name("row frame", self.frame, FRAMES)
         if self.frame == "world" and (self.local_map or self.sort_by_distance):
             raise ConfigError("world-frame rows support neither local maps nor distance sorting")
+        if self.obstacle_tokens and (self.frame == "world" or self.local_map or self.sort_by_distance):
+            raise ConfigError("obstacle tokens need plain robot-centric rows")
 
 
 def features(
     robot: torch.Tensor, humans: torch.Tensor, mask: torch.Tensor, spec: FeatureSpec, unicycle: bool = False,
+    obstacles: tuple[torch.Tensor, torch.Tensor] | None = None,
 ) -> tuple[torch.Tensor, torch.Tensor]:
-    """Rows (..., N, D) and mask (..., N) for robot full states (..., 9) and humans (..., N, 5)."""
+    """Rows (..., N [+ T], D) and mask for robot full states (..., 9) and humans (..., N, 5).
+
+    `obstacles`: the obstacle points (..., T, 2) and where there is none (..., T), for `spec.obstacle_tokens`;
+    they go through the same robot-centric transform as the people, after them.
+    """
     if spec.frame == "world":
         return world_frame(robot, humans), mask
+    if spec.obstacle_tokens:
+        points, missing = obstacles
+        still = torch.zeros((*points.shape[:-1], 3), dtype=points.dtype, device=points.device)  # v = 0, r = 0
+        humans = torch.cat([humans, torch.cat([points, still], dim=-1)], dim=-2)
+        kind = torch.cat([torch.zeros(mask.shape, dtype=points.dtype, device=points.device),
+                          torch.ones(missing.shape, dtype=points.dtype, device=points.device)], dim=-1)
+        mask = torch.cat([mask, missing], dim=-1)
+        return torch.cat([robot_centric(robot, humans, unicycle), kind[..., None]], dim=-1), mask
     rows = robot_centric(robot, humans, unicycle)
     if spec.local_map:
         maps = local_maps(humans, mask)
@@ -107,11 +127,25 @@ class ValuePolicy:
         """float32 tensor on the policy's device."""
         return torch.as_tensor(np.ascontiguousarray(array), dtype=torch.float32, device=self.device)
 
+    def _obstacle_tokens(self, robot_pos: np.ndarray, vertices: np.ndarray | None,
+                         following: np.ndarray | None) -> tuple[torch.Tensor, torch.Tensor] | None:
+        """The obstacle points (B, Q, T, 2) nearest each robot position (B, Q, 2), if the network reads them."""
+        if not self.spec.obstacle_tokens:
+            return None
+        batch = robot_pos.shape[0]
+        if vertices is None:
+            vertices, following = np.zeros((batch, 0, 2)), np.zeros((batch, 0), dtype=np.int64)
+        points, missing = nearest_points(robot_pos, vertices, following, self.spec.obstacle_tokens)
+        return self.as_tensor(points), torch.as_tensor(missing, device=self.device)
+
     def state_rows(self, state: CrowdState) -> tuple[torch.Tensor, torch.Tensor]:
         """Rows (B, N, D) and mask (B, N) of the current states (what the replay memory stores)."""
         mask = torch.as_tensor(state.human_mask, device=self.device)
+        tokens = self._obstacle_tokens(state.robot_pos[:, None], state.obstacle_vertices, state.obstacle_next)
+        if tokens is not None:
+            tokens = (tokens[0][:, 0], tokens[1][:, 0])
         return features(self.as_tensor(state.robot_rows()), self.as_tensor(state.human_rows()), mask, self.spec,
-                        self.unicycle)
+                        self.unicycle, tokens)
 
     def next_rows(self, look: Lookahead) -> tuple[torch.Tensor, torch.Tensor]:
         """Rows (B, K, N, D) and mask (B, K, N) of every candidate's next state."""
@@ -122,6 +156,7 @@ class ValuePolicy:
         rows, mask_k = features(
             self.as_tensor(look.robot), humans[:, None].expand(batch, k, *humans.shape[1:]),
             mask[:, None].expand(batch, k, mask.shape[-1]), plain, self.unicycle,
+            self._obstacle_tokens(look.robot[..., 0:2], look.obstacle_vertices, look.obstacle_next),
         )
         if self.spec.local_map:  # the maps depend on the humans only: once per env, shared by all candidates
             maps = local_maps(humans, mask)
@@ -172,6 +207,9 @@ class ValuePolicy:
         self.last_insight = {key: value[flat].cpu().numpy()
                              for key, value in self.model.insight(self.record_attention).items()
                              if value.shape[0] == rows}
+        if self.spec.obstacle_tokens:  # per person, as the contract says: the obstacle tokens come last
+            tokens = self.spec.obstacle_tokens
+            self.last_insight = {key: value[:, :-tokens] for key, value in self.last_insight.items()}
 
     def act_indices(self, sim: CrowdSim) -> np.ndarray:
         """(B,) action indices for every env of `sim`, using its lookahead."""

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 from aemcarl.errors import ConfigError, unknown_name
 
-OBSTACLE_SCENES = ("corridor", "doorway", "pillars", "circle_obstacles", "room")
+OBSTACLE_SCENES = ("corridor", "doorway", "pillars", "circle_obstacles", "room", "obstacle_mix")
 """Scenarios with static obstacles (`aemcarl.sim.scenes`)."""
 SCENARIOS = ("circle_crossing", "square_crossing", "mixed", "replay", "lively", *OBSTACLE_SCENES)
 ORCA_BACKENDS = ("numba", "rvo2")
@@ -67,7 +67,8 @@ class SimConfig:
     """`timeout_first` (CrowdNav: a collision on the last step reads as timeout) or `collision_first`."""
     scenario: str = "circle_crossing"
     """Test scenario: circle_crossing, square_crossing, mixed, replay, lively (standing people and groups), or a
-    scene with static obstacles: corridor, doorway, pillars, circle_obstacles, room (`aemcarl.sim.scenes`)."""
+    scene with static obstacles: corridor, doorway, pillars, circle_obstacles, room, or obstacle_mix (each case
+    one of those five, drawn from its seed) (`aemcarl.sim.scenes`)."""
     train_scenario: str = "circle_crossing"
     """Scenario of the train and val phases (CrowdNav's `train_val_sim`)."""
     human_num: int = 5

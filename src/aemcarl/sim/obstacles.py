@@ -21,6 +21,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import NamedTuple
 
+import numba
 import numpy as np
 
 from aemcarl.errors import ConfigError
@@ -280,3 +281,59 @@ def rvo_batch(tables: Sequence[RvoObstacles]) -> tuple[np.ndarray, ...]:
     roots = np.array([ot if len(t.tree) else -1 for t, ot in zip(tables, offsets_t, strict=False)], dtype=np.int64)
     return (point.reshape(-1, 2).astype(np.float32), direction.reshape(-1, 2).astype(np.float32), following,
             previous, convex, tree.reshape(-1, 3), roots)
+
+
+# ---------------------------------------------------------------- what a network sees of them
+OBSTACLE_TOKENS = 8
+"""Obstacle points an obstacle-aware network reads: the nearest points of the nearest edges."""
+
+
+@numba.njit(cache=True)
+def _nearest_points(query, vertices, following, count):
+    """Closest points (B, Q, count, 2) of the `count` nearest edges to each query, and where there is none.
+
+    Each wall counts once; ties keep the edges' order.
+    """
+    batch, queries = query.shape[0], query.shape[1]
+    points = np.zeros((batch, queries, count, 2))
+    missing = np.ones((batch, queries, count), dtype=np.bool_)
+    dist = np.empty(count)
+    for b in range(batch):
+        for q in range(queries):
+            px, py = query[b, q, 0], query[b, q, 1]
+            found = 0
+            for v in range(following.shape[1]):
+                n = following[b, v]
+                if n < 0 or (following[b, n] == v and n < v):
+                    continue
+                ax, ay, bx, by = vertices[b, v, 0], vertices[b, v, 1], vertices[b, n, 0], vertices[b, n, 1]
+                sx, sy = bx - ax, by - ay
+                denom = sx * sx + sy * sy
+                u = 0.0
+                if denom > 0:
+                    u = min(max(((px - ax) * sx + (py - ay) * sy) / denom, 0.0), 1.0)
+                cx, cy = ax + u * sx, ay + u * sy
+                d = np.sqrt((cx - px) ** 2 + (cy - py) ** 2)
+                if found < count:
+                    found += 1
+                elif d >= dist[count - 1]:
+                    continue
+                i = found - 1
+                while i > 0 and d < dist[i - 1]:  # insertion by distance, ties kept in edge order
+                    dist[i] = dist[i - 1]
+                    points[b, q, i] = points[b, q, i - 1]
+                    i -= 1
+                dist[i] = d
+                points[b, q, i, 0], points[b, q, i, 1] = cx, cy
+            missing[b, q, :found] = False
+    return points, missing
+
+
+def nearest_points(query: np.ndarray, vertices: np.ndarray, following: np.ndarray,
+                   count: int = OBSTACLE_TOKENS) -> tuple[np.ndarray, np.ndarray]:
+    """The closest points of the `count` nearest obstacle edges to each robot position, nearest first.
+
+    Shape:
+        query (B, Q, 2), vertices (B, V, 2), following (B, V) -> points (B, Q, count, 2), missing (B, Q, count).
+    """
+    return _nearest_points(np.ascontiguousarray(query, dtype=np.float64), vertices, following, count)

@@ -20,6 +20,7 @@ place is not found in `PLACEMENT_TRIES` draws means the crowd does not fit the s
 - `circle_obstacles`: 2-4 rotated boxes of 0.4-1.2 m within 2.5 m of the centre; a circle crossing
   (start near the 4 m circle, goal opposite).
 - `room`: a 10 x 10 m room with 4-7 rotated pieces of furniture of 0.5-1.5 m; anywhere to anywhere.
+- `obstacle_mix`: each case in one of the five, drawn from its seed (the training mix).
 """
 
 from __future__ import annotations
@@ -159,8 +160,21 @@ SCENES: dict[str, Scene] = {
 """Scenes with static obstacles, by scenario name."""
 
 
+MIX_STREAM = 0x6D697873  # "mixs"
+
+
+def mixed_scene(seed: int) -> str:
+    """The scene case `seed` of `obstacle_mix` is played in: uniform over `SCENES`, from its own stream."""
+    return list(SCENES)[int(np.random.default_rng([seed, MIX_STREAM]).integers(len(SCENES)))]
+
+
 def scene_case(seed: int, cfg: SimConfig, scenario: str, human_num: int) -> Case:
-    """The case of `scenario` with `seed`: its obstacles, the robot's route, `human_num` people placed."""
+    """The case of `scenario` with `seed`: its obstacles, the robot's route, `human_num` people placed.
+
+    `obstacle_mix` plays each seed in one of the five scenes (`mixed_scene`), the case that scene draws.
+    """
+    if scenario == "obstacle_mix":
+        scenario = mixed_scene(seed)
     scene = SCENES[scenario]
     rng = np.random.default_rng([seed, SCENE_STREAM, list(SCENES).index(scenario)])
     obstacles = scene.obstacles(rng)

@@ -49,6 +49,8 @@ class Lookahead(NamedTuple):
     humans: HumanStep  # humans' next states (B, N, ...), shared by all K candidates
     robot: np.ndarray  # (B, K, 9) robot full states after each candidate, `ROBOT_FIELDS` order
     human_rows: np.ndarray  # (B, N, 5) humans' next observable states, `HUMAN_FIELDS` order
+    obstacle_vertices: np.ndarray | None = None  # (B, V, 2) the static obstacles (`CrowdState`'s), unchanged
+    obstacle_next: np.ndarray | None = None  # (B, V)
 
     def next_state(self, state: CrowdState, env: np.ndarray, candidate: np.ndarray, time_step: float) -> CrowdState:
         """(M,) states after candidate `candidate[m]` in env `env[m]` of `state`, the humans as looked ahead."""
@@ -144,7 +146,8 @@ def lookahead(
     robot = stack_robot_rows(motion.pos, motion.vel, state.robot_radius[:, None], state.robot_goal[:, None, :],
                              state.robot_v_pref[:, None], motion.theta)
     human_rows = np.concatenate([humans.pos, humans.vel, state.human_radius[..., None]], axis=-1)
-    return Lookahead(outcome, reward_fn(state, outcome), humans, robot, human_rows)
+    return Lookahead(outcome, reward_fn(state, outcome), humans, robot, human_rows, state.obstacle_vertices,
+                     state.obstacle_next)
 
 
 def _select(outcome: StepOutcome, chosen: np.ndarray) -> StepOutcome:

@@ -1065,8 +1065,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--validation", default=None,
                    help="validation set choosing the kept checkpoint: training_crowd (CrowdNav's), crowds "
                         "(--val-cases at each of 5/10/15/20 humans), mix (crowds + square crossing + social force), "
-                        "real (crowds + lively mixed crowds + replay of the recordings) or dense (10/20/30 "
-                        "humans + replay)")
+                        "real (crowds + lively mixed crowds + replay of the recordings), dense (10/20/30 "
+                        "humans + replay) or obstacles (every scene with obstacles at 10 humans, corridor and "
+                        "doorway at 20)")
     p.add_argument("--val-humans", type=count_int, default=None,
                    help="humans in validation (default: as in training)")
     p.add_argument("--optimizer", default=None, help="adam or sgd (default adam)")

@@ -87,6 +87,9 @@ class CrowdFuture:
 def roll_out(cfg: SimConfig, case: Case) -> CrowdFuture:
     """The people's future in `case`, stepped by the simulator with the robot standing still (they ignore it)."""
     require_non_reactive(cfg)
+    if case.obstacles:
+        raise ConfigError("the clairvoyant search does not plan around static obstacles yet: a scene without "
+                          "obstacles, or the search_cv / learned policies")
     sim = CrowdSim(cfg, batch_size=1)
     sim.reset([case])
     timeout_at = cfg.episode_time_limit - 1

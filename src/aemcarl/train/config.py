@@ -120,6 +120,10 @@ VALIDATION_SETS: dict[str, tuple[ValidationPart, ...]] = {
     "real": (*_CROWDS, ValidationPart(None, 15, (("train_scenario", "lively"), ("human_policy", "mixed"))),
              *_REPLAYS),
     "dense": (*(ValidationPart(None, n) for n in (10, 20, 30)), *_REPLAYS),
+    # every scene with obstacles at 10 humans, and the two narrowest at 20
+    "obstacles": (*(ValidationPart(None, 10, (("train_scenario", scene),))
+                    for scene in ("corridor", "doorway", "pillars", "circle_obstacles", "room")),
+                  *(ValidationPart(None, 20, (("train_scenario", scene),)) for scene in ("corridor", "doorway"))),
 }
 """Validation sets by name. The kept checkpoint maximises (success rate, discounted return) over all
 of a set's episodes, each case weighing the same; validation never plays test seeds."""

@@ -354,6 +354,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     print(f"collision {_fmt_ci(summary, 'collision_rate')}")
     if "collision_at_fault" in summary:
         print(f"  of which the robot's fault {_fmt_ci(summary, 'collision_at_fault')}")
+    if "collision_obstacle_rate" in summary:
+        print(f"  of which with obstacles    {_fmt_ci(summary, 'collision_obstacle_rate')}")
     print(f"timeout   {_fmt_ci(summary, 'timeout_rate')}")
     if args.ceiling:
         print(f"ceiling   {result['ceiling']:.3f} (clairvoyant, verified; success / ceiling "
@@ -363,6 +365,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     print(f"discounted return           {_fmt_ci(summary, 'discounted_return')}")
     print(f"danger frequency (per step) {_fmt_ci(summary, 'danger_frequency')}")
     print(f"time within 0.5 m (s)       {_fmt_ci(summary, 'near_time', 2)}")
+    if "wall_clearance" in summary:
+        print(f"wall clearance (m, min)     {_fmt_ci(summary, 'wall_clearance', 3)}")
     print(f"froze > 5 s (share)         {_fmt_ci(summary, 'freezing_rate')} "
           f"(of which timed out {summary['frozen_timeout_rate']:.3f})")
     print(f"min separation (m)          {_fmt_ci(summary, 'min_separation')}")

@@ -175,3 +175,36 @@ def test_segment_distance_is_symmetric_and_below_end_point_distances(c):
     assert d == pytest.approx(segment_distance(*a, *b, *p0, *p1), abs=1e-9)
     ends = min(np.hypot(*(p - q)) for p in (p0, p1) for q in (a, b))
     assert 0 <= d <= ends + 1e-9
+
+
+def test_the_clairvoyant_search_and_search_cv_plan_around_walls():
+    from aemcarl.plan.clairvoyant import ceiling_of
+    from aemcarl.policies.search import SearchPolicy
+
+    wall_ahead = Case(robot=np.array([0.0, -4.0, 0.0, 4.0, 0.3, 1.0]), humans=np.zeros((0, 6)),
+                      obstacles=(wall(-1.5, 0.0, 1.5, 0.0),))
+    cfg = make_config("paper")
+    result = ceiling_of(cfg, 0, wall_ahead)
+    assert result.solvable and result.arrival > 8.0  # around the wall: longer than the straight 8 m
+    sim = CrowdSim(cfg)
+    sim.reset([wall_ahead])
+    policy = SearchPolicy(cfg)
+    for _ in range(120):
+        event = sim.step(policy.act_batch(sim)).event[0]
+        if event != Event.NOTHING:
+            break
+    assert event == Event.SUCCESS
+
+
+def test_episode_records_report_wall_hits_apart():
+    from aemcarl.evaluate import run_episodes
+    from aemcarl.evaluate.metrics import summarize
+    from aemcarl.policies import LinearPolicy
+
+    cfg = make_config("paper", scenario="pillars", human_num=0)  # a pillar sits on the straight route
+    records, _ = run_episodes(LinearPolicy(), cfg, "test", range(6))
+    assert all(r.wall_clearance is not None for r in records)
+    hits = [r for r in records if r.obstacle_collision]
+    assert hits and all(r.outcome == "collision" and r.at_fault for r in hits)
+    summary = summarize(records)
+    assert summary["collision_obstacle_rate"] == len(hits) / 6 <= summary["collision_rate"]

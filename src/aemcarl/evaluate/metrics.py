@@ -63,14 +63,15 @@ class EpisodeRecord:
     stall_time: float = 0.0  # s, the longest span without progress toward the goal (`longest_stall`)
     near_time: float = 0.0  # s within `NEAR` of a person
     at_fault: bool | None = None  # a collision the robot caused (`robot_at_fault`); None where not recorded
+    obstacle_collision: bool | None = None  # the collision was with a static obstacle; None on an open plane
+    wall_clearance: float | None = None  # m, the robot's smallest gap to any obstacle; None on an open plane
 
     def to_dict(self) -> dict:
         """JSON-ready dict (inf separation as null, no GRU histogram unless recorded)."""
         data = asdict(self)
-        if data["gru_steps"] is None:
-            del data["gru_steps"]
-        if data["at_fault"] is None:
-            del data["at_fault"]
+        for key in ("gru_steps", "at_fault", "obstacle_collision", "wall_clearance"):
+            if data[key] is None:
+                del data[key]
         if not math.isfinite(data["min_separation"]):
             data["min_separation"] = None
         return data
@@ -226,6 +227,12 @@ def summarize(records: list[EpisodeRecord]) -> dict:
         k = sum(bool(r.at_fault) for r in records)
         summary["collision_at_fault"] = k / n
         summary["collision_at_fault_ci"] = list(wilson_interval(k, n))
+    walled = [r for r in records if r.wall_clearance is not None]
+    if walled:  # scenes with obstacles: wall hits apart (they count in collision_rate too), and the clearance
+        k = sum(bool(r.obstacle_collision) for r in walled)
+        summary["collision_obstacle_rate"] = k / n
+        summary["collision_obstacle_rate_ci"] = list(wilson_interval(k, n))
+        put("wall_clearance", t_interval(np.array([r.wall_clearance for r in walled])))
     histograms = [r.gru_steps for r in records if r.gru_steps is not None]
     if histograms:
         width = max(len(h) for h in histograms)

@@ -36,6 +36,7 @@ class _Episode:
         self.trajectory: list[dict] = []
         self.gru_steps = np.zeros(4, dtype=int)  # tokens per GRU step count, AEMCARL only
         self.saw_gru = False
+        self.wall_clearance = np.inf
 
 
 def _contact_state(state: CrowdState, actions: np.ndarray, cfg: SimConfig) -> tuple[np.ndarray, ...]:
@@ -51,7 +52,9 @@ def _contact_state(state: CrowdState, actions: np.ndarray, cfg: SimConfig) -> tu
 
 
 def _fault(before: tuple[np.ndarray, ...], b: int, dt: float, event: int) -> bool:
-    """Whether env `b`'s step ended in a collision the robot caused."""
+    """Whether env `b`'s step ended in a collision the robot caused (a static obstacle's always is)."""
+    if event == Event.COLLISION_OBSTACLE:
+        return True
     if event != Event.COLLISION:
         return False
     pos, vel, radius, h_pos, h_vel, h_radius, mask = before
@@ -60,7 +63,7 @@ def _fault(before: tuple[np.ndarray, ...], b: int, dt: float, event: int) -> boo
 
 
 def _record(ep: _Episode, event: int, time: float, dt: float, v_pref: float, gamma: float,
-            at_fault: bool = False) -> EpisodeRecord:
+            at_fault: bool = False, walls: bool = False) -> EpisodeRecord:
     d_min = np.array(ep.d_min)
     positions = np.array(ep.positions)
     path = np.diff(positions, axis=0)
@@ -77,6 +80,8 @@ def _record(ep: _Episode, event: int, time: float, dt: float, v_pref: float, gam
         jerk=float(np.sqrt((jerk * jerk).sum(-1)).mean()) if len(jerk) else 0.0,
         stall_time=round(longest_stall(to_goal, dt), 10), near_time=round(float((d_min < NEAR).sum()) * dt, 10),
         at_fault=at_fault,
+        obstacle_collision=event == Event.COLLISION_OBSTACLE if walls else None,
+        wall_clearance=round(float(ep.wall_clearance), 10) if walls else None,
     )
 
 
@@ -131,6 +136,7 @@ def run_episodes(
             ep = running[b]
             ep.rewards.append(float(result.reward[b]))
             ep.d_min.append(float(result.d_min[b]))
+            ep.wall_clearance = min(ep.wall_clearance, float(result.wall_clearance[b]))
             ep.positions.append(sim.state.robot_pos[b].copy())
             ep.velocities.append(sim.state.robot_vel[b].copy())
             if keep_trajectories:
@@ -138,7 +144,8 @@ def run_episodes(
         for b in ended:
             ep = running[b]
             rec = _record(ep, int(result.event[b]), sim.state.time[b], cfg.time_step,
-                          float(sim.state.robot_v_pref[b]), gamma, _fault(before, b, cfg.time_step, result.event[b]))
+                          float(sim.state.robot_v_pref[b]), gamma, _fault(before, b, cfg.time_step, result.event[b]),
+                          walls=bool((sim.state.obstacle_next[b] >= 0).any()))
             records[ep.case] = rec
             if keep_trajectories:
                 trajectories[ep.case] = ep.trajectory

@@ -77,6 +77,10 @@ class CrowdFuture:
     robot_goal: np.ndarray
     robot_radius: float
     robot_v_pref: float
+    obstacle_vertices: np.ndarray | None = None
+    """(V, 2) static obstacles (`sim.obstacles` packing); None or V = 0 on an open plane."""
+    obstacle_next: np.ndarray | None = None
+    """(V,) the vertex ending each vertex's edge, -1 = padding."""
 
     @property
     def steps(self) -> int:
@@ -84,12 +88,16 @@ class CrowdFuture:
         return len(self.time)
 
 
+def _obstacles_of(future: CrowdFuture) -> tuple[np.ndarray, np.ndarray]:
+    """The future's obstacle arrays for the compiled search (empty on an open plane)."""
+    if future.obstacle_vertices is None:
+        return np.zeros((0, 2)), np.zeros(0, dtype=np.int64)
+    return np.ascontiguousarray(future.obstacle_vertices), np.ascontiguousarray(future.obstacle_next)
+
+
 def roll_out(cfg: SimConfig, case: Case) -> CrowdFuture:
     """The people's future in `case`, stepped by the simulator with the robot standing still (they ignore it)."""
     require_non_reactive(cfg)
-    if case.obstacles:
-        raise ConfigError("the clairvoyant search does not plan around static obstacles yet: a scene without "
-                          "obstacles, or the search_cv / learned policies")
     sim = CrowdSim(cfg, batch_size=1)
     sim.reset([case])
     timeout_at = cfg.episode_time_limit - 1
@@ -107,7 +115,8 @@ def roll_out(cfg: SimConfig, case: Case) -> CrowdFuture:
         if s.time[0] >= timeout_at:
             break
         sim.step(np.zeros((1, 2)))
-    return CrowdFuture(np.array(pos), np.array(vel), np.array(mask), np.array(times), radius, *robot)
+    return CrowdFuture(np.array(pos), np.array(vel), np.array(mask), np.array(times), radius, *robot,
+                       s.obstacle_vertices[0].copy(), s.obstacle_next[0].copy())
 
 
 @dataclass(frozen=True)
@@ -150,7 +159,8 @@ def solve(future: CrowdFuture, cfg: SimConfig, margin: float | np.ndarray = 0.0,
         float(future.robot_pos[1]), future.robot_theta, float(future.robot_goal[0]), float(future.robot_goal[1]),
         future.robot_radius, table, unicycle, cfg.time_step, cfg.episode_time_limit - 1,
         cfg.outcome_order == "timeout_first", np.ascontiguousarray(margins), grid, HEADING_BINS, reach,
-        future.steps if horizon is None else horizon, max_expansions, horizon is None)
+        future.steps if horizon is None else horizon, max_expansions, horizon is None,
+        *_obstacles_of(future))
     seconds = time.perf_counter() - start
     if status == 1:
         return Plan(table[chain], int(expansions), seconds, partial=None)

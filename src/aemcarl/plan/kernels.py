@@ -15,7 +15,7 @@ import numpy as np
 from numba import types
 from numba.typed import Dict, List
 
-from aemcarl.sim.kernels import candidate_outcome
+from aemcarl.sim.kernels import candidate_outcome, obstacle_clearance
 
 _CELL = 1 << 20
 """Offset of a cell index in a node key (21 bits per axis: +-52 km at 5 cm)."""
@@ -29,13 +29,14 @@ def _to_go(d, radius, reach):
 @numba.njit(cache=True)
 def space_time_search(pos, vel, mask, times, human_radius, start_x, start_y, start_theta, goal_x, goal_y,
                       robot_radius, actions, unicycle, dt, timeout_at, timeout_first, margins, grid, heading_bins,
-                      reach, horizon, max_expansions, prune):
+                      reach, horizon, max_expansions, prune, obstacle_vertices, obstacle_next):
     """A* from the robot's start through the people's future (T steps) for the earliest arrival.
 
     `margins` (T,) is the clearance required at each step. With `horizon` < T the search stops at
     that depth: the leaves count as plan ends (a receding-horizon planner's use). `prune` drops nodes
     that cannot arrive before the last step even at full speed (a full search; never a receding one,
-    whose leaves need not arrive).
+    whose leaves need not arrive). Static obstacles (packed vertices and next indices) forbid every step
+    whose swept disc touches an edge: the simulator's rule (`sim.kernels.obstacle_clearance`).
 
     Returns:
         (status, chain, expansions): status 1 an arrival, 0 no arrival (the chain leads to the deepest
@@ -60,6 +61,7 @@ def space_time_search(pos, vel, mask, times, human_radius, start_x, start_y, sta
     for a in range(k_count):
         step = max(step, abs(actions[a, 0]) * dt if unicycle else np.hypot(actions[a, 0], actions[a, 1]) * dt)
     best_leaf, best_depth, best_d = 0, 0, d0
+    walls = obstacle_next.shape[0] > 0
     last = min(horizon, len(times) - 1)
     while len(heap) > 0:
         f, neg_k, d, _, node = heapq.heappop(heap)
@@ -92,6 +94,8 @@ def space_time_search(pos, vel, mask, times, human_radius, start_x, start_y, sta
                 rx, ry, rtheta, goal_x, goal_y, robot_radius, near_pos[:near], near_vel[:near], near_radius[:near],
                 near_mask[:near], actions[a, 0], actions[a, 1], unicycle, dt)
             if hit or clearance < margins[k]:
+                continue
+            if walls and obstacle_clearance(rx, ry, px, py, robot_radius, obstacle_vertices, obstacle_next) < 0:
                 continue
             if at_goal:
                 if timeout and timeout_first:

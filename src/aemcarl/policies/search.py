@@ -58,7 +58,7 @@ def predicted_future(state: CrowdState, b: int, cfg: SimConfig, steps: int) -> C
     times = float(state.time[b]) + np.arange(steps) * cfg.time_step
     return CrowdFuture(pos, vel, mask, times, state.human_radius[b].copy(), state.robot_pos[b].copy(),
                        float(state.robot_theta[b]), state.robot_goal[b].copy(), float(state.robot_radius[b]),
-                       float(state.robot_v_pref[b]))
+                       float(state.robot_v_pref[b]), state.obstacle_vertices[b], state.obstacle_next[b])
 
 
 class SearchPolicy:

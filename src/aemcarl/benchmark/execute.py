@@ -291,7 +291,8 @@ def play(suite: Suite, out: Path, workers: int = 1, use_ray: bool = False, ray_a
 def _bar(total: int, name: str, show: bool) -> tqdm | None:
     if not show or total == 0:
         return None
-    return tqdm(total=total, desc=f"benchmark {name}", unit="ep", file=sys.stderr, mininterval=1.0)
+    # episodes arrive a chunk at a time: the average rate since the start gives an honest ETA, a moving one does not
+    return tqdm(total=total, desc=f"benchmark {name}", unit="ep", file=sys.stderr, mininterval=1.0, smoothing=0)
 
 
 def load_log(path: Path) -> EpisodeLog:

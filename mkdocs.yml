@@ -17,6 +17,7 @@ nav:
       - Train for real crowds: guide/crowds.md
       - Add a human model: guide/human-models.md
       - Policies and adding one: guide/policies.md
+      - Walls, doors and pillars: guide/obstacles.md
       - On a robot: guide/robot.md
   - Metrics: metrics.md
   - Reliability: reliability.md

@@ -791,6 +791,26 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_plot_curves(args: argparse.Namespace) -> int:
+    """Draw the runs' learning curves and print each method's last validation per part."""
+    from aemcarl.benchmark.curves import plot_curves, summarize_curves
+
+    if Path(args.out).suffix.lower() != ".png":
+        raise ConfigError(f"--out {args.out!r}: expected a .png file")
+    rows = summarize_curves(args.runs)
+    if args.json:
+        print(json.dumps(rows))
+    else:
+        print("| method | part | seeds | gradient steps | success (mean) | min | max |")
+        print("|---|---|---|---:|---:|---:|---:|")
+        for r in rows:
+            if r["gradient_steps"]:
+                print(f"| {r['method']} | {r['part']} | {','.join(map(str, r['seeds']))} | {r['gradient_steps'][-1]} | "
+                      f"{r['mean'][-1]:.3f} | {r['min'][-1]:.3f} | {r['max'][-1]:.3f} |")
+    print(f"wrote {plot_curves(args.runs, args.out)}", file=sys.stderr if args.json else sys.stdout)
+    return 0
+
+
 def cmd_export(args: argparse.Namespace) -> int:
     """Export a value network to ONNX and check it against torch on simulated states."""
     import torch
@@ -978,6 +998,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--significant", action="store_true", help="only the significant differences")
     p.add_argument("--json", action="store_true", help="print JSON rows")
     p.set_defaults(func=cmd_compare)
+
+    p = sub.add_parser("plot-curves", help="learning curves of training runs: validation success vs gradient steps")
+    p.add_argument("runs", nargs="+", help="run folders (each holds curve.json; seeds of one policy share a band)")
+    p.add_argument("--out", default="curves.png", help="the PNG to write (default curves.png)")
+    p.add_argument("--json", action="store_true", help="print the curves as JSON rows instead of a table")
+    p.set_defaults(func=cmd_plot_curves)
 
     p = sub.add_parser("export", help="export a value network to ONNX for `Navigator(backend='onnx')`")
     p.add_argument("--policy", required=True, help="learned policy (aemcarl, sarl, ...)")

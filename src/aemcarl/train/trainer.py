@@ -96,6 +96,8 @@ class Progress:
     """Losses since the last log row."""
     log_bytes: int = 0
     """Length of log.csv when this checkpoint was written: a resumed run cuts what a killed one logged after it."""
+    gradient_steps: int = 0
+    """RL gradient steps taken (the x axis of a learning curve: validations record it)."""
 
 
 def discounted_returns(rewards: list[float], discount: float) -> torch.Tensor:
@@ -116,6 +118,8 @@ class RunDir:
         self.checkpoint = self.path / "checkpoint.pt"
         self.best = self.path / "best.pt"
         self.log = self.path / "log.csv"
+        self.curve = self.path / "curve.json"
+        """Every validation so far (with its gradient steps), rewritten at each: `aemcarl plot-curves` reads it."""
         if self.config_path.exists():
             saved = json.loads(self.config_path.read_text())["train"]
             if not resume:
@@ -283,6 +287,7 @@ class Trainer:
         self.optimizer.zero_grad()
         loss.backward()
         self.optimizer.step()
+        self.progress.gradient_steps += 1
         return loss.item()
 
     def _store(self, episode: PlayedEpisode, imitation: bool) -> None:
@@ -495,8 +500,13 @@ class Trainer:
     def _validation_point(self, episode: int) -> None:
         metrics = self.validate()
         metrics["episode"] = episode
+        metrics["gradient_steps"] = self.progress.gradient_steps
         self.progress.validations.append(metrics)
         self._log({"phase": "val", **metrics})
+        save_json({"policy": self.config.policy, "seed": self.config.seed, "schedule": self.config.schedule,
+                   "teacher": self.config.il.teacher,
+                   "validation": self.config.rl.validation, "train_batches": self.config.rl.train_batches,
+                   "validations": self.progress.validations}, self.run.curve)
         score = (metrics["success_rate"], metrics["discounted_return"])
         if score > tuple(self.progress.best):
             self.progress.best, self.progress.best_episode = score, episode

@@ -1,0 +1,117 @@
+"""Learning curves: validation success against gradient steps, one panel per validation part, seeds as bands.
+
+A training run rewrites `curve.json` in its folder at every validation (`aemcarl.train.trainer`), so a
+curve can be drawn while the run is still going. Runs of the same policy and schedule are seeds of
+one method: their mean is the line and their range the band.
+"""
+
+from __future__ import annotations
+
+import json
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from aemcarl.errors import ConfigError
+
+CURVE_FILE = "curve.json"
+
+
+def load_curve(run: str | Path) -> dict:
+    """The curve of a run folder, a curve.json, or a checkpoint's manifest (its validations up to the kept one).
+
+    A run folder without curve.json (a run older than it) falls back to its best.json manifest.
+    """
+    path = Path(run)
+    file = path
+    if path.is_dir():
+        file = path / CURVE_FILE if (path / CURVE_FILE).is_file() else path / "best.json"
+    if not file.is_file():
+        raise ConfigError(f"{str(path)!r}: no {CURVE_FILE} (a run folder writes it at its first validation)")
+    data = json.loads(file.read_text())
+    if "train" in data:  # a checkpoint manifest
+        train = data["train"]
+        data = {"policy": data.get("policy", train["policy"]), "seed": train.get("seed"),
+                "schedule": train.get("schedule", "default"), "teacher": train["il"].get("teacher", "orca"),
+                "validation": train["rl"]["validation"],
+                "train_batches": train["rl"]["train_batches"], "validations": data.get("validations", [])}
+    if not data.get("validations"):
+        raise ConfigError(f"{str(file)!r}: no validations recorded yet")
+    return data
+
+
+def curve_points(curve: dict) -> dict[str, list[tuple[int, float]]]:
+    """(gradient steps, success rate) per validation part ('all' for a set of one part), in order."""
+    points: dict[str, list[tuple[int, float]]] = defaultdict(list)
+    steps_per_episode = curve.get("train_batches", 1)
+    for v in curve["validations"]:
+        steps = v.get("gradient_steps", v["episode"] * steps_per_episode)  # older runs: episodes x batches
+        parts = v.get("parts") or {"all": v}
+        for label, metrics in parts.items():
+            points[label].append((int(steps), float(metrics["success_rate"])))
+    return dict(points)
+
+
+def method_of(curve: dict) -> str:
+    """The label a run's seeds share: its policy, schedule, and imitation teacher where not ORCA."""
+    teacher = curve.get("teacher", "orca")
+    return f"{curve['policy']} ({curve.get('schedule', 'default')}{'' if teacher == 'orca' else f', {teacher}-taught'})"
+
+
+def summarize_curves(runs: list[str | Path]) -> list[dict]:
+    """Per method and validation part: the seeds, and mean / min / max success at each shared step count."""
+    by_method: dict[str, list[dict]] = defaultdict(list)
+    for run in runs:
+        curve = load_curve(run)
+        by_method[method_of(curve)].append(curve)
+    out = []
+    for method, curves in by_method.items():
+        per_seed = [curve_points(c) for c in curves]
+        for part in sorted({p for points in per_seed for p in points}, key=_part_order):
+            series = [dict(points[part]) for points in per_seed if part in points]
+            steps = sorted(set.intersection(*(set(s) for s in series)))
+            values = np.array([[s[k] for k in steps] for s in series]) if steps else np.zeros((len(series), 0))
+            out.append({"method": method, "part": part, "seeds": [c.get("seed") for c in curves],
+                        "gradient_steps": steps, "mean": values.mean(0).tolist(), "min": values.min(0).tolist(),
+                        "max": values.max(0).tolist()})
+    return out
+
+
+def _part_order(label: str) -> tuple[int, str]:
+    head = label.split("h")[0]
+    return (int(head), label) if head.isdigit() else (10**6, label)
+
+
+def plot_curves(runs: list[str | Path], out: str | Path) -> Path:
+    """A PNG of every method's validation success against gradient steps, a panel per part."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = summarize_curves(runs)
+    parts = sorted({r["part"] for r in rows}, key=_part_order)
+    methods = sorted({r["method"] for r in rows})
+    fig, axes = plt.subplots(1, len(parts), figsize=(4.2 * len(parts), 3.6), squeeze=False, sharey=True)
+    colours = matplotlib.colormaps["tab10"]
+    for ax, part in zip(axes[0], parts, strict=True):
+        for i, method in enumerate(methods):
+            for r in rows:
+                if r["method"] == method and r["part"] == part and r["gradient_steps"]:
+                    x = np.array(r["gradient_steps"])
+                    label = f"{method}, {len(r['seeds'])} seed{'s' if len(r['seeds']) > 1 else ''}"
+                    ax.plot(x, r["mean"], color=colours(i % 10), marker="o", ms=3, label=label)
+                    if len(r["seeds"]) > 1:
+                        ax.fill_between(x, r["min"], r["max"], color=colours(i % 10), alpha=0.2)
+        ax.set_title(part if part != "all" else "validation")
+        ax.set_xlabel("gradient steps")
+        ax.set_ylim(0, 1.02)
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("validation success")
+    axes[0][-1].legend(loc="center left", bbox_to_anchor=(1.02, 0.5), fontsize=8)
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, bbox_inches="tight", dpi=110)
+    plt.close(fig)
+    return out

@@ -656,7 +656,8 @@ def cmd_train(args: argparse.Namespace) -> int:
     optim = dataclasses.replace(base.optim, **{k: v for k, v in (("name", args.optimizer), ("learning_rate", args.lr))
                                                if v is not None})
     config = dataclasses.replace(base, policy=policy, sim_overrides=overrides, il=il, rl=rl, optim=optim,
-                                 seed=args.seed or 0, device=args.device, init_from=args.init_from)
+                                 seed=args.seed or 0, device=args.device, init_from=args.init_from,
+                                 compile=args.compile)
     if args.device == "cuda":
         import torch
 
@@ -1077,6 +1078,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--schedule", default=None,
                    help="named schedule: default, aemcarl_paper (the official AEMCARL configuration) or crowdnav "
                         "(CrowdNav's SARL); the flags below change one value of it at a time")
+    p.add_argument("--compile", choices=("auto", "on", "off"), default="auto",
+                   help="torch.compile the training step: auto (default: where it pays, AEMCARL's networks), on, off")
     p.add_argument("--il-episodes", type=count_int, default=None, help="ORCA demonstrations (default 3000)")
     p.add_argument("--il-epochs", type=count_int, default=None, help="imitation epochs (default 50)")
     p.add_argument("--il-policy", default=None,

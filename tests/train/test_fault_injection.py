@@ -42,7 +42,7 @@ def faulty(path, write):
 io.atomic_write = faulty
 base = TRAIN_PRESETS["paper"]
 config = dataclasses.replace(
-    base, policy="sarl", sim_overrides={"human_num": 3}, seed=3,
+    base, policy="sarl", sim_overrides={"human_num": 3}, seed=3, compile=os.environ.get("AEMCARL_COMPILE", "off"),
     il=dataclasses.replace(base.il, episodes=12, epochs=2),
     rl=dataclasses.replace(base.rl, episodes=40, num_envs=4, train_batches=2, batch_size=16, val_interval=8,
                            val_cases=4, checkpoint_interval=4, target_update=6, epsilon_decay=20),
@@ -59,14 +59,15 @@ def _checkpoint_id(out: Path) -> tuple[int, int] | None:
     return stat.st_ino, stat.st_mtime_ns
 
 
-def _train(out: Path, resume: bool, die_in_write: int = -1, kill_after: tuple[int, float] | None = None) -> int:
+def _train(out: Path, resume: bool, die_in_write: int = -1, kill_after: tuple[int, float] | None = None,
+           compile_mode: str = "off") -> int:
     """Run the child; returns its exit code.
 
     `kill_after = (k, seconds)`: SIGKILL it `seconds` after it has written its k-th checkpoint, if it is
     still running. Counted in checkpoints, not seconds, so the kill lands mid-run however fast the
     machine is at the moment.
     """
-    env = {**os.environ, "PYTHONHASHSEED": "0"}
+    env = {**os.environ, "PYTHONHASHSEED": "0", "AEMCARL_COMPILE": compile_mode}
     child = subprocess.Popen([sys.executable, "-c", CHILD, str(out), "1" if resume else "0", str(die_in_write)],
                              env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     if kill_after is None:
@@ -149,6 +150,20 @@ def test_killed_and_resumed_training_equals_the_uninterrupted_run(tmp_path, unin
     while _train(out, resume=True) != 0:
         pass
     assert not list(out.glob(".*.tmp"))
+    resumed = _state(out)
+    for key in reference:
+        assert _equal(resumed[key], reference[key]), key
+
+
+def test_a_compiled_run_killed_and_resumed_equals_the_uninterrupted_compiled_run(tmp_path):
+    """The rule for compiled runs: reproducible bit for bit with themselves, across a kill and a resume
+    (their bits differ from an eager run's: Inductor orders the arithmetic its own way)."""
+    whole = tmp_path / "whole"
+    assert _train(whole, resume=False, compile_mode="on") == 0
+    reference = _state(whole)
+    out = tmp_path / "killed"
+    assert _train(out, resume=False, die_in_write=3, compile_mode="on") == -signal.SIGKILL
+    assert _train(out, resume=True, compile_mode="on") == 0
     resumed = _state(out)
     for key in reference:
         assert _equal(resumed[key], reference[key]), key

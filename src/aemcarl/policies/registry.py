@@ -34,6 +34,9 @@ class LearnedPolicySpec:
     planning_depth: int | None = None
     """Model-predictive planning depth with the network's own predictor (MP-RGL); None: one-step lookahead."""
     planning_width: int = 2
+    compile_pays: bool = False
+    """Whether `torch.compile` speeds its training step up (AEMCARL's: 1.34-1.45x measured,
+    benchmarks/train_step.py --compile); `aemcarl train --compile auto` compiles exactly these."""
 
 
 LEARNED: dict[str, LearnedPolicySpec] = {
@@ -60,10 +63,10 @@ LEARNED: dict[str, LearnedPolicySpec] = {
     ),
     "g_gcnrl": LearnedPolicySpec("g_gcnrl", GCNValue),
     "sodarl": LearnedPolicySpec("sodarl", AngularGridValue),
-    "aemcarl": LearnedPolicySpec("aemcarl", AEMCARLValue, reward="adaptive"),
-    "aemcarl_vanilla": LearnedPolicySpec("aemcarl_vanilla", AEMCARLValue),
+    "aemcarl": LearnedPolicySpec("aemcarl", AEMCARLValue, reward="adaptive", compile_pays=True),
+    "aemcarl_vanilla": LearnedPolicySpec("aemcarl_vanilla", AEMCARLValue, compile_pays=True),
     # Trained on mixed crowd sizes (and scenes), for the robust suite; the network is AEMCARL's.
-    "aemcarl_robust": LearnedPolicySpec("aemcarl_robust", AEMCARLValue, reward="adaptive"),
+    "aemcarl_robust": LearnedPolicySpec("aemcarl_robust", AEMCARLValue, reward="adaptive", compile_pays=True),
     "sarl_robust": LearnedPolicySpec("sarl_robust", SARL),  # SARL fine-tuned the same way, to compare with it
     # Deployable: AEMCARL planning with its own learned human predictor (trained with it, as MP-RGL).
     "aemcarl_mp": LearnedPolicySpec(
@@ -72,11 +75,11 @@ LEARNED: dict[str, LearnedPolicySpec] = {
     ),
     # Deployable: plans with constant-velocity humans, as a robot without the simulator's oracle must.
     "aemcarl_linear": LearnedPolicySpec(
-        "aemcarl_linear", AEMCARLValue, reward="adaptive", lookahead="constant_velocity"
+        "aemcarl_linear", AEMCARLValue, reward="adaptive", lookahead="constant_velocity", compile_pays=True
     ),
     **{
         f"aemcarl_gru{k}": LearnedPolicySpec(
-            f"aemcarl_gru{k}", lambda k=k: AEMCARLValue(FixedSteps(k)), reward="adaptive"
+            f"aemcarl_gru{k}", lambda k=k: AEMCARLValue(FixedSteps(k)), reward="adaptive", compile_pays=True
         )
         for k in (1, 2, 3)
     },
@@ -86,7 +89,8 @@ OBSTACLE_FEATURES = FeatureSpec(obstacle_tokens=OBSTACLE_TOKENS)
 LEARNED.update({
     # Obstacle-aware: static obstacles as extra tokens (`FeatureSpec.obstacle_tokens`), trained among walls.
     "aemcarl_obstacles": LearnedPolicySpec(
-        "aemcarl_obstacles", lambda: AEMCARLValue(input_dim=JOINT_DIM + 1), OBSTACLE_FEATURES, reward="adaptive"),
+        "aemcarl_obstacles", lambda: AEMCARLValue(input_dim=JOINT_DIM + 1), OBSTACLE_FEATURES, reward="adaptive",
+        compile_pays=True),
     "sarl_obstacles": LearnedPolicySpec("sarl_obstacles", lambda: SARL(input_dim=JOINT_DIM + 1), OBSTACLE_FEATURES),
 })
 SCRIPTED = ("orca", "linear", "rvo", "search_cv", "ceiling")

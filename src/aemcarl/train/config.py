@@ -150,6 +150,9 @@ class OptimConfig:
         object.__setattr__(self, "betas", tuple(float(b) for b in self.betas))  # a JSON list comes back a tuple
 
 
+COMPILE_MODES = ("auto", "on", "off")
+
+
 @dataclass(frozen=True)
 class TrainConfig:
     """A whole training run: which policy, in which simulator, with which schedule."""
@@ -168,6 +171,11 @@ class TrainConfig:
     """`cpu` or `cuda`."""
     schedule: str = "default"
     """The named schedule (`SCHEDULES`) the imitation, RL and optimizer values came from (flags may change some)."""
+    compile: str = "auto"
+    """`torch.compile` the loss of every gradient step: `auto` where it pays (`LearnedPolicySpec.compile_pays`:
+    AEMCARL's networks), `on`, `off`. A compiled run is reproducible bit for bit (same machine, same torch)
+    and resumes to the same run, but its bits differ from the eager run's (Inductor orders the arithmetic
+    its own way)."""
     init_from: str | None = None
     """Weights that start the run: a shipped policy name or a `.pt` of the same policy (fine-tuning, e.g. a
     curriculum from the 5-human circle to denser crowds); with `il.episodes = 0` imitation is skipped."""
@@ -186,6 +194,8 @@ class TrainConfig:
                 raise ConfigError(f"{name} must be >= 0, got {value!r}")
         if self.device not in DEVICES:
             raise unknown_name("device", self.device, DEVICES)
+        if self.compile not in COMPILE_MODES:
+            raise unknown_name("compile mode", self.compile, COMPILE_MODES)
         from aemcarl.sim.scenarios import case_seed
 
         case_seed("val", self.rl.val_cases - 1)  # validation cases exist: checked before hours of training

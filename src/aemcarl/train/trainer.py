@@ -189,6 +189,9 @@ class Trainer:
         self.predicts = self.model.predicts_humans  # MP-RGL: its predictor trains alongside
         self.memory = ReplayMemory(config.rl.capacity, max(humans, 1), dim, with_human_targets=self.predicts)
         self.optimizer = self._optimizer(config.optim.name, config.optim.learning_rate)
+        self.compiled = config.compile == "on" or (config.compile == "auto" and self.spec.compile_pays)
+        # the loss (forward and, through AOTAutograd, backward) compiled once per shape; eager otherwise
+        self._loss_fn = torch.compile(self._loss, dynamic=False) if self.compiled else self._loss
         self.generator = torch.Generator().manual_seed(config.seed)
         self.progress = Progress()
         self.timers = Timers()
@@ -283,7 +286,7 @@ class Trainer:
         batch = self.memory.sample(batch_size, self.generator)
         rows, mask, values = (t.to(device) for t in batch[:3])
         targets = batch.human_targets.to(device) if batch.human_targets is not None else None
-        loss = self._loss(rows, mask, values, targets)
+        loss = self._loss_fn(rows, mask, values, targets)
         self.optimizer.zero_grad()
         loss.backward()
         self.optimizer.step()
@@ -387,7 +390,7 @@ class Trainer:
                 rows, mask, values = (t[idx].to(self.policy.device) for t in
                                       (self.memory.rows, self.memory.mask, self.memory.values))
                 targets = self.memory.human_targets[idx].to(self.policy.device) if self.predicts else None
-                loss = self._loss(rows, mask, values, targets)
+                loss = self._loss_fn(rows, mask, values, targets)
                 optimizer.zero_grad()
                 loss.backward()
                 optimizer.step()
@@ -521,7 +524,8 @@ class Trainer:
             "sim": dataclasses.asdict(self.sim_cfg), "lookahead": self.spec.lookahead,
             "best_episode": self.progress.best_episode, "validations": self.progress.validations,
             "timers": self.timers.as_dict(), "cpu_utilisation": round(self.cpu_utilisation(), 3),
-            "explorers": {"kind": self.explorer_kind, "workers": self.workers}, "test_metrics": test_metrics or {},
+            "explorers": {"kind": self.explorer_kind, "workers": self.workers}, "compiled": self.compiled,
+            "test_metrics": test_metrics or {},
         }
 
     def _bar(self, total: int, initial: int) -> tqdm | None:

@@ -642,12 +642,12 @@ def cmd_train(args: argparse.Namespace) -> int:
     overrides.update(simulation)
     il = dataclasses.replace(base.il, **{k: v for k, v in (("episodes", args.il_episodes), ("epochs", args.il_epochs),
                                                            ("teacher", args.il_policy)) if v is not None})
-    if il.teacher == "ceiling":
+    if il.teacher in ("ceiling", "ceiling_orca"):
         from aemcarl.plan.clairvoyant import reactive_reason
 
         why = reactive_reason(make_config(args.preset, **simulation))
         if why:
-            raise ConfigError(f"--il-policy ceiling needs a non-reactive training setting: {why}")
+            raise ConfigError(f"--il-policy {il.teacher} needs a non-reactive training setting: {why}")
     rl_fields = {"episodes": args.episodes, "train_batches": args.train_batches, "num_envs": args.num_envs,
                  "epsilon_start": args.epsilon_start, "epsilon_end": args.epsilon_end,
                  "val_interval": args.val_interval, "val_cases": args.val_cases, "val_humans": args.val_humans,
@@ -1083,8 +1083,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--il-episodes", type=count_int, default=None, help="ORCA demonstrations (default 3000)")
     p.add_argument("--il-epochs", type=count_int, default=None, help="imitation epochs (default 50)")
     p.add_argument("--il-policy", default=None,
-                   help="who demonstrates: orca (default, CrowdNav) or ceiling (the clairvoyant planner's verified "
-                        "arrivals; invisible robot or replay only)")
+                   help="who demonstrates: orca (default, CrowdNav), ceiling (the clairvoyant planner's verified "
+                        "arrivals; invisible robot or replay only) or ceiling_orca (the two alternating)")
     p.add_argument("--episodes", type=count_int, default=None, help="RL episodes (default 10000)")
     p.add_argument("--train-batches", type=count_int, default=None, help="gradient steps per episode (default 25)")
     p.add_argument("--num-envs", type=positive_int, default=None, help="episodes explored at once (default 16)")

@@ -65,6 +65,27 @@ def test_the_ceiling_teaches(tmp_path):
         ImitationConfig(teacher="oracle")
 
 
+def test_the_mixed_teacher_plans_even_demonstrations_and_leaves_odd_ones_to_orca(tmp_path):
+    from aemcarl.policies import OrcaPolicy
+    from aemcarl.policies.clairvoyant import ClairvoyantPolicy
+    from aemcarl.sim import CrowdSim, sample_episode
+    from aemcarl.train.config import ImitationConfig, RLConfig, TrainConfig
+    from aemcarl.train.trainer import Trainer
+
+    cfg = make_config("paper")
+    sim = CrowdSim(cfg, batch_size=4)
+    sim.reset([sample_episode(cfg, "train", k)[1] for k in range(4)])
+    planner, planned = ClairvoyantPolicy(cfg, margin=0.15), np.array([True, False, True, False])
+    actions = planner.act_batch(sim, planned)
+    assert (actions[~planned] == 0).all() and planner.solved + planner.unsolved == 2
+    assert np.abs(actions[planned]).sum() > 0 and OrcaPolicy(cfg.time_step).act_batch(sim).shape == (4, 2)
+    config = TrainConfig(policy="sarl", sim_preset="paper", rl=RLConfig(episodes=0, val_cases=2),
+                         il=ImitationConfig(episodes=8, epochs=1, teacher="ceiling_orca"))
+    trainer = Trainer(config, tmp_path, show_progress=False, workers=0)
+    trainer.fit()
+    assert len(trainer.memory) > 0
+
+
 def test_search_cv_runs_on_a_robot_through_the_navigator():
     from aemcarl.deploy import Navigator, RobotState
 

@@ -36,12 +36,15 @@ class ClairvoyantPolicy:
         self.unsolved += not plan.solved
         return plan.actions
 
-    def act_batch(self, sim: CrowdSim) -> np.ndarray:
-        """(B, 2) the next action of each env's plan (zero where a case has none or it is played out)."""
+    def act_batch(self, sim: CrowdSim, envs: np.ndarray | None = None) -> np.ndarray:
+        """(B, 2) the next action of each env's plan (zero where a case has none or it is played out).
+
+        `envs` (B,) bool: plan only these (the others get zeros), e.g. half of a mixed teacher's episodes.
+        """
         actions = np.zeros((sim.batch_size, 2))
         for b in range(sim.batch_size):
             case = sim.cases[b]
-            if case is None:
+            if case is None or (envs is not None and not envs[b]):
                 continue
             known = self._plans.get(b)
             if known is None or known[0] is not case:

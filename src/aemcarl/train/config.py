@@ -8,8 +8,9 @@ from dataclasses import dataclass, field
 from aemcarl.errors import ConfigError, unknown_name
 
 OPTIMIZERS = ("sgd", "adam")
-TEACHERS = ("orca", "ceiling")
-"""Who demonstrates in imitation: CrowdNav's ORCA robot, or the clairvoyant planner (non-reactive settings)."""
+TEACHERS = ("orca", "ceiling", "ceiling_orca")
+"""Who demonstrates in imitation: CrowdNav's ORCA robot, the clairvoyant planner (non-reactive settings), or
+both (`ceiling_orca`: even demonstrations the planner's, odd ones ORCA's, collisions included)."""
 DEVICES = ("cpu", "cuda")
 
 
@@ -27,8 +28,9 @@ class ImitationConfig:
     """Extra radius (m) of the demonstrating ORCA robot (CrowdNav: 0.15 when the robot is invisible); for the
     `ceiling` teacher the clearance its plans keep at every step."""
     teacher: str = "orca"
-    """`orca` (CrowdNav) or `ceiling`: the clairvoyant planner's earliest collision-free arrivals, verified
-    (ORCA's own demonstrations collide in about half of the 5-human cases)."""
+    """`orca` (CrowdNav), `ceiling`: the clairvoyant planner's earliest collision-free arrivals, verified
+    (ORCA's own demonstrations collide in about half of the 5-human cases), or `ceiling_orca`: the two
+    alternating, so the value also sees collisions (the planner's demonstrations hold none)."""
 
     def __post_init__(self) -> None:
         if self.teacher not in TEACHERS:

@@ -363,16 +363,24 @@ class Trainer:
         """
         il = self.config.il
         if self.progress.il_epochs == 0:  # a resumed imitation has its demonstrations in the replay memory
-            if il.teacher == "ceiling":
+            orca = OrcaPolicy(self.sim_cfg.time_step, safety_space=il.safety_space,
+                              kinematics=self.sim_cfg.kinematics, backend=self.sim_cfg.orca_backend)
+            if il.teacher == "orca":
+                demonstrate = lambda sim, _index: orca.act_batch(sim)  # noqa: E731
+            else:
                 from aemcarl.policies.clairvoyant import ClairvoyantPolicy
 
-                demonstrator = ClairvoyantPolicy(self.sim_cfg, margin=il.safety_space)
-            else:
-                demonstrator = OrcaPolicy(self.sim_cfg.time_step, safety_space=il.safety_space,
-                                          kinematics=self.sim_cfg.kinematics, backend=self.sim_cfg.orca_backend)
+                planner = ClairvoyantPolicy(self.sim_cfg, margin=il.safety_space)
+                if il.teacher == "ceiling":
+                    demonstrate = lambda sim, _index: planner.act_batch(sim)  # noqa: E731
+                else:  # ceiling_orca: even demonstrations planned, odd ones ORCA's
+
+                    def demonstrate(sim: CrowdSim, index: np.ndarray) -> np.ndarray:
+                        planned = index % 2 == 0
+                        return np.where(planned[:, None], planner.act_batch(sim, planned), orca.act_batch(sim))
             items = [(k, PHASE_OFFSETS["train"] + k) for k in range(il.episodes)]
             start = time.perf_counter()
-            for ep in explore(self.sim_cfg, lambda sim, _i: demonstrator.act_batch(sim), self.policy, items,
+            for ep in explore(self.sim_cfg, demonstrate, self.policy, items,
                               self.config.rl.num_envs * 4, "train", self.train_humans):
                 self._store(ep.played(), imitation=True)
             self.timers.simulation += time.perf_counter() - start

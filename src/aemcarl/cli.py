@@ -592,6 +592,15 @@ def cmd_report(args: argparse.Namespace) -> int:
 
     command = "aemcarl " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else None
     page = ceiling_page(rows, success, command) + f"\n![ceiling vs humans](figures/{figure.name})\n"
+    if args.teacher:
+        from aemcarl.benchmark.ceiling_page import teacher_section
+
+        orca, planned = (Path(f) for f in args.teacher)
+        for folder in (orca, planned):
+            if not (folder / "episodes.jsonl").is_file():
+                raise ConfigError(f"--teacher {str(folder)!r}: not a results folder of `aemcarl benchmark`")
+        page += "\n" + teacher_section(orca, planned, [Path(r) for r in args.teacher_runs],
+                                       out.parent / "figures" / "teacher_curves.png")
     atomic_write(out, lambda tmp: Path(tmp).write_text(page))
     print(f"wrote {out} and {figure}")
     return 0
@@ -968,6 +977,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="ceiling: the clearances (m) of its rows (default 0 0.1 0.2)")
     p.add_argument("--cached-only", action="store_true",
                    help="ceiling: search nothing; rows the cache does not hold whole say so")
+    p.add_argument("--teacher", nargs=2, default=None, metavar=("ORCA_TAUGHT", "PLANNER_TAUGHT"),
+                   help="ceiling: add the teacher experiment from these two results folders (benchmarks/teacher/)")
+    p.add_argument("--teacher-runs", nargs="*", default=[],
+                   help="ceiling: training runs or manifests whose validation curves the teacher section draws")
     p.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1,
                    help="processes (default: one per core)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -49,3 +49,17 @@ def test_simulate_beside_the_clairvoyant_plan(tmp_path, capsys):
     assert main(["simulate", "--policy", "linear", "--preset", "paper", "--humans", "5", "--case", "1",
                  "--beside-ceiling", "--render", str(tmp_path / "both.png")]) == 0
     assert "clairvoyant plan: success" in capsys.readouterr().out and (tmp_path / "both.png").stat().st_size > 1000
+
+
+def test_the_teacher_section_pairs_two_results_folders(tmp_path):
+    from aemcarl.benchmark.ceiling_page import teacher_section
+
+    for name, policy in (("a", "orca"), ("b", "linear")):  # two "teachers": the same labels, other policies
+        (tmp_path / f"{name}.toml").write_text(
+            f'name = "t"\npreset = "paper"\ncases = 4\npolicies = [{{name = "x", policy = "{policy}"}}]\n'
+            'scenarios = ["circle_crossing"]\nhumans = [5]\nvisible = [false]\n')
+        assert main(["benchmark", "--suite", str(tmp_path / f"{name}.toml"), "--out", str(tmp_path / name),
+                     "--no-render", "--no-progress"]) == 0
+    text = teacher_section(tmp_path / "a", tmp_path / "b", [])
+    row = next(line for line in text.splitlines() if line.startswith("| x | 5 |"))
+    assert len(row.split("|")) == 9 and "## The clairvoyant planner as a teacher" in text

@@ -174,3 +174,45 @@ def ceiling_figure(rows: list[dict], path: Path, success: dict[tuple, dict[str, 
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def teacher_section(orca: Path, ceiling: Path, runs: list[Path], figure: Path | None = None) -> str:
+    """The teacher experiment: each method imitating ORCA against the same command imitating the planner.
+
+    `orca` and `ceiling` are benchmark result folders of the same suite cells and labels (the
+    `benchmarks/teacher/` suites), paired by case (exact McNemar); `runs` are the training runs (or
+    shipped manifests) whose validation curves are drawn to `figure`.
+    """
+    from aemcarl.benchmark.compare import compare_paired
+    from aemcarl.benchmark.curves import plot_curves, summarize_curves
+    from aemcarl.benchmark.execute import load_log
+
+    rows = [r for r in compare_paired(list(load_log(orca).rows.values()), list(load_log(ceiling).rows.values()))
+            if r["metric"] in ("success_rate", "collision_rate")]
+    by_cell: dict[str, dict[str, dict]] = {}
+    for r in rows:
+        by_cell.setdefault(r["cell"], {})[r["metric"]] = r
+    lines = ["## The clairvoyant planner as a teacher", "",
+             "The same training command (AEMCARL's: paper preset, 10 imitation epochs, 3,000 RL episodes x 10 "
+             "gradient steps, `crowds` validation, seed 0) with the demonstrations of ORCA (CrowdNav's teacher; "
+             "the shipped `aemcarl@0` and `sarl_paper@0`) or of the clairvoyant planner (`--il-policy ceiling`: "
+             "its verified arrivals at 0.15 m clearance), on the same 500 test cases (paired: exact McNemar). "
+             f"Results: `{orca}` and `{ceiling}` (`aemcarl benchmark --suite benchmarks/teacher/orca_taught.toml` "
+             "and `ceiling_taught.toml`).", "",
+             "| method | humans | ORCA-taught success | planner-taught success | difference | p | collision, "
+             "ORCA-taught / planner-taught |", "|---|---:|---:|---:|---:|---:|---|"]
+    for cell, metrics in sorted(by_cell.items(), key=lambda kv: (kv[0].split("|")[0], int(kv[0].split("|")[2]))):
+        s, c = metrics["success_rate"], metrics["collision_rate"]
+        method, _, humans, _ = cell.split("|")
+        lines.append(f"| {method} | {humans} | {s['a']:.3f} | {s['b']:.3f} | {s['difference']:+.3f} | "
+                     f"{s['p']:.2g} | {c['a']:.3f} / {c['b']:.3f} |")
+    if runs:
+        lines += ["", "Validation during training (`aemcarl plot-curves`; 50 validation cases per crowd size):", "",
+                  "| method | validation part | gradient steps | success |", "|---|---|---:|---:|"]
+        for r in summarize_curves(runs):
+            if r["gradient_steps"]:
+                lines.append(f"| {r['method']} | {r['part']} | {r['gradient_steps'][-1]} | {r['mean'][-1]:.3f} |")
+        if figure is not None:
+            plot_curves(runs, figure)
+            lines += ["", f"![teacher curves](figures/{figure.name})"]
+    return "\n".join(lines) + "\n"

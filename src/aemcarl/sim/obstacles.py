@@ -115,30 +115,54 @@ def point_segment_distance(points: np.ndarray, segs: np.ndarray) -> np.ndarray:
     return np.linalg.norm(points[..., None, :] - closest, axis=-1)
 
 
-def inside_polygons(points: np.ndarray, polygons: Sequence[np.ndarray]) -> np.ndarray:
-    """(...,) whether points (..., 2) lie inside any closed polygon (walls have no inside)."""
-    inside = np.zeros(points.shape[:-1], dtype=bool)
-    x, y = points[..., 0], points[..., 1]
-    for poly in polygons:
-        if len(poly) < 3:
-            continue
-        crossing = np.zeros(points.shape[:-1], dtype=bool)
-        for (x0, y0), (x1, y1) in zip(poly, np.roll(poly, -1, axis=0), strict=True):
-            straddles = (y0 > y) != (y1 > y)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                x_at = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
-            crossing ^= straddles & (x < x_at)
-        inside |= crossing
-    return inside
+class Footprint(NamedTuple):
+    """A set of obstacles as arrays, for many distance and inside queries (a scene's placement)."""
+
+    segments: np.ndarray  # (M, 4) every edge, each wall once
+    edges: np.ndarray  # (E, 4) the edges of the closed polygons
+    owner: np.ndarray  # (E, P) one-hot: which closed polygon each edge bounds
 
 
-def clearance(points: np.ndarray, radius: np.ndarray | float, polygons: Sequence[np.ndarray]) -> np.ndarray:
+def footprint(polygons: Sequence[np.ndarray]) -> Footprint:
+    """The arrays of `polygons` that `clearance` and `inside_polygons` read."""
+    segs = [segments(*pack([p], len(p))) for p in polygons]
+    closed = [p for p in polygons if len(p) >= 3]
+    edges = [np.concatenate([p, np.roll(p, -1, axis=0)], axis=1) for p in closed]
+    owner = np.zeros((sum(len(p) for p in closed), len(closed)))
+    start = 0
+    for k, p in enumerate(closed):
+        owner[start:start + len(p), k] = 1.0
+        start += len(p)
+    return Footprint(np.concatenate(segs) if segs else np.zeros((0, 4)),
+                     np.concatenate(edges) if edges else np.zeros((0, 4)), owner)
+
+
+def _as_footprint(obstacles: Sequence[np.ndarray] | Footprint) -> Footprint:
+    return obstacles if isinstance(obstacles, Footprint) else footprint(obstacles)
+
+
+def inside_polygons(points: np.ndarray, obstacles: Sequence[np.ndarray] | Footprint) -> np.ndarray:
+    """(...,) whether points (..., 2) lie inside any closed polygon (walls have no inside): crossing numbers."""
+    footprint_of = _as_footprint(obstacles)
+    if len(footprint_of.edges) == 0:
+        return np.zeros(points.shape[:-1], dtype=bool)
+    x, y = points[..., 0, None], points[..., 1, None]
+    x0, y0, x1, y1 = footprint_of.edges.T
+    straddles = (y0 > y) != (y1 > y)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x_at = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
+    crossings = (straddles & (x < x_at)).astype(np.float64) @ footprint_of.owner  # (..., P)
+    return (crossings % 2 == 1).any(-1)
+
+
+def clearance(points: np.ndarray, radius: np.ndarray | float,
+              obstacles: Sequence[np.ndarray] | Footprint) -> np.ndarray:
     """(...,) free space between discs at points (..., 2) and the nearest obstacle (< 0: overlapping)."""
-    if not polygons:
+    shape = _as_footprint(obstacles)
+    if len(shape.segments) == 0:
         return np.full(points.shape[:-1], np.inf)
-    segs = np.concatenate([segments(*pack([p], len(p))) for p in polygons])
-    gap = point_segment_distance(points, segs).min(-1) - radius
-    return np.where(inside_polygons(points, polygons), -np.abs(gap) - 2 * np.asarray(radius), gap)
+    gap = point_segment_distance(points, shape.segments).min(-1) - radius
+    return np.where(inside_polygons(points, shape), -np.abs(gap) - 2 * np.asarray(radius), gap)
 
 
 # ---------------------------------------------------------------- RVO2's preprocessing

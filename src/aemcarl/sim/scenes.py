@@ -32,7 +32,7 @@ import numpy as np
 
 from aemcarl.errors import ScenarioError
 from aemcarl.sim.config import SimConfig
-from aemcarl.sim.obstacles import box, clearance, polygon, wall
+from aemcarl.sim.obstacles import box, clearance, footprint, polygon, wall
 from aemcarl.sim.scenarios import Case
 
 SCENE_STREAM = 0x7363656E  # "scen"
@@ -178,6 +178,7 @@ def scene_case(seed: int, cfg: SimConfig, scenario: str, human_num: int) -> Case
     scene = SCENES[scenario]
     rng = np.random.default_rng([seed, SCENE_STREAM, list(SCENES).index(scenario)])
     obstacles = scene.obstacles(rng)
+    shape = footprint(obstacles)  # the arrays, once: placement asks thousands of times
     robot = np.array([0.0, -ROUTE_HALF, 0.0, ROUTE_HALF, cfg.robot_radius, cfg.robot_v_pref])
     disc = cfg.reward.discomfort_dist
     taken = [np.array([0.0, -ROUTE_HALF, 0.0, ROUTE_HALF, cfg.robot_radius, cfg.robot_v_pref])]
@@ -190,7 +191,7 @@ def scene_case(seed: int, cfg: SimConfig, scenario: str, human_num: int) -> Case
         for _ in range(PLACEMENT_TRIES):
             start, goal = scene.spawn(rng)
             ends = np.stack([start, goal])
-            if (clearance(ends, radius + disc, obstacles) < 0).any():
+            if (clearance(ends, radius + disc, shape) < 0).any():
                 continue
             if _apart(start, goal, radius, taken, disc):
                 people[h] = [*start, *goal, radius, v_pref]

@@ -566,7 +566,7 @@ def cmd_ceiling(args: argparse.Namespace) -> int:
     return 0
 
 
-REPORT_PAGES = ("ceiling",)
+REPORT_PAGES = ("ceiling", "reproduction")
 
 
 def cmd_report(args: argparse.Namespace) -> int:
@@ -575,8 +575,14 @@ def cmd_report(args: argparse.Namespace) -> int:
         from aemcarl.errors import unknown_name
 
         raise unknown_name("report page", args.page, REPORT_PAGES)
-    from aemcarl.benchmark.ceiling_page import ceiling_figure, ceiling_page, ceiling_rows, policy_success
+    import shlex
+
     from aemcarl.io import atomic_write
+
+    command = "aemcarl " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else "aemcarl report"
+    if args.page == "reproduction":
+        return _report_reproduction(args, command)
+    from aemcarl.benchmark.ceiling_page import ceiling_figure, ceiling_page, ceiling_rows, policy_success
 
     for folder in args.results:
         if not ((Path(folder) / "summary.json").is_file() or Path(folder).suffix == ".json" and Path(folder).is_file()):
@@ -588,9 +594,6 @@ def cmd_report(args: argparse.Namespace) -> int:
     success = policy_success([Path(f) for f in args.results])
     figure = out.parent / "figures" / "ceiling_vs_humans.png"
     ceiling_figure(rows, figure, success)
-    import shlex
-
-    command = "aemcarl " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else None
     page = ceiling_page(rows, success, command) + f"\n![ceiling vs humans](figures/{figure.name})\n"
     if args.teacher:
         from aemcarl.benchmark.ceiling_page import teacher_section
@@ -603,6 +606,23 @@ def cmd_report(args: argparse.Namespace) -> int:
                                        out.parent / "figures" / "teacher_curves.png")
     atomic_write(out, lambda tmp: Path(tmp).write_text(page))
     print(f"wrote {out} and {figure}")
+    return 0
+
+
+def _report_reproduction(args: argparse.Namespace, command: str) -> int:
+    """`aemcarl report reproduction --results FOLDER [--teacher-runs RUN...]`: docs/reproduction.md."""
+    from aemcarl.benchmark.reproduction import reproduction_page
+    from aemcarl.io import atomic_write
+
+    if len(args.results) != 1 or not (Path(args.results[0]) / "episodes.jsonl").is_file():
+        raise ConfigError("report reproduction: --results takes one results folder of `aemcarl benchmark` (the "
+                          "reproduction suite), got " + (" ".join(args.results) or "none"))
+    out = Path(args.out or "docs/reproduction.md")
+    figure = out.parent / "figures" / "learning_curves.png"
+    page = reproduction_page(Path(args.results[0]), [Path(r) for r in args.runs], figure if args.runs else None,
+                             command)
+    atomic_write(out, lambda tmp: Path(tmp).write_text(page))
+    print(f"wrote {out}" + (f" and {figure}" if args.runs else ""))
     return 0
 
 
@@ -968,7 +988,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_ceiling)
 
     p = sub.add_parser("report", help="write a results page of the docs from the package's own measurements")
-    p.add_argument("page", help="ceiling: achievable success per setting and margin (docs/ceiling.md)")
+    p.add_argument("page", help="ceiling: achievable success per setting and margin (docs/ceiling.md); "
+                                "reproduction: the paper's claims with seeds (docs/reproduction.md)")
     p.add_argument("--out", default=None, help="the page to write (default docs/PAGE.md)")
     p.add_argument("--results", nargs="*", default=[],
                    help="benchmark result folders, or `evaluate --out` .json files, whose policies' success the "
@@ -979,6 +1000,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="ceiling: search nothing; rows the cache does not hold whole say so")
     p.add_argument("--teacher", nargs=2, default=None, metavar=("ORCA_TAUGHT", "PLANNER_TAUGHT"),
                    help="ceiling: add the teacher experiment from these two results folders (benchmarks/teacher/)")
+    p.add_argument("--runs", nargs="*", default=[],
+                   help="reproduction: training runs (or manifests) whose learning curves the page draws")
     p.add_argument("--teacher-runs", nargs="*", default=[],
                    help="ceiling: training runs or manifests whose validation curves the teacher section draws")
     p.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1,

@@ -1,0 +1,171 @@
+"""The reproduction page (`aemcarl report reproduction`): the AEMCARL paper's claims answered with seeds.
+
+Each claim is quoted in one line, the paper's number beside ours (seed means, every seed, paired tests on
+the same seeded cases), with a verdict: reproduced, not reproduced, or not testable here (and why).
+The measurements come from a results folder of `aemcarl benchmark` (the `reproduction` suite: every seed
+of AEMCARL, of SARL by the same command, of the ablations, and the paper's baselines, 500 test cases at
+5-20 humans) and from training runs' learning curves.
+
+Statistics: a method is its seeds (`NAME@SEED`, or one bare `NAME`); its success at a crowd size is the
+mean over seeds, with their standard deviation; two methods are compared by the paired bootstrap over the
+cases of the difference of their seed means (10,000 resamples: a case's outcome is shared by every seed's
+row, so cases, not seed-case pairs, are resampled).
+"""
+
+from __future__ import annotations
+
+import json
+from collections import defaultdict
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from aemcarl.benchmark.compare import case_successes, paired_bootstrap
+
+ALPHA = 0.05
+RESAMPLES = 10_000
+SEEDS_WANTED = 3
+CROWDS = (5, 10, 15, 20)
+
+PAPER_TABLE_II = {  # the paper's Table II: 5 humans, invisible robot, 500 random cases (success, collision, time)
+    "orca": (0.43, 0.57, 10.93), "lm_sarl_linear": (0.90, 0.09, 11.15), "rgl_linear": (0.91, 0.01, 10.37),
+    "mp_rgl_onestep": (0.92, 0.02, 10.44), "mp_rgl_multistep": (0.97, 0.01, 10.95), "aemcarl": (1.00, 0.00, 11.09),
+}
+"""As printed in the paper (reported numbers, not measurements of this package)."""
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One claim of the paper: who must beat whom, or reach what, where."""
+
+    quote: str
+    method: str
+    against: tuple[str, ...] = ()
+    target: float | None = None
+    crowds: tuple[int, ...] = CROWDS
+
+
+CLAIMS = (
+    Claim("AEMCARL keeps its success in dense crowds: about 0.74 at 20 humans (the paper's success figure), far "
+          "above every baseline", "aemcarl", ("sarl_paper", "rgl_linear", "lm_sarl_linear", "mp_rgl_multistep"),
+          target=0.74, crowds=(20,)),
+    Claim("The adaptive perception mechanism outperforms any fixed number of GRU steps", "aemcarl",
+          ("aemcarl_gru1", "aemcarl_gru2", "aemcarl_gru3")),
+    Claim("The adaptive (collision-probability) reward has the highest success against the vanilla reward",
+          "aemcarl", ("aemcarl_vanilla",)),
+)
+
+
+def method_cases(folder: Path) -> dict[str, dict[int, list[dict[int, bool]]]]:
+    """The success of each case, per seed, per crowd size, per method (NAME@SEED grouped under NAME)."""
+    out: dict[str, dict[int, list[dict[int, bool]]]] = defaultdict(lambda: defaultdict(list))
+    for (policy, humans), cases in sorted(case_successes(folder).items()):
+        out[policy.split("@")[0]][humans].append(cases)
+    return out
+
+
+def seed_rates(seeds: list[dict[int, bool]]) -> list[float]:
+    """Each seed's success rate."""
+    return [sum(s.values()) / len(s) for s in seeds if s]
+
+
+def seed_mean_difference(a: list[dict[int, bool]], b: list[dict[int, bool]]) -> tuple[float, float] | None:
+    """Mean over seeds of A minus B on the cases all seeds share, and its paired bootstrap p (cases resampled)."""
+    common = sorted(set.intersection(*(set(s) for s in a + b))) if a and b else []
+    if len(common) < 2:
+        return None
+    mean_a = np.array([[np.mean([s[c] for s in a])] for c in common])
+    mean_b = np.array([[np.mean([s[c] for s in b])] for c in common])
+    p = paired_bootstrap(mean_b, mean_a, lambda rows: float(rows[:, 0].mean()), resamples=RESAMPLES)
+    return float((mean_a - mean_b).mean()), p
+
+
+def _rate_cell(seeds: list[dict[int, bool]]) -> str:
+    rates = seed_rates(seeds)
+    if not rates:
+        return "-"
+    spread = f" +- {np.std(rates, ddof=1):.3f}" if len(rates) > 1 else ""
+    each = f" ({' / '.join(f'{r:.3f}' for r in rates)})" if len(rates) > 1 else ""
+    return f"{np.mean(rates):.3f}{spread}{each}"
+
+
+def verdict(claim: Claim, data: dict[str, dict[int, list[dict[int, bool]]]]) -> tuple[str, list[str]]:
+    """(verdict, evidence lines) of a claim on the measured methods."""
+    mine = data.get(claim.method, {})
+    evidence, holds, fails, untested = [], True, False, []
+    for humans in claim.crowds:
+        seeds = mine.get(humans, [])
+        if len(seeds) < SEEDS_WANTED:
+            untested.append(f"{claim.method} has {len(seeds)} of {SEEDS_WANTED} seeds at {humans} humans")
+            continue
+        mean = float(np.mean(seed_rates(seeds)))
+        if claim.target is not None:
+            evidence.append(f"{claim.method} at {humans} humans: {_rate_cell(seeds)} against the paper's "
+                            f"{claim.target:.2f}")
+            holds &= mean >= claim.target
+            fails |= mean < claim.target
+        for other in claim.against:
+            theirs = data.get(other, {}).get(humans, [])
+            if not theirs:
+                untested.append(f"{other} not measured at {humans} humans")
+                continue
+            paired = seed_mean_difference(seeds, theirs)
+            if paired is None:
+                untested.append(f"{claim.method} and {other} share no cases at {humans} humans")
+                continue
+            diff, p = paired
+            seeds_note = "" if len(theirs) >= SEEDS_WANTED else f" ({other}: {len(theirs)} seed)"
+            evidence.append(f"{claim.method} - {other} at {humans} humans: {diff:+.3f} (p = {p:.3g}){seeds_note}")
+            holds &= diff > 0 and p < ALPHA
+            fails |= diff < 0 and p < ALPHA
+    if untested and not evidence:
+        return "not testable here", untested
+    if untested:
+        evidence += [f"not measured: {why}" for why in untested]
+    if holds and not untested:
+        return "reproduced", evidence
+    return ("not reproduced" if fails else "not shown (within the noise)"), evidence
+
+
+def reproduction_page(results: Path, runs: list[Path], figure: Path | None, command: str) -> str:
+    """The Markdown page."""
+    from aemcarl.benchmark.report import label
+
+    data = method_cases(results)
+    suite = json.loads((results / "suite.json").read_text()) if (results / "suite.json").is_file() else {}
+    lines = ["# The paper's claims, answered with seeds", "",
+             f"Measured by `{command}` from `{results}` ({suite.get('description', 'a results folder')}) and "
+             "the learning curves of the training runs it was given. Paper preset (0.2 s steps, 20 s limit, "
+             "collision first), invisible robot, ORCA humans, the same 500 seeded test cases for every policy.",
+             "", "## Table II: five humans", "",
+             "| method | paper: success / collision / time (s) | measured success (mean +- std over seeds, each) |",
+             "|---|---|---|"]
+    for name, (success, collision, seconds) in PAPER_TABLE_II.items():
+        lines.append(f"| {label(name)} | {success:.2f} / {collision:.2f} / {seconds:.2f} | "
+                     f"{_rate_cell(data.get(name, {}).get(5, []))} |")
+    lines += ["", "## Success against crowd size", "",
+              "| method | seeds | " + " | ".join(f"{h} humans" for h in CROWDS) + " |",
+              "|---|---:|" + "---|" * len(CROWDS)]
+    for method, crowds in data.items():
+        seeds = max(len(v) for v in crowds.values())
+        lines.append(f"| {label(method)} | {seeds} | " + " | ".join(_rate_cell(crowds.get(h, [])) for h in CROWDS)
+                     + " |")
+    lines += ["", "## The claims", ""]
+    for claim in CLAIMS:
+        result, evidence = verdict(claim, data)
+        lines += [f"**\"{claim.quote}.\"** Verdict: **{result}**.", ""] + [f"- {e}" for e in evidence] + [""]
+    if runs:
+        from aemcarl.benchmark.curves import plot_curves, summarize_curves
+
+        lines += ["## Learning curves", "", "Validation success (50 cases per crowd size) against gradient steps "
+                  "(`aemcarl plot-curves`); the shipped default budget is 30,000 steps, the paper's about 1,000,000.",
+                  "", "| method | part | seeds | gradient steps | success |", "|---|---|---|---:|---:|"]
+        for r in summarize_curves(runs):
+            if r["gradient_steps"]:
+                lines.append(f"| {r['method']} | {r['part']} | {','.join(map(str, r['seeds']))} | "
+                             f"{r['gradient_steps'][-1]} | {r['mean'][-1]:.3f} |")
+        if figure is not None:
+            plot_curves(runs, figure)
+            lines += ["", f"![learning curves](figures/{figure.name})"]
+    return "\n".join(lines) + "\n"

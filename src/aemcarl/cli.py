@@ -1012,7 +1012,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("benchmark", help="run a benchmark suite: tables, figures, videos (resumable)")
     p.add_argument("--suite", default="quick",
                    help="paper, realcrowd, quick, deployable, deployable_robust, deployable_all, robust, robust_mix, "
-                        "seeds or a suite .toml file (default quick)")
+                        "seeds, reproduction, obstacles or a suite .toml file (default quick)")
     p.add_argument("--out", default=None, help="results folder (default results/SUITE)")
     p.add_argument("--workers", type=positive_int, default=1, help="worker processes (or Ray CPUs) (default 1)")
     p.add_argument("--ray", action="store_true", help="run the episodes as tasks on a local Ray instance")

@@ -50,7 +50,7 @@ from aemcarl.sim.config import PRESETS, SCENARIOS, SimConfig, make_config
 from aemcarl.sim.scenarios import case_seed
 
 SHIPPED_SUITES = ("paper", "realcrowd", "quick", "deployable", "deployable_robust", "deployable_all", "robust",
-                  "robust_mix", "seeds", "reproduction")
+                  "robust_mix", "seeds", "reproduction", "obstacles")
 _KIND_NAMES = {int: "an integer (or a list of them)", bool: "true or false (or a list)", str: "a string (or a list)"}
 
 

@@ -25,6 +25,7 @@ nav:
   - Shipped checkpoints: checkpoints.md
   - Results: results.md
   - The ceiling: ceiling.md
+  - The paper's claims: reproduction.md
   - API reference: reference.md
 markdown_extensions:
   - tables

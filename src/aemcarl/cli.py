@@ -614,13 +614,14 @@ def _report_reproduction(args: argparse.Namespace, command: str) -> int:
     from aemcarl.benchmark.reproduction import reproduction_page
     from aemcarl.io import atomic_write
 
-    if len(args.results) != 1 or not (Path(args.results[0]) / "episodes.jsonl").is_file():
+    if len(args.results) > 1 or (args.results and not (Path(args.results[0]) / "episodes.jsonl").is_file()):
         raise ConfigError("report reproduction: --results takes one results folder of `aemcarl benchmark` (the "
-                          "reproduction suite), got " + (" ".join(args.results) or "none"))
+                          "reproduction suite; without it: the shipped checkpoints' recorded rates), got "
+                          + " ".join(args.results))
     out = Path(args.out or "docs/reproduction.md")
     figure = out.parent / "figures" / "learning_curves.png"
-    page = reproduction_page(Path(args.results[0]), [Path(r) for r in args.runs], figure if args.runs else None,
-                             command)
+    results = Path(args.results[0]) if args.results else None
+    page = reproduction_page(results, [Path(r) for r in args.runs], figure if args.runs else None, command)
     atomic_write(out, lambda tmp: Path(tmp).write_text(page))
     print(f"wrote {out}" + (f" and {figure}" if args.runs else ""))
     return 0

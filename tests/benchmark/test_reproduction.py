@@ -18,7 +18,8 @@ def test_a_claim_is_reproduced_only_with_three_seeds_and_a_significant_paired_wi
     weak = {"aemcarl": {20: _seeds(0.5, 3)}, "sarl": {20: _seeds(0.8, 3)}}
     result, evidence = verdict(claim, weak)
     assert result == "not reproduced" and any("aemcarl - sarl at 20 humans: -0.300" in e for e in evidence)
-    assert verdict(claim, {"aemcarl": {20: _seeds(0.8, 1)}})[0] == "not testable here"
+    assert verdict(claim, {"aemcarl": {20: _seeds(0.8, 1)}})[0] == "not testable here yet"
+    assert verdict(claim, {"aemcarl": {20: _seeds(0.8, 3)}, "sarl": {20: _seeds(0.5, 1)}})[0] == "not testable here yet"
     diff, p = seed_mean_difference(_seeds(0.6, 3), _seeds(0.6, 3, shift=1))
     assert abs(diff) < 0.02 and p > 0.05
 
@@ -34,6 +35,8 @@ def test_the_page_from_a_results_folder(tmp_path):
     assert "| ORCA | 0.43 / 0.57 / 10.93 | 0.400 |" in page
     assert "0.850 +- 0.050 (0.900 / 0.800 / 0.850)" in page and page.count("Verdict:") == len(CLAIMS)
     assert main(["report", "reproduction", "--results", str(tmp_path), "--out", str(tmp_path / "r.md")]) == 2
+    assert main(["report", "reproduction", "--out", str(tmp_path / "s.md")]) == 0  # the shipped recorded rates
+    assert "aemcarl_gru1" in (tmp_path / "s.md").read_text() or "GRU" in (tmp_path / "s.md").read_text()
 
 
 def test_the_reproduction_suite_ships():

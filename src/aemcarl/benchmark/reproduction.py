@@ -65,13 +65,41 @@ def method_cases(folder: Path) -> dict[str, dict[int, list[dict[int, bool]]]]:
     return out
 
 
-def seed_rates(seeds: list[dict[int, bool]]) -> list[float]:
-    """Each seed's success rate."""
-    return [sum(s.values()) / len(s) for s in seeds if s]
+def seed_rates(seeds: list[dict[int, bool] | float]) -> list[float]:
+    """Each seed's success rate (a seed is its per-case successes, or only its recorded rate)."""
+    return [s if isinstance(s, float) else sum(s.values()) / len(s) for s in seeds if isinstance(s, float) or s]
+
+
+def recorded_rates(checkpoints: Path | None = None) -> dict[str, dict[int, list[float]]]:
+    """Each shipped seed's recorded test success per crowd size and method (manifests' `test_metrics_by_humans`).
+
+    What the page shows before the reproduction suite has been played: rates without per-case records,
+    so no paired test.
+    """
+    from importlib import resources
+
+    root = Path(checkpoints) if checkpoints else Path(str(resources.files("aemcarl") / "checkpoints"))
+    out: dict[str, dict[int, list[float]]] = defaultdict(lambda: defaultdict(list))
+    wanted = {"aemcarl", "sarl_paper", "aemcarl_gru1", "aemcarl_gru2", "aemcarl_gru3", "aemcarl_vanilla",
+              *PAPER_TABLE_II}
+    for name in sorted(wanted):
+        seeds = sorted((root / name / "seeds").glob(f"{name}@*.json")) or [root / name / f"{name}.json"]
+        for manifest in seeds:
+            if not manifest.is_file():
+                continue
+            recorded = json.loads(manifest.read_text()).get("test_metrics_by_humans") or {}
+            for humans, metrics in recorded.items():
+                out[name][int(humans)].append(float(metrics["success_rate"]))
+    return out
 
 
 def seed_mean_difference(a: list[dict[int, bool]], b: list[dict[int, bool]]) -> tuple[float, float] | None:
-    """Mean over seeds of A minus B on the cases all seeds share, and its paired bootstrap p (cases resampled)."""
+    """Mean over seeds of A minus B on the cases all seeds share, and its paired bootstrap p (cases resampled).
+
+    None without per-case records (recorded rates only) or without shared cases.
+    """
+    if any(isinstance(s, float) for s in a + b):
+        return None
     common = sorted(set.intersection(*(set(s) for s in a + b))) if a and b else []
     if len(common) < 2:
         return None
@@ -81,7 +109,7 @@ def seed_mean_difference(a: list[dict[int, bool]], b: list[dict[int, bool]]) -> 
     return float((mean_a - mean_b).mean()), p
 
 
-def _rate_cell(seeds: list[dict[int, bool]]) -> str:
+def _rate_cell(seeds: list) -> str:
     rates = seed_rates(seeds)
     if not rates:
         return "-"
@@ -110,34 +138,47 @@ def verdict(claim: Claim, data: dict[str, dict[int, list[dict[int, bool]]]]) -> 
             if not theirs:
                 untested.append(f"{other} not measured at {humans} humans")
                 continue
+            if len(theirs) < SEEDS_WANTED:
+                untested.append(f"{other} has {len(theirs)} of {SEEDS_WANTED} seeds at {humans} humans")
             paired = seed_mean_difference(seeds, theirs)
             if paired is None:
-                untested.append(f"{claim.method} and {other} share no cases at {humans} humans")
+                gap = mean - float(np.mean(seed_rates(theirs)))
+                evidence.append(f"{claim.method} - {other} at {humans} humans: {gap:+.3f} (recorded rates, "
+                                f"{len(theirs)} seed{'s' if len(theirs) > 1 else ''}; unpaired)")
+                untested.append(f"no per-case records of {claim.method} and {other} at {humans} humans "
+                                "(the reproduction suite's) for a paired test")
                 continue
             diff, p = paired
-            seeds_note = "" if len(theirs) >= SEEDS_WANTED else f" ({other}: {len(theirs)} seed)"
-            evidence.append(f"{claim.method} - {other} at {humans} humans: {diff:+.3f} (p = {p:.3g}){seeds_note}")
+            evidence.append(f"{claim.method} - {other} at {humans} humans: {diff:+.3f} (paired, p = {p:.3g})")
             holds &= diff > 0 and p < ALPHA
             fails |= diff < 0 and p < ALPHA
-    if untested and not evidence:
-        return "not testable here", untested
+    untested = list(dict.fromkeys(untested))
+    if fails:  # a target missed or a significant loss settles it, whatever is still unmeasured
+        return "not reproduced", evidence + [f"also: {why}" for why in untested]
     if untested:
-        evidence += [f"not measured: {why}" for why in untested]
-    if holds and not untested:
-        return "reproduced", evidence
-    return ("not reproduced" if fails else "not shown (within the noise)"), evidence
+        return "not testable here yet", evidence + [f"why: {why}" for why in untested]
+    return ("reproduced" if holds else "not shown (within the noise)"), evidence
 
 
-def reproduction_page(results: Path, runs: list[Path], figure: Path | None, command: str) -> str:
-    """The Markdown page."""
+def reproduction_page(results: Path | None, runs: list[Path], figure: Path | None, command: str) -> str:
+    """The Markdown page, from a results folder, or (None) from the shipped checkpoints' recorded rates."""
     from aemcarl.benchmark.report import label
 
-    data = method_cases(results)
-    suite = json.loads((results / "suite.json").read_text()) if (results / "suite.json").is_file() else {}
+    if results is None:
+        data = recorded_rates()
+        source = ("the shipped checkpoints' recorded test metrics (`test_metrics_by_humans`: `aemcarl evaluate "
+                  "--cases 500 --record` per crowd size; rates only, so no paired test: `aemcarl benchmark --suite "
+                  "reproduction` then `--results results/reproduction` gives them)")
+    else:
+        data = method_cases(results)
+        suite = json.loads((results / "suite.json").read_text()) if (results / "suite.json").is_file() else {}
+        source = f"`{results}` ({suite.get('description', 'a results folder')})"
     lines = ["# The paper's claims, answered with seeds", "",
-             f"Measured by `{command}` from `{results}` ({suite.get('description', 'a results folder')}) and "
+             f"Written by `{command}` from {source} and "
              "the learning curves of the training runs it was given. Paper preset (0.2 s steps, 20 s limit, "
-             "collision first), invisible robot, ORCA humans, the same 500 seeded test cases for every policy.",
+             "collision first), invisible robot, ORCA humans, the same 500 seeded test cases for every policy. "
+             "Every checkpoint here was trained at the default budget (30,000 gradient steps; the paper's is "
+             "about 1,000,000) unless its learning curve below says otherwise.",
              "", "## Table II: five humans", "",
              "| method | paper: success / collision / time (s) | measured success (mean +- std over seeds, each) |",
              "|---|---|---|"]

@@ -761,6 +761,9 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     out = Path(args.out or f"results/{suite.name}")
     stored = out / "suite.json"
     settings = suite_settings(suite)
+    episodes = out / "episodes.jsonl"
+    if stored.is_file() and not (episodes.is_file() and episodes.stat().st_size):
+        stored.unlink()  # a folder whose first run failed before its first episode holds nothing to keep
     if stored.is_file():
         saved = json.loads(stored.read_text())
         if suite_settings(saved) != settings:

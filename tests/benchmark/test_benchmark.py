@@ -361,3 +361,19 @@ def test_the_workers_of_a_killed_benchmark_exit(tmp_path):
     while any(alive(s) for s in children) and time.monotonic() < deadline:
         time.sleep(0.2)
     assert not any(alive(s) for s in children)
+
+
+def test_a_folder_whose_first_run_played_nothing_takes_the_corrected_suite(tmp_path):
+    from aemcarl.cli import main
+
+    suite = tmp_path / "s.toml"
+    body = 'name = "s"\npreset = "paper"\ncases = 2\npolicies = [{{name = "x", policy = "{}"}}]\nhumans = [2]\n' \
+           'scenarios = ["circle_crossing"]\nvisible = [false]\n'
+    suite.write_text(body.format("sarl_papr"))  # a typo: refused before anything is played
+    assert main(["benchmark", "--suite", str(suite), "--out", str(tmp_path / "r"), "--no-render"]) == 2
+    (tmp_path / "r").mkdir(exist_ok=True)
+    (tmp_path / "r" / "suite.json").write_text('{"name": "s", "policies": ["orca"]}')  # left by a failed run
+    (tmp_path / "r" / "episodes.jsonl").write_text("")
+    suite.write_text(body.format("linear"))
+    assert main(["benchmark", "--suite", str(suite), "--out", str(tmp_path / "r"), "--no-render",
+                 "--no-progress"]) == 0

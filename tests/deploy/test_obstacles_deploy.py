@@ -83,3 +83,12 @@ def test_obstacle_files_load_from_json_and_yaml(tmp_path):
     (tmp_path / "d.txt").write_text("[]")
     with pytest.raises(ConfigError, match=".json, .yaml or .yml"):
         load_obstacles(tmp_path / "d.txt")
+
+
+def test_the_bridge_refuses_a_bad_obstacle_file_at_start(tmp_path, capsys):
+    from aemcarl.cli import main
+
+    (tmp_path / "walls.yaml").write_text("- [0, 0, 1]\n")
+    assert main(["ros2", "--checkpoint", "aemcarl", "--obstacles", str(tmp_path / "walls.yaml"),
+                 "--duration", "0.1"]) == 2
+    assert "x0, y0, x1, y1" in capsys.readouterr().err

@@ -20,12 +20,12 @@ from pathlib import Path
 
 import numpy as np
 
-from aemcarl.benchmark.compare import case_successes, paired_bootstrap, paired_success_difference
+from aemcarl.benchmark.compare import case_successes, paired_success_difference
+from aemcarl.benchmark.reproduction import RESAMPLES, seed_mean_difference
 from aemcarl.io import rewrite_section
 
 REPO = Path(__file__).resolve().parents[1]
 ALPHA = 0.05
-RESAMPLES = 10_000
 BEGIN = "<!-- paired seeds table: python scripts/seeds_table.py --docs -->"
 END = "<!-- end paired seeds table -->"
 INTRO = """## Training seeds, paired
@@ -105,15 +105,11 @@ def table(folder: Path) -> str:
             lines.append(f"| {a} vs {b} | " + " | ".join(cells) + " |")
         if len(seeds_a) > 1 or len(seeds_b) > 1:
             cells = []
-            for h in crowds:
-                cases = sorted(set.intersection(*(set(data.get((p, h), {})) for p in seeds_a + seeds_b)))
-                if not cases:
-                    cells.append("-")
-                    continue
-                mean_a = np.array([[np.mean([data[(p, h)][c] for p in seeds_a])] for c in cases])
-                mean_b = np.array([[np.mean([data[(p, h)][c] for p in seeds_b])] for c in cases])
-                p = paired_bootstrap(mean_b, mean_a, lambda rows: float(rows[:, 0].mean()), resamples=RESAMPLES)
-                cells.append(f"**{float((mean_a - mean_b).mean()):+.3f}** ({_significance(p, RESAMPLES)})")
+            for h in crowds:  # the reproduction page's test: paired bootstrap of the seed means over the cases
+                paired = seed_mean_difference([data.get((p, h), {}) for p in seeds_a],
+                                              [data.get((p, h), {}) for p in seeds_b])
+                cells.append("-" if paired is None else
+                             f"**{paired[0]:+.3f}** ({_significance(paired[1], RESAMPLES)})")
             lines.append(f"| **{name_a} vs {name_b}** (seed means) | " + " | ".join(cells) + " |")
     pending = [h for h in played if h not in crowds]
     if pending:

@@ -124,7 +124,10 @@ class OrcaBackend:
         if self.backend == "numba":
             from aemcarl.sim.humans.orca_numba import orca_velocities
 
-            tables, roots = (obstacles or StaticWorlds.empty(batch)).rvo()
+            if obstacles is None:  # an open plane (every CrowdNav scenario): no per-step table work
+                tables, roots = _NO_TABLES, np.full(batch, -1, dtype=np.int64)
+            else:
+                tables, roots = obstacles.rvo()
             return orca_velocities(pos, vel, radius, max_speed, pref, present, solve, self.time_step, 10.0, 10, 5.0,
                                    tables, roots, 5.0)
         out = np.zeros(pos.shape)
@@ -137,6 +140,11 @@ class OrcaBackend:
                                          polygons)
             out[b, idx] = new
         return np.where(solve[..., None], out, 0.0)
+
+
+_NO_TABLES = (np.zeros((0, 2), np.float32), np.zeros((0, 2), np.float32), np.zeros(0, np.int64),
+              np.zeros(0, np.int64), np.zeros(0, np.bool_), np.zeros((0, 3), np.int64))
+"""The flat RVO2 tables of worlds without obstacles."""
 
 
 class StaticWorlds:

@@ -582,7 +582,13 @@ def cmd_report(args: argparse.Namespace) -> int:
     command = "aemcarl " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else "aemcarl report"
     if args.page == "reproduction":
         return _report_reproduction(args, command)
-    from aemcarl.benchmark.ceiling_page import ceiling_figure, ceiling_page, ceiling_rows, policy_success
+    from aemcarl.benchmark.ceiling_page import (
+        ceiling_figure,
+        ceiling_page,
+        ceiling_rows,
+        policy_success,
+        recorded_success,
+    )
 
     for folder in args.results:
         if not ((Path(folder) / "summary.json").is_file() or Path(folder).suffix == ".json" and Path(folder).is_file()):
@@ -591,7 +597,9 @@ def cmd_report(args: argparse.Namespace) -> int:
     out = Path(args.out or f"docs/{args.page}.md")
     rows = ceiling_rows(margins=tuple(args.margin), workers=args.workers, progress=not args.no_progress,
                         only_cached=args.cached_only)
-    success = policy_success([Path(f) for f in args.results])
+    success = recorded_success()
+    for key, rates in policy_success([Path(f) for f in args.results]).items():  # a given result wins
+        success.setdefault(key, {}).update(rates)
     figure = out.parent / "figures" / "ceiling_vs_humans.png"
     ceiling_figure(rows, figure, success)
     page = ceiling_page(rows, success, command) + f"\n![ceiling vs humans](figures/{figure.name})\n"

@@ -91,6 +91,32 @@ def policy_success(results: list[Path]) -> dict[tuple, dict[str, float]]:
     return found
 
 
+PAPER_PROTOCOL = {"time_step": 0.2, "time_limit": 20.0, "outcome_order": "collision_first",
+                  "scenario": "circle_crossing", "human_policy": "orca", "robot_visible": False,
+                  "kinematics": "holonomic"}
+"""The protocol of the ceiling's crowd rows, as an evaluation records it (each policy with its own lookahead)."""
+
+
+def recorded_success() -> dict[tuple, dict[str, float]]:
+    """{(humans, None): {policy: success}} every shipped checkpoint's manifest recorded on the ceiling's own cases.
+
+    `test_metrics_by_humans` holds `aemcarl evaluate --cases 500 --record`; only evaluations of the paper
+    protocol count, each policy planning with its own lookahead (CrowdNav-preset checkpoints were tested in
+    their own preset).
+    """
+    from importlib import resources
+
+    root = Path(str(resources.files("aemcarl") / "checkpoints"))
+    found: dict[tuple, dict[str, float]] = {}
+    for manifest in sorted(root.glob("*/*.json")):
+        data = json.loads(manifest.read_text())
+        for humans, metrics in (data.get("test_metrics_by_humans") or {}).items():
+            protocol = metrics.get("protocol", {})
+            if metrics.get("cases") == 500 and all(protocol.get(k) == v for k, v in PAPER_PROTOCOL.items()):
+                found.setdefault((int(humans), None), {})[manifest.stem] = float(metrics["success_rate"])
+    return found
+
+
 def ceiling_page(rows: list[dict], success: dict[tuple, dict[str, float]] | None = None,
                  command: str | None = None) -> str:
     """The Markdown page; `command` is the one that wrote it (said on the page)."""
@@ -131,8 +157,11 @@ def ceiling_page(rows: list[dict], success: dict[tuple, dict[str, float]] | None
         keys = [k for k in zero if k in success]
         policies = list(dict.fromkeys(p for k in keys for p in success[k]))
         lines += ["## The policies against it", "",
-                  "Success as a share of the zero-margin ceiling (success itself in brackets), from the results "
-                  "the page was given (the same test cases):",
+                  "Success as a share of the zero-margin ceiling (success itself in brackets) on the same test "
+                  "cases: the results the page was given, and every shipped checkpoint's own recorded test "
+                  "(its manifest's `test_metrics_by_humans`, paper protocol, each with its own lookahead; the "
+                  "CrowdNav-preset checkpoints `sarl`, `lm_sarl`, `lstm_rl`, `cadrl` were tested in their own "
+                  "preset, whose ceiling is not computed):",
                   "", "| method | " + " | ".join(f"{h} humans" if h else f"replay {rec}" for h, rec in keys) + " |",
                   "|---" * (len(keys) + 1) + "|"]
         for policy in policies:

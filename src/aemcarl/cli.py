@@ -404,7 +404,7 @@ def _play_cases(args: argparse.Namespace, cfg: SimConfig, policy: Policy, name: 
     started = time.perf_counter()
     workers = min(args.workers, max(1, args.cases // args.batch))
     bar = tqdm(total=args.cases, desc=f"evaluate {name}", unit="ep", file=sys.stderr, mininterval=1.0,
-               disable=args.no_progress)
+               disable=args.no_progress, smoothing=0)  # workers report in bursts: the average rate's ETA
     if workers > 1:
         records = run_episodes_parallel(name, cfg, args.phase, range(args.cases), workers, args.checkpoint,
                                         args.safety_space, args.batch, progress=bar.update,

@@ -163,7 +163,7 @@ def progress_bar(total: int, label: str) -> Callable[[int, int], None]:
     """A tqdm bar on stderr showing cases done, the ceiling so far and the ETA."""
     from tqdm import tqdm
 
-    bar = tqdm(total=total, desc=label, unit="case", file=sys.stderr, mininterval=1.0)
+    bar = tqdm(total=total, desc=label, unit="case", file=sys.stderr, mininterval=1.0, smoothing=0)  # bursty updates
 
     def update(done: int, solvable: int) -> None:
         bar.update(done - bar.n)

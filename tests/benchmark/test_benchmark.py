@@ -152,6 +152,7 @@ def test_a_results_folder_of_another_suite_is_refused(tmp_path, capsys):
     from aemcarl.cli import main
 
     (tmp_path / "suite.json").write_text(json.dumps({"name": "paper"}))
+    (tmp_path / "episodes.jsonl").write_text('{"cell": "orca|circle_crossing|5|invisible", "case": 0}\n')  # its work
     assert main(["benchmark", "--suite", "quick", "--out", str(tmp_path), "--no-progress"]) == 2
     assert "holds another suite" in capsys.readouterr().err
 

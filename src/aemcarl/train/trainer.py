@@ -191,7 +191,7 @@ class Trainer:
         self.optimizer = self._optimizer(config.optim.name, config.optim.learning_rate)
         self.compiled = config.compile == "on" or (config.compile == "auto" and self.spec.compile_pays)
         # the loss (forward and, through AOTAutograd, backward) compiled once per shape; eager otherwise
-        self._loss_fn = torch.compile(self._loss, dynamic=False) if self.compiled else self._loss
+        self._compiled_loss = torch.compile(self._loss, dynamic=False) if self.compiled else None
         self.generator = torch.Generator().manual_seed(config.seed)
         self.progress = Progress()
         self.timers = Timers()
@@ -286,7 +286,7 @@ class Trainer:
         batch = self.memory.sample(batch_size, self.generator)
         rows, mask, values = (t.to(device) for t in batch[:3])
         targets = batch.human_targets.to(device) if batch.human_targets is not None else None
-        loss = self._loss_fn(rows, mask, values, targets)
+        loss = (self._compiled_loss or self._loss)(rows, mask, values, targets)
         self.optimizer.zero_grad()
         loss.backward()
         self.optimizer.step()
@@ -398,7 +398,7 @@ class Trainer:
                 rows, mask, values = (t[idx].to(self.policy.device) for t in
                                       (self.memory.rows, self.memory.mask, self.memory.values))
                 targets = self.memory.human_targets[idx].to(self.policy.device) if self.predicts else None
-                loss = self._loss_fn(rows, mask, values, targets)
+                loss = (self._compiled_loss or self._loss)(rows, mask, values, targets)
                 optimizer.zero_grad()
                 loss.backward()
                 optimizer.step()

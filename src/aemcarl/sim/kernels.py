@@ -64,15 +64,21 @@ def candidate_outcome(rx, ry, robot_theta, goal_x, goal_y, robot_radius, human_p
 
 
 @numba.njit(cache=True, inline="always")
-def _point_segment(px, py, ax, ay, bx, by):
-    """Distance from (px, py) to the segment (a, b)."""
+def closest_on_segment(px, py, ax, ay, bx, by):
+    """The point of the segment (a, b) closest to (px, py)."""
     sx, sy = bx - ax, by - ay
     denom = sx * sx + sy * sy
     u = 0.0
-    if denom != 0:
+    if denom > 0:
         u = min(max(((px - ax) * sx + (py - ay) * sy) / denom, 0.0), 1.0)
-    cx, cy = ax + u * sx - px, ay + u * sy - py
-    return np.sqrt(cx * cx + cy * cy)
+    return ax + u * sx, ay + u * sy
+
+
+@numba.njit(cache=True, inline="always")
+def _point_segment(px, py, ax, ay, bx, by):
+    """Distance from (px, py) to the segment (a, b)."""
+    cx, cy = closest_on_segment(px, py, ax, ay, bx, by)
+    return np.sqrt((cx - px) * (cx - px) + (cy - py) * (cy - py))
 
 
 @numba.njit(cache=True, inline="always")

@@ -25,6 +25,7 @@ import numba
 import numpy as np
 
 from aemcarl.errors import ConfigError
+from aemcarl.sim.kernels import closest_on_segment
 
 RVO_EPSILON = np.float32(1e-5)
 
@@ -143,15 +144,15 @@ def _as_footprint(obstacles: Sequence[np.ndarray] | Footprint) -> Footprint:
 
 def inside_polygons(points: np.ndarray, obstacles: Sequence[np.ndarray] | Footprint) -> np.ndarray:
     """(...,) whether points (..., 2) lie inside any closed polygon (walls have no inside): crossing numbers."""
-    footprint_of = _as_footprint(obstacles)
-    if len(footprint_of.edges) == 0:
+    shape = _as_footprint(obstacles)
+    if len(shape.edges) == 0:
         return np.zeros(points.shape[:-1], dtype=bool)
     x, y = points[..., 0, None], points[..., 1, None]
-    x0, y0, x1, y1 = footprint_of.edges.T
+    x0, y0, x1, y1 = shape.edges.T
     straddles = (y0 > y) != (y1 > y)
     with np.errstate(divide="ignore", invalid="ignore"):
         x_at = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
-    crossings = (straddles & (x < x_at)).astype(np.float64) @ footprint_of.owner  # (..., P)
+    crossings = (straddles & (x < x_at)).astype(np.float64) @ shape.owner  # (..., P)
     return (crossings % 2 == 1).any(-1)
 
 
@@ -330,13 +331,8 @@ def _nearest_points(query, vertices, following, count):
                 n = following[b, v]
                 if n < 0 or (following[b, n] == v and n < v):
                     continue
-                ax, ay, bx, by = vertices[b, v, 0], vertices[b, v, 1], vertices[b, n, 0], vertices[b, n, 1]
-                sx, sy = bx - ax, by - ay
-                denom = sx * sx + sy * sy
-                u = 0.0
-                if denom > 0:
-                    u = min(max(((px - ax) * sx + (py - ay) * sy) / denom, 0.0), 1.0)
-                cx, cy = ax + u * sx, ay + u * sy
+                cx, cy = closest_on_segment(px, py, vertices[b, v, 0], vertices[b, v, 1], vertices[b, n, 0],
+                                            vertices[b, n, 1])
                 d = np.sqrt((cx - px) ** 2 + (cy - py) ** 2)
                 if found < count:
                     found += 1

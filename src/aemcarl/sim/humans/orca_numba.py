@@ -191,6 +191,15 @@ def _put(lines, n, dx, dy, px, py):
     return n + 1
 
 
+@numba.njit(cache=True, inline="always")
+def _legs(rx, ry, dist_sq, radius_sq, ra):
+    """The left and right tangent legs (unit, float32) from the agent to a vertex at (rx, ry), as RVO2 forms them."""
+    leg = np.sqrt(dist_sq - radius_sq)
+    inv = F1 / dist_sq
+    return ((rx * leg - ry * ra) * inv, (rx * ra + ry * leg) * inv,
+            (rx * leg + ry * ra) * inv, (-rx * ra + ry * leg) * inv)
+
+
 @numba.njit(cache=True)
 def _obstacle_lines(ax, ay, vx, vy, ra, inv_tho, point, direction, nxt, prev, convex, nb_idx, n_nb, lines):
     """RVO2's obstacle ORCA lines of one agent (`Agent::computeNewVelocity`, first part); returns their count."""
@@ -234,29 +243,19 @@ def _obstacle_lines(ax, ay, vx, vy, ra, inv_tho, point, direction, nxt, prev, co
             if not convex[o1]:
                 continue
             o2 = o1
-            leg = np.sqrt(dist_sq1 - radius_sq)
-            inv = F1 / dist_sq1
-            llx, lly = (r1x * leg - r1y * ra) * inv, (r1x * ra + r1y * leg) * inv
-            rlx, rly = (r1x * leg + r1y * ra) * inv, (-r1x * ra + r1y * leg) * inv
+            llx, lly, rlx, rly = _legs(r1x, r1y, dist_sq1, radius_sq, ra)
         elif s > F1 and dist_sq_line <= radius_sq:  # the right vertex defines it
             if not convex[o2]:
                 continue
             o1 = o2
-            leg = np.sqrt(dist_sq2 - radius_sq)
-            inv = F1 / dist_sq2
-            llx, lly = (r2x * leg - r2y * ra) * inv, (r2x * ra + r2y * leg) * inv
-            rlx, rly = (r2x * leg + r2y * ra) * inv, (-r2x * ra + r2y * leg) * inv
+            llx, lly, rlx, rly = _legs(r2x, r2y, dist_sq2, radius_sq, ra)
         else:
             if convex[o1]:
-                leg = np.sqrt(dist_sq1 - radius_sq)
-                inv = F1 / dist_sq1
-                llx, lly = (r1x * leg - r1y * ra) * inv, (r1x * ra + r1y * leg) * inv
+                llx, lly, _, _ = _legs(r1x, r1y, dist_sq1, radius_sq, ra)
             else:
                 llx, lly = -direction[o1, 0], -direction[o1, 1]
             if convex[o2]:
-                leg = np.sqrt(dist_sq2 - radius_sq)
-                inv = F1 / dist_sq2
-                rlx, rly = (r2x * leg + r2y * ra) * inv, (-r2x * ra + r2y * leg) * inv
+                _, _, rlx, rly = _legs(r2x, r2y, dist_sq2, radius_sq, ra)
             else:
                 rlx, rly = direction[o1, 0], direction[o1, 1]
         left_neighbour = prev[o1]

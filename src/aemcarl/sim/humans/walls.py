@@ -16,6 +16,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from aemcarl.sim.kernels import closest_on_segment
 from aemcarl.sim.state import CrowdState
 
 WALL_STRENGTH = 5.0
@@ -26,17 +27,6 @@ WALL_REACH = 2.0
 """m beyond which an edge exerts no force."""
 
 
-@numba.njit(cache=True, inline="always")
-def _closest(px, py, ax, ay, bx, by):
-    """The point of the segment (a, b) closest to (px, py)."""
-    sx, sy = bx - ax, by - ay
-    denom = sx * sx + sy * sy
-    u = 0.0
-    if denom > 0:
-        u = min(max(((px - ax) * sx + (py - ay) * sy) / denom, 0.0), 1.0)
-    return ax + u * sx, ay + u * sy
-
-
 @numba.njit(cache=True)
 def _nearest_gap(px, py, radius, vertices, following):
     """(gap, nx, ny): the smallest edge distance minus radius at (px, py) and the unit push away from that edge."""
@@ -45,7 +35,7 @@ def _nearest_gap(px, py, radius, vertices, following):
         n = following[v]
         if n < 0:
             continue
-        cx, cy = _closest(px, py, vertices[v, 0], vertices[v, 1], vertices[n, 0], vertices[n, 1])
+        cx, cy = closest_on_segment(px, py, vertices[v, 0], vertices[v, 1], vertices[n, 0], vertices[n, 1])
         dx, dy = px - cx, py - cy
         d = np.sqrt(dx * dx + dy * dy)
         if d - radius < best:
@@ -97,7 +87,8 @@ def repulsion_kernel(pos, radius, mask, vertices, following, strength, decay, re
                 n = following[b, v]
                 if n < 0 or (following[b, n] == v and n < v):  # a wall's reverse edge pushes once
                     continue
-                cx, cy = _closest(px, py, vertices[b, v, 0], vertices[b, v, 1], vertices[b, n, 0], vertices[b, n, 1])
+                cx, cy = closest_on_segment(px, py, vertices[b, v, 0], vertices[b, v, 1], vertices[b, n, 0],
+                                            vertices[b, n, 1])
                 dx, dy = px - cx, py - cy
                 d = np.sqrt(dx * dx + dy * dy)
                 if d > reach or d == 0:

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 from aemcarl.errors import CheckpointMismatch, ConfigError
 
 if TYPE_CHECKING:  # torch is imported where it is used: JSON helpers need no torch
+    import torch
     from torch import nn
 
 
@@ -112,8 +113,13 @@ def read_manifest(checkpoint: Path) -> dict:
     return manifest
 
 
-def load_weights(model: nn.Module, path: Path, policy: str) -> None:
-    """Load `path` into `model` after checking it was trained for `policy`."""
+def load_weights(model: nn.Module, path: Path, policy: str, twin: str | None = None) -> None:
+    """Load `path` into `model` after checking it was trained for `policy`.
+
+    `twin`: the open-plane policy an obstacle-aware one may start from (`LearnedPolicySpec.open_plane_twin`):
+    its weights load with each input layer one column wider, the obstacle-token flag's column zero, so the
+    widened network computes exactly what the twin computed while every token is a person.
+    """
     import torch
 
     path = Path(path)
@@ -127,7 +133,8 @@ def load_weights(model: nn.Module, path: Path, policy: str) -> None:
                                  f"{reason}); pass a best.pt or checkpoint of `aemcarl train`") from None
     if not isinstance(blob, dict) or "state_dict" not in blob:
         raise CheckpointMismatch(f"checkpoint {str(path)!r} is not an aemcarl checkpoint (no state_dict)")
-    if blob.get("policy") != policy:
+    widen = twin is not None and blob.get("policy") == twin
+    if blob.get("policy") != policy and not widen:
         raise CheckpointMismatch(
             f"checkpoint {str(path)!r} holds a {blob.get('policy')!r} model, not {policy!r}: "
             f"use --policy {blob.get('policy')} or another checkpoint"
@@ -139,6 +146,8 @@ def load_weights(model: nn.Module, path: Path, policy: str) -> None:
         raise CheckpointMismatch(
             f"checkpoint {str(path)!r} does not fit {policy!r}: missing {missing[:3]}, unexpected {extra[:3]}"
         )
+    if widen:
+        theirs = {key: _widened(value, own[key].shape) for key, value in theirs.items()}
     for key, tensor in own.items():
         if tensor.shape != theirs[key].shape:
             raise CheckpointMismatch(
@@ -150,3 +159,12 @@ def load_weights(model: nn.Module, path: Path, policy: str) -> None:
             raise CheckpointMismatch(f"checkpoint {str(path)!r}: {key} holds non-finite weights (NaN or inf); "
                                      "the run that wrote it diverged: use an earlier checkpoint")
     model.load_state_dict(theirs)
+
+
+def _widened(tensor: torch.Tensor, shape: torch.Size) -> torch.Tensor:
+    """A (out, in) weight as (out, in + 1) with a zero last column; any other tensor as it is."""
+    import torch
+
+    if tensor.dim() == 2 and tuple(shape) == (tensor.shape[0], tensor.shape[1] + 1):
+        return torch.cat([tensor, torch.zeros(tensor.shape[0], 1, dtype=tensor.dtype)], dim=1)
+    return tensor

@@ -165,7 +165,8 @@ def onnx_bytes(policy: ValuePolicy, provenance: dict) -> bytes:
         )
     proto = program.model_proto
     meta = {"sim": dataclasses.asdict(policy.cfg), "gamma": policy.gamma, "provenance": provenance,
-            "lookahead": lookahead_model, "inputs": inputs, "obstacle_tokens": tokens}
+            "lookahead": lookahead_model, "inputs": inputs, "obstacle_tokens": tokens,
+            "route": policy.spec.route}
     entry = proto.metadata_props.add()
     entry.key, entry.value = ONNX_METADATA_KEY, json.dumps(meta)
     return onnx.shape_inference.infer_shapes(proto).SerializeToString()

@@ -45,6 +45,7 @@ from aemcarl.sim.actions import action_table
 from aemcarl.sim.config import SimConfig
 from aemcarl.sim.obstacles import nearest_points
 from aemcarl.sim.rewards import Reward, make_reward
+from aemcarl.sim.route import steering_goals
 from aemcarl.sim.simulator import Lookahead, lookahead
 from aemcarl.sim.state import CrowdState
 
@@ -440,14 +441,19 @@ class OnnxPlanner:
         """(K,) values of env `b`'s candidates in `look` (the lookahead of `state`)."""
         tokens = self.metadata.get("obstacle_tokens", 0)
         extra = {}
+        robot = look.robot[b]
         if tokens:  # the nearest obstacle points of every candidate, as the torch policy computes them
-            points, missing = nearest_points(look.robot[b : b + 1, :, 0:2], state.obstacle_vertices[b : b + 1],
-                                             state.obstacle_next[b : b + 1], tokens)
+            vertices, following = state.obstacle_vertices[b : b + 1], state.obstacle_next[b : b + 1]
+            points, missing = nearest_points(look.robot[b : b + 1, :, 0:2], vertices, following, tokens)
             extra = {"obstacles": points[0], "obstacle_mask": missing[0]}
+            if self.metadata.get("route", False) and vertices.shape[1]:  # the goal columns on the route, as torch
+                robot = robot.copy()
+                robot[:, 5:7] = steering_goals(robot[None, :, 0:2], robot[None, 0, 5:7], robot[None, 0, 4],
+                                               vertices, following)[0]
         if self.lookahead_model == "learned":
-            return self.values(look.robot[b], state.human_rows()[b], state.human_mask[b], state.robot_rows()[b],
+            return self.values(robot, state.human_rows()[b], state.human_mask[b], state.robot_rows()[b],
                                **extra)
-        return self.values(look.robot[b], look.human_rows[b], look.humans.mask[b], **extra)
+        return self.values(robot, look.human_rows[b], look.humans.mask[b], **extra)
 
     def choose(self, state: CrowdState, actions: np.ndarray, cfg: SimConfig, reward: Reward) -> int:
         """The best candidate by r(s, a) + gamma V(s'_a), V from onnxruntime."""

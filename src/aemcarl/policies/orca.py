@@ -7,6 +7,7 @@ import numpy as np
 from aemcarl.policies.base import state_from_observation, velocity_to_action
 from aemcarl.sim.humans.orca import OrcaBackend, StaticWorlds
 from aemcarl.sim.humans.orca_numba import robot_world
+from aemcarl.sim.route import steering_goals
 from aemcarl.sim.simulator import CrowdSim
 from aemcarl.sim.state import CrowdState
 
@@ -17,6 +18,9 @@ class OrcaPolicy:
     As in CrowdNav: the robot's radius and the humans' get +0.01 m + `safety_space`, the robot's
     speed cap is its v_pref, the humans' goals are unknown (preferred velocity zero, cap 1 m/s).
     With an invisible robot the reciprocity assumption is wrong, which is why ORCA collides often.
+    Among static obstacles it heads along the route around them (`sim.route.steering_goals`: a global
+    planner's path, as a robot stack runs ORCA) and RVO2's obstacle lines keep it off the walls; on an
+    open plane, straight for the goal as in CrowdNav.
     """
 
     name = "orca"
@@ -31,8 +35,12 @@ class OrcaPolicy:
 
     def velocities(self, state: CrowdState) -> np.ndarray:
         """(B, 2) ORCA velocities of the robot (agent 0 of each env's ORCA world), static obstacles avoided."""
+        goal = state.robot_goal
+        if state.obstacle_slots:
+            goal = steering_goals(state.robot_pos[:, None], goal, state.robot_radius, state.obstacle_vertices,
+                                  state.obstacle_next)[:, 0]
         world = robot_world(
-            state.robot_pos, state.robot_vel, state.robot_goal, state.robot_radius, state.robot_v_pref,
+            state.robot_pos, state.robot_vel, goal, state.robot_radius, state.robot_v_pref,
             state.human_pos, state.human_vel, state.human_radius, state.human_mask, self.safety_space,
         )
         return self.orca(*world, obstacles=StaticWorlds.of(state))[:, 0]

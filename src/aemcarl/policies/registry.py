@@ -34,6 +34,9 @@ class LearnedPolicySpec:
     planning_depth: int | None = None
     """Model-predictive planning depth with the network's own predictor (MP-RGL); None: one-step lookahead."""
     planning_width: int = 2
+    open_plane_twin: str | None = None
+    """The pre-obstacle policy with the same network whose weights `aemcarl train --init-from` may start this
+    obstacle-aware one from (`aemcarl.io.load_weights`: the obstacle flag's input column starts at zero)."""
     compile_pays: bool = False
     """Whether `torch.compile` speeds its training step up (AEMCARL's: 1.34-1.45x measured,
     benchmarks/train_step.py --compile); `aemcarl train --compile auto` compiles exactly these."""
@@ -84,14 +87,15 @@ LEARNED: dict[str, LearnedPolicySpec] = {
         for k in (1, 2, 3)
     },
 }
-OBSTACLE_FEATURES = FeatureSpec(obstacle_tokens=OBSTACLE_TOKENS)
+OBSTACLE_FEATURES = FeatureSpec(obstacle_tokens=OBSTACLE_TOKENS, route=True)
 """Rows of the obstacle-aware policies: people, then the nearest obstacle points, a kind flag on every row."""
 LEARNED.update({
     # Obstacle-aware: static obstacles as extra tokens (`FeatureSpec.obstacle_tokens`), trained among walls.
     "aemcarl_obstacles": LearnedPolicySpec(
         "aemcarl_obstacles", lambda: AEMCARLValue(input_dim=JOINT_DIM + 1), OBSTACLE_FEATURES, reward="adaptive",
-        compile_pays=True),
-    "sarl_obstacles": LearnedPolicySpec("sarl_obstacles", lambda: SARL(input_dim=JOINT_DIM + 1), OBSTACLE_FEATURES),
+        open_plane_twin="aemcarl", compile_pays=True),
+    "sarl_obstacles": LearnedPolicySpec("sarl_obstacles", lambda: SARL(input_dim=JOINT_DIM + 1), OBSTACLE_FEATURES,
+                                        open_plane_twin="sarl_paper"),
 })
 SCRIPTED = ("orca", "linear", "rvo", "search_cv", "ceiling")
 POLICY_NAMES = (*SCRIPTED, *LEARNED)

@@ -22,6 +22,7 @@ from aemcarl.sim.actions import action_table
 from aemcarl.sim.config import SimConfig
 from aemcarl.sim.obstacles import nearest_points
 from aemcarl.sim.rewards import make_reward
+from aemcarl.sim.route import steering_goals
 from aemcarl.sim.simulator import LOOKAHEAD_MODELS, CrowdSim, Lookahead, lookahead
 from aemcarl.sim.state import CrowdState
 
@@ -42,6 +43,10 @@ class FeatureSpec:
     """Static obstacles as this many extra tokens: the closest points of the nearest edges, each a row like a
     standing person of radius 0, and one more column on every row, 1 for an obstacle token, 0 for a person
     (0: the network sees no obstacles; every pre-obstacle policy)."""
+    route: bool = False
+    """Aim the rows' frame along the route around the static obstacles (`sim.route.steering_goals`): the goal
+    columns become the point at the route's distance in the route's direction. Bit-identical rows where the
+    goal is in plain sight and on an open plane."""
 
     def __post_init__(self) -> None:
         if self.local_map and self.sort_by_distance:
@@ -52,6 +57,8 @@ class FeatureSpec:
             raise ConfigError("world-frame rows support neither local maps nor distance sorting")
         if self.obstacle_tokens and (self.frame == "world" or self.local_map or self.sort_by_distance):
             raise ConfigError("obstacle tokens need plain robot-centric rows")
+        if self.route and self.frame == "world":
+            raise ConfigError("route-steered rows need the robot-centric frame")
 
 
 def features(
@@ -138,13 +145,22 @@ class ValuePolicy:
         points, missing = nearest_points(robot_pos, vertices, following, self.spec.obstacle_tokens)
         return self.as_tensor(points), torch.as_tensor(missing, device=self.device)
 
+    def steered(self, robot: np.ndarray, vertices: np.ndarray | None, following: np.ndarray | None) -> np.ndarray:
+        """Robot full states (B, Q, 9) with their goal columns on the route (`FeatureSpec.route`), else as given."""
+        if not self.spec.route or vertices is None or vertices.shape[1] == 0:
+            return robot
+        out = robot.copy()
+        out[..., 5:7] = steering_goals(robot[..., 0:2], robot[:, 0, 5:7], robot[:, 0, 4], vertices, following)
+        return out
+
     def state_rows(self, state: CrowdState) -> tuple[torch.Tensor, torch.Tensor]:
         """Rows (B, N, D) and mask (B, N) of the current states (what the replay memory stores)."""
         mask = torch.as_tensor(state.human_mask, device=self.device)
         tokens = self._obstacle_tokens(state.robot_pos[:, None], state.obstacle_vertices, state.obstacle_next)
         if tokens is not None:
             tokens = (tokens[0][:, 0], tokens[1][:, 0])
-        return features(self.as_tensor(state.robot_rows()), self.as_tensor(state.human_rows()), mask, self.spec,
+        robot = self.steered(state.robot_rows()[:, None], state.obstacle_vertices, state.obstacle_next)[:, 0]
+        return features(self.as_tensor(robot), self.as_tensor(state.human_rows()), mask, self.spec,
                         self.unicycle, tokens)
 
     def next_rows(self, look: Lookahead) -> tuple[torch.Tensor, torch.Tensor]:
@@ -153,8 +169,9 @@ class ValuePolicy:
         humans = self.as_tensor(look.human_rows)
         mask = torch.as_tensor(look.humans.mask, device=self.device)
         plain = replace(self.spec, local_map=False)  # the maps are appended below, once per env
+        robot = self.steered(look.robot, look.obstacle_vertices, look.obstacle_next)
         rows, mask_k = features(
-            self.as_tensor(look.robot), humans[:, None].expand(batch, k, *humans.shape[1:]),
+            self.as_tensor(robot), humans[:, None].expand(batch, k, *humans.shape[1:]),
             mask[:, None].expand(batch, k, mask.shape[-1]), plain, self.unicycle,
             self._obstacle_tokens(look.robot[..., 0:2], look.obstacle_vertices, look.obstacle_next),
         )

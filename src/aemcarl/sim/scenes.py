@@ -5,7 +5,8 @@ Every scene puts the robot where CrowdNav's circle crossing does, from (0, -4) t
 the open circle's. Each case is drawn from its own stream, `default_rng([seed, SCENE_STREAM, k])`
 (k the scene's index), apart from CrowdNav's: the same seed gives the same obstacles and crowd.
 
-People start and aim where a person can stand: no closer than their radius plus the discomfort
+People walk along their routes around the obstacles (`sim.route`), and start and aim where a person
+can stand: no closer than their radius plus the discomfort
 distance (0.2 m) to any obstacle, and, as CrowdNav's rule asks, no two people (nor the robot's start
 and goal) closer than their radii plus that distance, at the start or at the goal. A person whose
 place is not found in `PLACEMENT_TRIES` draws means the crowd does not fit the scene: the case is a
@@ -14,7 +15,8 @@ place is not found in `PLACEMENT_TRIES` draws means the crowd does not fit the s
 - `corridor`: two walls 4 m apart and 16 m long along the robot's route; a two-way flow, each person
   walking from somewhere behind the middle to the far half.
 - `doorway`: an 8 x 10 m room split at y = 0 by a wall with a 1.5 m door; each person starts in one
-  half and heads for the other, through the door.
+  half and, one in two, heads for the other through the door, else somewhere in its own half (when
+  everyone crosses, the two streams of ORCA people jam the door: most are still waiting after 20 s).
 - `pillars`: six 0.5 m square pillars, two on the route, each jittered by up to 0.25 m; a square
   crossing (from one side of the 10 m square to the other).
 - `circle_obstacles`: 2-4 rotated boxes of 0.4-1.2 m within 2.5 m of the centre; a circle crossing
@@ -72,7 +74,8 @@ def _doorway_obstacles(_rng: np.random.Generator) -> tuple[np.ndarray, ...]:
 def _doorway_spawn(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     side = 1.0 if rng.random() < 0.5 else -1.0
     start = np.array([rng.uniform(-3.6, 3.6), side * rng.uniform(0.6, 4.6)])
-    goal = np.array([rng.uniform(-3.6, 3.6), -side * rng.uniform(0.6, 4.6)])
+    crosses = rng.random() < 0.5
+    goal = np.array([rng.uniform(-3.6, 3.6), (-side if crosses else side) * rng.uniform(0.6, 4.6)])
     return start, goal
 
 

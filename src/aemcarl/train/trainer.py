@@ -182,7 +182,7 @@ class Trainer:
         self.policy.rng = np.random.default_rng(config.seed)
         self.model: nn.Module = self.policy.model
         if config.init_from is not None and not resume:
-            load_weights(self.model, self._init_path(config), config.policy)
+            load_weights(self.model, self._init_path(config), config.policy, self.spec.open_plane_twin)
         self.target = copy.deepcopy(self.model)
         dim = self.policy.state_rows(self._probe_state())[0].shape[-1]
         humans = self.sim_cfg.human_num if self.train_humans is None else self.train_humans

@@ -9,6 +9,7 @@ import numpy as np
 
 from aemcarl.registry import Registry
 from aemcarl.sim.config import SimConfig
+from aemcarl.sim.route import steering_goals
 from aemcarl.sim.scenarios import Case
 from aemcarl.sim.state import CrowdState
 
@@ -51,9 +52,22 @@ def integrate(state: CrowdState, velocities: np.ndarray, dt: float) -> HumanStep
     return HumanStep(state.human_pos + velocities * dt, velocities, state.human_mask)
 
 
+def human_targets(state: CrowdState) -> np.ndarray:
+    """(B, N, 2) where each person heads now: the goal, or among static obstacles the point along the route.
+
+    The route (`sim.route.steering_goals`, the robot's own rule) is what a person walking to a door does
+    instead of pressing into the wall beside it; with the goal in plain sight, and on every open plane,
+    the goal itself.
+    """
+    if not state.obstacle_slots:
+        return state.human_goal
+    return steering_goals(state.human_pos, state.human_goal, state.human_radius, state.obstacle_vertices,
+                          state.obstacle_next, skip=state.human_mask)
+
+
 def goal_direction(state: CrowdState) -> np.ndarray:
-    """Humans' preferred velocity as CrowdNav's ORCA sets it: goal offset, unit length once beyond 1 m."""
-    offset = state.human_goal - state.human_pos
+    """Humans' preferred velocity as CrowdNav's ORCA sets it: target offset, unit length once beyond 1 m."""
+    offset = human_targets(state) - state.human_pos
     speed = np.sqrt(offset[..., 0] * offset[..., 0] + offset[..., 1] * offset[..., 1])
     return np.where((speed > 1)[..., None], offset / np.maximum(speed, 1e-300)[..., None], offset)
 

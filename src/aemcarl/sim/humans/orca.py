@@ -12,7 +12,7 @@ import numpy as np
 
 from aemcarl.errors import DependencyNotInstalled
 from aemcarl.sim.config import SimConfig
-from aemcarl.sim.humans.base import HumanStep, integrate
+from aemcarl.sim.humans.base import HumanStep, human_targets, integrate
 from aemcarl.sim.obstacles import RvoObstacles, rvo_batch, rvo_obstacles
 from aemcarl.sim.state import CrowdState
 
@@ -200,7 +200,7 @@ class OrcaHumans:
         from aemcarl.sim.humans.orca_numba import human_world
 
         world = human_world(
-            state.human_pos, state.human_vel, state.human_goal, state.human_radius, state.human_v_pref,
+            state.human_pos, state.human_vel, human_targets(state), state.human_radius, state.human_v_pref,
             state.human_mask, state.robot_pos, state.robot_vel, state.robot_radius, self.cfg.robot_visible,
         )
         velocities = self.orca(*world, obstacles=StaticWorlds.of(state))[:, : state.human_num]

@@ -1,0 +1,282 @@
+"""The route around static obstacles: the geodesic distance to a goal and the way to start along it.
+
+Between walls nobody can head straight for the goal: behind a door the straight line ends in a wall, a
+person steered there by ORCA presses against it for the rest of the episode, and a value network that
+reads "goal 3 m ahead" learns nothing about the 9 m walk around. Robot stacks split the job: a global
+planner routes around the static map, a local planner handles the people. Here the route is a distance
+field, for the robot and for every person alike (`sim.humans.base.human_targets`):
+
+- nodes every `CELL` m over the obstacles' bounding box (padded by `PAD`), a node blocked where a robot
+  disc there would come within `MARGIN` of an obstacle (`sim.obstacles.clearance`): the field is the length of the
+  shortest collision-free path, no cost for passing close (keeping clear of walls and people is the
+  local planner's job, which sees both);
+- every free node in plain sight of the goal at its straight distance, then Dijkstra from them over the
+  32 neighbour moves of a 3-cell stencil (directions 9 degrees apart at worst), a move allowed only if
+  every node it passes is free;
+- a query point: where the straight line to the goal keeps `MARGIN` clear of every obstacle, the exact
+  distance and direction to the goal; elsewhere the field, interpolated over the free corners of its cell,
+  and its way down (`route`).
+
+`steering_goals` turns that into a point a policy can aim at: at the route's distance from the robot, in
+the route's direction. With no obstacle it is the goal itself, bit for bit, so every open-plane protocol is
+untouched; with a clear line of sight, too.
+"""
+
+from __future__ import annotations
+
+import heapq
+from collections import OrderedDict
+from collections.abc import Callable
+from typing import NamedTuple, TypeVar
+
+import numba
+import numpy as np
+
+from aemcarl.sim.kernels import segment_distance
+from aemcarl.sim.obstacles import clearance, footprint, unpack
+
+T = TypeVar("T")
+
+CELL = 0.1
+"""Node spacing (m)."""
+HEADINGS = 32
+"""Directions a query compares to find the route's way down (then refined between them)."""
+MARGIN = 0.1
+"""Clearance (m) a node needs beyond the disc's radius: the grid and a step's length cut corners by less."""
+PAD = 2.0
+"""Margin (m) around the obstacles that the field covers; beyond it, the straight distance to its edge on top."""
+CACHE_SIZE = 512
+"""Fields kept (float32, ~80 kB each): one per obstacle set, radius and goal whose goal is out of sight."""
+
+_MOVES = np.array([(dx, dy) for dx in range(-3, 4) for dy in range(-3, 4)
+                   if (dx or dy) and np.gcd(abs(dx), abs(dy)) == 1], dtype=np.int64)
+
+
+class FreeSpace(NamedTuple):
+    """Where a disc of one radius may stand among one obstacle set: the nodes a route may use."""
+
+    origin: np.ndarray  # (2,) world position of node [0, 0]
+    cost: np.ndarray  # (W, H) 1 where free, inf where the disc would touch an obstacle
+    radius: float
+    segments: np.ndarray  # (M, 4) the obstacle edges
+
+
+class RouteField(NamedTuple):
+    """Geodesic distance to one goal through one free space, on its nodes."""
+
+    space: FreeSpace
+    distance: np.ndarray  # (W, H) metres to the goal along the route; inf where blocked or cut off
+    goal: np.ndarray  # (2,)
+
+
+@numba.njit(cache=True)
+def _dijkstra(cost: np.ndarray, seed: np.ndarray, moves: np.ndarray, cell: float) -> np.ndarray:
+    """Distances over the nodes of finite `cost` (W, H), cost per metre.
+
+    From the nodes `seed` (W, H) holds finite, each starting at its value.
+    """
+    width, height = cost.shape
+    dist = seed.copy()
+    heap = [(dist[x, y], x, y) for x in range(width) for y in range(height) if np.isfinite(dist[x, y])]
+    heapq.heapify(heap)
+    while heap:
+        d, x, y = heapq.heappop(heap)
+        if d > dist[x, y]:
+            continue
+        for m in range(moves.shape[0]):
+            dx, dy = moves[m, 0], moves[m, 1]
+            nx, ny = x + dx, y + dy
+            if nx < 0 or ny < 0 or nx >= width or ny >= height or not np.isfinite(cost[nx, ny]):
+                continue
+            steps = max(abs(dx), abs(dy))
+            ok = True
+            for s in range(1, steps):  # the nodes the move passes by
+                fx, fy = x + dx * s / steps, y + dy * s / steps
+                for ix in (int(np.floor(fx)), int(np.ceil(fx))):
+                    for iy in (int(np.floor(fy)), int(np.ceil(fy))):
+                        if not np.isfinite(cost[ix, iy]):
+                            ok = False
+            if not ok:
+                continue
+            nd = d + cell * np.sqrt(dx * dx + dy * dy) * 0.5 * (cost[x, y] + cost[nx, ny])
+            if nd < dist[nx, ny]:
+                dist[nx, ny] = nd
+                heapq.heappush(heap, (nd, nx, ny))
+    return dist
+
+
+@numba.njit(cache=True)
+def _in_sight(points: np.ndarray, goals: np.ndarray, radius: np.ndarray, segs: np.ndarray) -> np.ndarray:
+    """(P,) whether each disc reaches its goal in a straight line clear of every segment (M, 4).
+
+    Discs: `radius` (P,) at points (P, 2), goals (P, 2).
+    """
+    out = np.ones(points.shape[0], dtype=np.bool_)
+    for p in range(points.shape[0]):
+        for s in range(segs.shape[0]):
+            if segment_distance(points[p, 0], points[p, 1], goals[p, 0], goals[p, 1],
+                                segs[s, 0], segs[s, 1], segs[s, 2], segs[s, 3]) < radius[p]:
+                out[p] = False
+                break
+    return out
+
+
+def free_space(polygons: tuple[np.ndarray, ...], radius: float) -> FreeSpace:
+    """The nodes a disc of `radius` may stand on among `polygons` (their box padded by `PAD`)."""
+    shape = footprint(list(polygons))
+    points = np.concatenate(polygons)
+    lo, hi = points.min(0) - PAD, points.max(0) + PAD
+    size = np.ceil((hi - lo) / CELL).astype(int) + 1
+    nodes = lo + np.stack(np.meshgrid(np.arange(size[0]), np.arange(size[1]), indexing="ij"), -1) * CELL
+    cost = np.where(clearance(nodes, radius, shape) < MARGIN, np.inf, 1.0)
+    return FreeSpace(lo, cost, float(radius), shape.segments)
+
+
+def build_field(space: FreeSpace, goal: np.ndarray) -> RouteField:
+    """The route field to `goal` through `space`.
+
+    Every free node in plain sight of the goal starts at its straight distance (exact there, and a goal off
+    the grid is reached straight from its edge); Dijkstra carries the rest round the obstacles.
+    """
+    width, height = space.cost.shape
+    nodes = (space.origin + np.stack(np.meshgrid(np.arange(width), np.arange(height), indexing="ij"), -1)
+             * CELL).reshape(-1, 2)
+    free = np.isfinite(space.cost).reshape(-1)
+    seed = np.full(width * height, np.inf)
+    candidates = np.flatnonzero(free)
+    goals = np.broadcast_to(goal, (len(candidates), 2))
+    seen = _in_sight(nodes[candidates], np.ascontiguousarray(goals),
+                     np.full(len(candidates), space.radius + MARGIN), space.segments)
+    seed[candidates[seen]] = np.linalg.norm(nodes[candidates[seen]] - goal, axis=-1)
+    if not seen.any():  # a goal walled in: its nearest node roots the field
+        nearest = np.argmin(np.linalg.norm(nodes - goal, axis=-1))
+        seed[nearest] = float(np.linalg.norm(nodes[nearest] - goal))
+    distance = _dijkstra(space.cost, seed.reshape(width, height), _MOVES, CELL)
+    return RouteField(space, distance.astype(np.float32), np.asarray(goal, dtype=np.float64))
+
+
+def field_distance(field: RouteField, points: np.ndarray) -> np.ndarray:
+    """(P,) the field at points (P, 2): bilinear over the cell's reachable corners; inf with none.
+
+    A point beyond the grid: the straight way to the edge node in its sight that gives the shortest total.
+    """
+    origin = field.space.origin
+    rel = (points - origin) / CELL
+    width, height = field.distance.shape
+    ix = np.clip(np.floor(rel[:, 0]).astype(int), 0, width - 2)
+    iy = np.clip(np.floor(rel[:, 1]).astype(int), 0, height - 2)
+    fx, fy = np.clip(rel[:, 0] - ix, 0.0, 1.0), np.clip(rel[:, 1] - iy, 0.0, 1.0)
+    grid = field.distance
+    corners = np.stack([grid[ix, iy], grid[ix + 1, iy], grid[ix, iy + 1], grid[ix + 1, iy + 1]], -1).astype(np.float64)
+    weights = np.stack([(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy], -1)
+    reachable = np.isfinite(corners)
+    weights = np.where(reachable, weights + 1e-9, 0.0)
+    total = weights.sum(-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        value = (np.where(reachable, corners, 0.0) * weights).sum(-1) / total
+    value = np.where(total > 0, value, np.inf)
+    far = ((rel < 0) | (rel > np.array([width - 1, height - 1]))).any(-1)
+    if far.any():  # beyond the grid (no obstacle there): straight to the best node of its edge
+        edge = np.zeros((width, height), dtype=bool)
+        edge[[0, -1], :] = edge[:, [0, -1]] = True
+        edge &= np.isfinite(grid)
+        index = np.argwhere(edge)
+        nodes = origin + index * CELL
+        through = np.linalg.norm(points[far, None] - nodes, axis=-1) + grid[edge].astype(np.float64)
+        for row, point in enumerate(points[far]):  # only edge nodes the point sees
+            seen = _in_sight(np.ascontiguousarray(np.broadcast_to(point, nodes.shape)), nodes,
+                             np.full(len(nodes), field.space.radius + MARGIN), field.space.segments)
+            through[row, ~seen] = np.inf
+        value[far] = through.min(-1) if len(index) else np.inf
+    return value
+
+
+def route(field: RouteField, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distances (P,) to the goal along the route from points (P, 2) and unit directions (P, 2) to start along it.
+
+    The direction of steepest descent among `HEADINGS` ones `2 * CELL` away, refined by a parabola through
+    the best and its neighbours (a tie, as straight behind a pillar, goes to the first: one side, never into
+    it); off every route (no reachable node near), the straight distance and direction.
+    """
+    offset = field.goal - points
+    straight = np.linalg.norm(offset, axis=-1)
+    centre = field_distance(field, points)
+    angles = np.arange(HEADINGS) * (2 * np.pi / HEADINGS)
+    ring = 2 * CELL * np.stack([np.cos(angles), np.sin(angles)], -1)
+    around = field_distance(field, (points[:, None] + ring).reshape(-1, 2)).reshape(len(points), HEADINGS)
+    best = np.argmin(around, axis=-1)
+    rows = np.arange(len(points))
+    low, mid, high = around[rows, best - 1], around[rows, best], around[rows, (best + 1) % HEADINGS]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        curvature = low - 2 * mid + high
+        shift = np.where(np.isfinite(curvature) & (curvature > 0), 0.5 * (low - high) / curvature, 0.0)
+    angle = angles[best] + np.clip(shift, -0.5, 0.5) * (2 * np.pi / HEADINGS)
+    usable = np.isfinite(centre) & np.isfinite(mid)
+    direction = np.where(usable[:, None], np.stack([np.cos(angle), np.sin(angle)], -1),
+                         offset / np.maximum(straight, 1e-12)[:, None])
+    return np.where(usable, centre, straight), direction
+
+
+_SPACES: OrderedDict[bytes, FreeSpace] = OrderedDict()
+_FIELDS: OrderedDict[bytes, RouteField] = OrderedDict()
+_SEGMENTS: OrderedDict[bytes, np.ndarray] = OrderedDict()
+
+
+def _remember(cache: OrderedDict, key: bytes, limit: int, make: Callable[[], T]) -> T:
+    """`cache[key]`, made by `make()` the first time; the least recently used entry goes beyond `limit`."""
+    value = cache.get(key)
+    if value is None:
+        value = cache[key] = make()
+        if len(cache) > limit:
+            cache.popitem(last=False)
+    else:
+        cache.move_to_end(key)
+    return value
+
+
+def _space_key(vertices: np.ndarray, following: np.ndarray, radius: float) -> bytes:
+    return b"".join([np.ascontiguousarray(vertices, dtype=np.float64).tobytes(),
+                     np.ascontiguousarray(following, dtype=np.int64).tobytes(), np.float64(radius).tobytes()])
+
+
+def steering_goals(positions: np.ndarray, goals: np.ndarray, radius: np.ndarray, vertices: np.ndarray,
+                   following: np.ndarray, skip: np.ndarray | None = None) -> np.ndarray:
+    """(B, Q, 2) points to aim at from positions (B, Q, 2): the route's distance away, along the route.
+
+    `goals` (B, 2) for one goal per env (the robot and its candidates) or (B, Q, 2) one per query (the
+    people); `radius` (B,) or (B, Q); packed obstacles `vertices` (B, V, 2) / `following` (B, V); `skip`
+    (B, Q) queries to leave alone (padding). An env with no obstacle, and a query with a clear line to its
+    goal, gets the goal itself, bit for bit.
+    """
+    goals = np.broadcast_to(goals[:, None] if goals.ndim == 2 else goals, positions.shape)
+    radius = np.broadcast_to(radius[:, None] if np.ndim(radius) == 1 else radius, positions.shape[:2])
+    out = np.array(goals, dtype=np.float64)
+    for b in range(positions.shape[0]):
+        if not (following[b] >= 0).any():
+            continue
+        seen = _in_sight(np.ascontiguousarray(positions[b], dtype=np.float64), np.ascontiguousarray(goals[b]),
+                         np.ascontiguousarray(radius[b] + MARGIN, dtype=np.float64),
+                         _segments(vertices[b], following[b]))
+        if skip is not None:
+            seen |= skip[b]
+        for q in np.flatnonzero(~seen):
+            field = _field(vertices[b], following[b], float(radius[b, q]), np.asarray(goals[b, q], np.float64))
+            distance, direction = route(field, positions[b, q][None])
+            out[b, q] = positions[b, q] + distance[0] * direction[0]
+    return out
+
+
+def _segments(vertices: np.ndarray, following: np.ndarray) -> np.ndarray:
+    """The (M, 4) edges of one env's packed obstacles, from a cache (asked every step)."""
+    key = _space_key(vertices, following, 0.0)
+    return _remember(_SEGMENTS, key, 64, lambda: footprint(list(unpack(vertices, following))).segments)
+
+
+def _field(vertices: np.ndarray, following: np.ndarray, radius: float, goal: np.ndarray) -> RouteField:
+    """The route field of one env's obstacles, one radius and one goal, from the caches."""
+    key = _space_key(vertices, following, radius)
+    space = _remember(_SPACES, key, 32, lambda: free_space(unpack(vertices, following), radius))
+    return _remember(_FIELDS, key + goal.tobytes(), CACHE_SIZE, lambda: build_field(space, goal))
+
+
+__all__ = ["FreeSpace", "RouteField", "build_field", "field_distance", "free_space", "route", "steering_goals"]

@@ -1,0 +1,95 @@
+"""The route around static obstacles: exact where the goal is in sight, the geodesic around walls elsewhere."""
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from aemcarl.sim.config import make_config
+from aemcarl.sim.obstacles import box, pack, point_segment_distance, wall
+from aemcarl.sim.route import MARGIN, build_field, free_space, route, steering_goals
+from aemcarl.sim.scenarios import case_seed
+from aemcarl.sim.scenes import scene_case
+from aemcarl.sim.simulator import CrowdSim
+
+RADIUS = 0.3
+# a wall across y = 0 from x = -4 to 3: the way from below to above goes round its right end
+BLOCK = (wall(-4.0, 0.0, 3.0, 0.0),)
+GOAL = np.array([0.0, 3.0])
+
+
+def packed(polygons: tuple, batch: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    vertices, following = pack(polygons, sum(len(p) for p in polygons))
+    return np.repeat(vertices[None], batch, 0), np.repeat(following[None], batch, 0)
+
+
+def test_an_open_plane_and_a_goal_in_sight_give_the_goal_itself():
+    positions = np.array([[[1.0, -2.0], [0.5, 2.0]]])
+    goals = np.array([[0.0, 3.0]])
+    open_plane = steering_goals(positions, goals, np.array([RADIUS]), np.zeros((1, 0, 2)),
+                                np.zeros((1, 0), dtype=np.int64))
+    assert np.array_equal(open_plane, np.broadcast_to(goals[:, None], positions.shape))
+    vertices, following = packed(BLOCK)
+    steered = steering_goals(positions, goals, np.array([RADIUS]), vertices, following)
+    assert np.array_equal(steered[0, 1], goals[0])  # above the wall: in plain sight
+    assert not np.array_equal(steered[0, 0], goals[0])  # below it: round the wall's end
+
+
+def test_behind_a_wall_the_route_is_the_walk_round_its_end():
+    field = build_field(free_space(BLOCK, RADIUS), GOAL)
+    start = np.array([[0.0, -3.0]])
+    distance, direction = route(field, start)
+    corner = np.array([3.0 + RADIUS + MARGIN, 0.0])  # the wall's end, passed at the radius and the margin
+    geodesic = np.linalg.norm(corner - start[0]) + np.linalg.norm(GOAL - corner)
+    assert geodesic * 0.99 <= distance[0] <= geodesic * 1.03
+    toward_corner = (corner - start[0]) / np.linalg.norm(corner - start[0])
+    assert direction[0] @ toward_corner > np.cos(np.radians(10))
+
+
+@settings(max_examples=40, deadline=None)
+@given(x=st.floats(-3.5, 5.5), y=st.floats(-3.5, -0.5))
+def test_the_route_is_never_shorter_than_the_straight_line_and_its_direction_descends(x, y):
+    field = build_field(free_space(BLOCK, RADIUS), GOAL)
+    point = np.array([[x, y]])
+    distance, direction = route(field, point)
+    assert distance[0] >= np.linalg.norm(GOAL - point[0]) - 0.05
+    ahead, _ = route(field, point + 0.3 * direction)
+    assert ahead[0] < distance[0]
+
+
+def test_a_robot_following_its_route_gets_round_a_wall_that_blocks_the_straight_line():
+    """Step the steering point at 1 m/s from below the wall: it reaches the goal, touching nothing."""
+    vertices, following = packed(BLOCK)
+    position = np.array([0.0, -3.0])
+    for _ in range(200):
+        target = steering_goals(position[None, None], GOAL[None], np.array([RADIUS]), vertices, following)[0, 0]
+        offset = target - position
+        step = min(0.1, np.linalg.norm(offset))
+        position = position + step * offset / max(np.linalg.norm(offset), 1e-12)
+        gap = point_segment_distance(position, BLOCK[0].reshape(1, 4))[0]
+        assert gap > RADIUS - 0.02  # 0.1 m steps on a 0.1 m grid may cut a corner by a centimetre
+        if np.linalg.norm(GOAL - position) < 0.05:
+            break
+    assert np.linalg.norm(GOAL - position) < 0.05
+
+
+def test_people_cross_the_doorway_along_their_routes():
+    """ORCA people head for the door, not for the wall between them and their goal: most cross in 20 s."""
+    cfg = make_config("paper", scenario="doorway", human_num=10)
+    cases = [scene_case(case_seed("test", c), cfg, "doorway", 10) for c in range(6)]
+    sim = CrowdSim(cfg, batch_size=len(cases))
+    sim.reset(cases)
+    crossing = np.sign(sim.state.human_pos[..., 1]) != np.sign(sim.state.human_goal[..., 1])
+    for _ in range(100):
+        sim.step(np.zeros((len(cases), 2)))
+    through = np.sign(sim.state.human_pos[..., 1]) == np.sign(sim.state.human_goal[..., 1])
+    assert 0.3 < crossing.mean() < 0.7  # one in two crosses
+    assert (through & crossing).sum() / crossing.sum() > 0.7
+
+
+def test_people_each_get_their_own_route():
+    vertices, following = packed((box(0.0, 0.0, 1.0, 1.0),), batch=1)
+    positions = np.array([[[-2.0, 0.0], [0.0, -2.0]]])
+    goals = np.array([[[2.0, 0.0], [0.0, 2.0]]])  # each behind the box from where it stands
+    steered = steering_goals(positions, goals, np.array([[0.3, 0.3]]), vertices, following)
+    sideways = steered - positions
+    assert abs(sideways[0, 0, 1]) > 0.1 and abs(sideways[0, 1, 0]) > 0.1  # both step aside of the box

@@ -583,9 +583,11 @@ def cmd_report(args: argparse.Namespace) -> int:
     if args.page == "reproduction":
         return _report_reproduction(args, command)
     from aemcarl.benchmark.ceiling_page import (
+        blame_section,
         ceiling_figure,
         ceiling_page,
         ceiling_rows,
+        collision_blame,
         policy_success,
         recorded_success,
     )
@@ -603,6 +605,9 @@ def cmd_report(args: argparse.Namespace) -> int:
     figure = out.parent / "figures" / "ceiling_vs_humans.png"
     ceiling_figure(rows, figure, success)
     page = ceiling_page(rows, success, command) + f"\n![ceiling vs humans](figures/{figure.name})\n"
+    blame = collision_blame([Path(f) for f in args.results])
+    if blame:
+        page += "\n" + blame_section(blame)
     if args.teacher:
         from aemcarl.benchmark.ceiling_page import teacher_section
 

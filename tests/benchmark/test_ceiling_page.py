@@ -2,7 +2,15 @@
 
 import json
 
-from aemcarl.benchmark.ceiling_page import Setting, ceiling_figure, ceiling_page, ceiling_rows, policy_success
+from aemcarl.benchmark.ceiling_page import (
+    Setting,
+    blame_section,
+    ceiling_figure,
+    ceiling_page,
+    ceiling_rows,
+    collision_blame,
+    policy_success,
+)
 from aemcarl.cli import main
 
 TINY = (Setting("5 humans", 5, None, 3), Setting("10 humans", 10, None, 3))
@@ -36,3 +44,25 @@ def test_cached_only_searches_nothing(tmp_path):
     rows = ceiling_rows(TINY[:1], (0.0,), cache=tmp_path / "empty", progress=False, only_cached=True)
     assert rows[0]["ceiling"] is None and not (tmp_path / "empty").exists()
     assert "| 5 humans | 0 | 3 | not computed yet |" in ceiling_page(rows)
+
+
+def test_the_blame_section_reads_who_closed_the_gap_from_each_result(tmp_path):
+    """Collision and at-fault rates per policy and setting; the result with more episodes wins a tie."""
+    folder = tmp_path / "robust"
+    folder.mkdir()
+    (folder / "summary.json").write_text(json.dumps({"protocol": {"preset": "paper"}, "cells": [
+        {"policy": "orca", "scenario": "replay", "recording": "eth_univ", "humans": None, "visible": False,
+         "human_policy": None, "n_episodes": 100, "collision_rate": 0.4, "collision_at_fault": 0.1},
+        {"policy": "orca", "scenario": "circle_crossing", "recording": None, "humans": 5, "visible": False,
+         "human_policy": "orca", "n_episodes": 100, "collision_rate": 0.5, "collision_at_fault": 0.2}]}))
+    evaluated = tmp_path / "orca_5.json"
+    evaluated.write_text(json.dumps({"policy": "orca", "n_episodes": 500, "collision_rate": 0.526,
+                                     "collision_at_fault": 0.106, "protocol": {
+                                         "time_step": 0.2, "human_policy": "orca", "scenario": "circle_crossing",
+                                         "human_num": 5, "robot_visible": False}}))
+    blame = collision_blame([folder, evaluated])
+    assert blame[("orca", "5 humans")] == {"n": 500, "collision": 0.526, "at_fault": 0.106}
+    assert blame[("orca", "replay eth_univ")]["at_fault"] == 0.1
+    section = blame_section(blame)
+    assert "| ORCA | 0.526 / 0.106 (20%) | 0.400 / 0.100 (25%) |" in section
+    assert "5 humans: 500; replay eth_univ: 100." in section

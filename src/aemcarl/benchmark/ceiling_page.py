@@ -172,6 +172,88 @@ def ceiling_page(rows: list[dict], success: dict[tuple, dict[str, float]] | None
     return "\n".join(lines)
 
 
+def collision_blame(results: list[Path]) -> dict[tuple[str, str], dict]:
+    """{(policy, setting): {"n", "collision", "at_fault"}} of paper-preset results (`policy_success`'s inputs).
+
+    Settings read "N humans" or "replay REC", with ", visible" for a visible robot; where two results hold
+    the same policy and setting, the one with more episodes.
+    """
+    found: dict[tuple[str, str], dict] = {}
+
+    def keep(policy: str, scenario: str, humans: int | None, recording: str | None, visible: bool,
+             run: dict) -> None:
+        if run.get("collision_at_fault") is None:
+            return
+        if scenario == "circle_crossing":
+            setting = f"{humans} humans"
+        elif scenario == "replay":
+            setting = f"replay {recording}"
+        else:
+            setting = f"{scenario} {humans} humans"
+        setting += ", visible" if visible else ""
+        entry = {"n": int(run["n_episodes"]), "collision": float(run["collision_rate"]),
+                 "at_fault": float(run["collision_at_fault"])}
+        if entry["n"] > found.get((policy, setting), {"n": -1})["n"]:
+            found[(policy, setting)] = entry
+
+    for folder in results:
+        if Path(folder).is_file():
+            run = json.loads(Path(folder).read_text())
+            protocol = run["protocol"]
+            if protocol.get("time_step") != 0.2 or protocol.get("human_policy") != "orca":
+                continue
+            name = run["policy"] + (f" ({protocol['lookahead']})" if protocol.get("lookahead") == "constant_velocity"
+                                    and run["policy"] not in ("search_cv",) else "")
+            keep(name, protocol["scenario"], protocol.get("human_num"), protocol.get("recording"),
+                 bool(protocol.get("robot_visible")), run)
+            continue
+        summary = json.loads((Path(folder) / "summary.json").read_text())
+        if summary.get("protocol", {}).get("preset") != "paper":
+            continue
+        for cell in summary["cells"]:
+            if cell.get("human_policy") not in (None, "orca"):
+                continue
+            keep(cell["policy"], cell["scenario"], cell.get("humans"), cell.get("recording"),
+                 bool(cell.get("visible")), cell)
+    return found
+
+
+def blame_section(blame: dict[tuple[str, str], dict]) -> str:
+    """Who closed the gap: each policy's collision rate, the robot's share of it, per setting."""
+    from aemcarl.benchmark.report import label
+
+    def order(setting: str) -> tuple:
+        head = setting.split(" ")[0]
+        return (setting.endswith("visible"), not head.isdigit(), int(head) if head.isdigit() else 0, setting)
+
+    settings = sorted(dict.fromkeys(s for _, s in blame), key=order)
+    policies = list(dict.fromkeys(p for p, _ in blame))
+    lines = ["## Who closed the gap: collisions that were the robot's", "",
+             "At first contact the robot is at fault when it was closing the gap: it moved toward the person "
+             "at least as fast as the person moved toward it (a robot standing still, backing away or overtaken "
+             "is never at fault, a head-on at equal speeds is; a wall is always the robot's; "
+             "`aemcarl.evaluate.metrics.robot_at_fault`, tested on head-on, overtaking, standing and side-swipe "
+             "encounters). Each cell: collision rate / robot at fault (both shares of all episodes), and in "
+             "brackets the robot's share of the collisions. From the results the page was given (their episode "
+             "counts below the table).", "",
+             "| method | " + " | ".join(settings) + " |", "|---" * (len(settings) + 1) + "|"]
+    counts: dict[str, set[int]] = {}
+    for policy in policies:
+        cells = []
+        for setting in settings:
+            entry = blame.get((policy, setting))
+            if entry is None:
+                cells.append("-")
+                continue
+            counts.setdefault(setting, set()).add(entry["n"])
+            share = f" ({entry['at_fault'] / entry['collision']:.0%})" if entry["collision"] else ""
+            cells.append(f"{entry['collision']:.3f} / {entry['at_fault']:.3f}{share}")
+        lines.append(f"| {label(policy)} | " + " | ".join(cells) + " |")
+    lines += ["", "Episodes per cell: " + "; ".join(
+        f"{s}: {'/'.join(str(n) for n in sorted(counts.get(s, ())))}" for s in settings) + ".", ""]
+    return "\n".join(lines)
+
+
 def ceiling_figure(rows: list[dict], path: Path, success: dict[tuple, dict[str, float]] | None = None) -> None:
     """Success vs crowd size: the ceiling at each margin as lines, the policies' success as markers."""
     import matplotlib

@@ -48,5 +48,9 @@ def test_status_of_a_run_and_of_no_run(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "phase done" in text and "imitation epochs 2 / 2; RL episodes 20 / 20" in text
     assert "validation at episode 20: success" in text
+    kept = sorted(p.name for p in (out / "weights").glob("*.pt"))  # the network of every curve point
+    assert kept == ["episode_000000.pt", "episode_000010.pt", "episode_000020.pt"]
+    assert main(["evaluate", "--policy", "sarl", "--checkpoint", str(out / "weights" / kept[1]), "--preset", "paper",
+                 "--cases", "2", "--workers", "1", "--no-progress"]) == 0
     assert main(["train", "--status", str(tmp_path / "none")]) == 2
     assert "no training run there" in capsys.readouterr().err

@@ -110,7 +110,7 @@ def discounted_returns(rewards: list[float], discount: float) -> torch.Tensor:
 
 
 class RunDir:
-    """A run folder: config.json, log.csv, TensorBoard events, checkpoint.pt, best.pt (+ manifest)."""
+    """A run folder: config.json, log.csv, TensorBoard events, checkpoint.pt, best.pt (+ manifest), weights/."""
 
     def __init__(self, path: Path, config: TrainConfig, resume: bool) -> None:
         self.path = Path(path)
@@ -120,6 +120,9 @@ class RunDir:
         self.log = self.path / "log.csv"
         self.curve = self.path / "curve.json"
         """Every validation so far (with its gradient steps), rewritten at each: `aemcarl plot-curves` reads it."""
+        self.weights = self.path / "weights"
+        """The network at every validation point (`episode_NNNNNN.pt` + manifest, weights only: ~0.1-0.6 MB),
+        so any point of a learning curve can be tested again (`aemcarl evaluate --checkpoint`)."""
         if self.config_path.exists():
             saved = json.loads(self.config_path.read_text())["train"]
             if not resume:
@@ -518,6 +521,7 @@ class Trainer:
                    "teacher": self.config.il.teacher,
                    "validation": self.config.rl.validation, "train_batches": self.config.rl.train_batches,
                    "validations": self.progress.validations}, self.run.curve)
+        save_weights(self.model, self.run.weights / f"episode_{episode:06d}.pt", self.manifest())
         score = (metrics["success_rate"], metrics["discounted_return"])
         if score > tuple(self.progress.best):
             self.progress.best, self.progress.best_episode = score, episode

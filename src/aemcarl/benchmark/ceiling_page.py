@@ -117,11 +117,17 @@ def recorded_success() -> dict[tuple, dict[str, float]]:
     return found
 
 
+def _label(name: str) -> str:
+    """Display name of a policy, with the lookahead it was run with where that is not its own."""
+    from aemcarl.benchmark.report import label
+
+    base, _, rest = name.partition(" (")
+    return label(base) + (f" ({rest}" if rest else "")
+
+
 def ceiling_page(rows: list[dict], success: dict[tuple, dict[str, float]] | None = None,
                  command: str | None = None) -> str:
     """The Markdown page; `command` is the one that wrote it (said on the page)."""
-    from aemcarl.benchmark.report import label
-
     margins = " ".join(f"{m:g}" for m in dict.fromkeys(r["margin"] for r in rows))
     lines = ["# The ceiling: how much success is achievable", "",
              "With an invisible robot the people never react to it, and on a replayed recording they follow "
@@ -167,7 +173,7 @@ def ceiling_page(rows: list[dict], success: dict[tuple, dict[str, float]] | None
         for policy in policies:
             cells = [f"{success[k][policy] / zero[k]:.3f} ({success[k][policy]:.3f})"
                      if policy in success[k] and zero[k] else "-" for k in keys]
-            lines.append(f"| {label(policy)} | " + " | ".join(cells) + " |")
+            lines.append(f"| {_label(policy)} | " + " | ".join(cells) + " |")
         lines.append("")
     return "\n".join(lines)
 
@@ -220,7 +226,6 @@ def collision_blame(results: list[Path]) -> dict[tuple[str, str], dict]:
 
 def blame_section(blame: dict[tuple[str, str], dict]) -> str:
     """Who closed the gap: each policy's collision rate, the robot's share of it, per setting."""
-    from aemcarl.benchmark.report import label
 
     def order(setting: str) -> tuple:
         head = setting.split(" ")[0]
@@ -248,7 +253,7 @@ def blame_section(blame: dict[tuple[str, str], dict]) -> str:
             counts.setdefault(setting, set()).add(entry["n"])
             share = f" ({entry['at_fault'] / entry['collision']:.0%})" if entry["collision"] else ""
             cells.append(f"{entry['collision']:.3f} / {entry['at_fault']:.3f}{share}")
-        lines.append(f"| {label(policy)} | " + " | ".join(cells) + " |")
+        lines.append(f"| {_label(policy)} | " + " | ".join(cells) + " |")
     lines += ["", "Episodes per cell: " + "; ".join(
         f"{s}: {'/'.join(str(n) for n in sorted(counts.get(s, ())))}" for s in settings) + ".", ""]
     return "\n".join(lines)

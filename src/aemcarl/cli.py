@@ -584,12 +584,14 @@ def cmd_report(args: argparse.Namespace) -> int:
         return _report_reproduction(args, command)
     from aemcarl.benchmark.ceiling_page import (
         blame_section,
+        case_outcomes,
         ceiling_figure,
         ceiling_page,
         ceiling_rows,
         collision_blame,
         policy_success,
         recorded_success,
+        search_section,
     )
 
     for folder in args.results:
@@ -605,6 +607,16 @@ def cmd_report(args: argparse.Namespace) -> int:
     figure = out.parent / "figures" / "ceiling_vs_humans.png"
     ceiling_figure(rows, figure, success)
     page = ceiling_page(rows, success, command) + f"\n![ceiling vs humans](figures/{figure.name})\n"
+    outcomes = case_outcomes([Path(f) for f in args.results])
+    if any(policy == "search_cv" for policy, _ in outcomes):
+        latency = None
+        if args.latency:
+            try:
+                latency = json.loads(Path(args.latency).read_text())
+            except (OSError, ValueError) as exc:
+                raise ConfigError(f"--latency {args.latency!r}: not the JSON of benchmarks/search_latency.py --json "
+                                  f"({type(exc).__name__})") from None
+        page += "\n" + search_section(outcomes, latency)
     blame = collision_blame([Path(f) for f in args.results])
     if blame:
         page += "\n" + blame_section(blame)
@@ -627,6 +639,10 @@ def _report_reproduction(args: argparse.Namespace, command: str) -> int:
     from aemcarl.benchmark.reproduction import reproduction_page
     from aemcarl.io import atomic_write
 
+    ceiling_only = [flag for flag, value in (("--teacher", args.teacher), ("--teacher-runs", args.teacher_runs),
+                                             ("--latency", args.latency), ("--cached-only", args.cached_only)) if value]
+    if ceiling_only:
+        raise ConfigError(f"report reproduction: {', '.join(ceiling_only)} belong to `report ceiling`")
     if len(args.results) > 1 or (args.results and not (Path(args.results[0]) / "episodes.jsonl").is_file()):
         raise ConfigError("report reproduction: --results takes one results folder of `aemcarl benchmark` (the "
                           "reproduction suite; without it: the shipped checkpoints' recorded rates), got "
@@ -1019,6 +1035,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="ceiling: add the teacher experiment from these two results folders (benchmarks/teacher/)")
     p.add_argument("--runs", nargs="*", default=[],
                    help="reproduction: training runs (or manifests) whose learning curves the page draws")
+    p.add_argument("--latency", default=None,
+                   help="ceiling: search_cv's decision times, the JSON `python benchmarks/search_latency.py --json` "
+                        "printed")
     p.add_argument("--teacher-runs", nargs="*", default=[],
                    help="ceiling: training runs or manifests whose validation curves the teacher section draws")
     p.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1,

@@ -5,11 +5,13 @@ import json
 from aemcarl.benchmark.ceiling_page import (
     Setting,
     blame_section,
+    case_outcomes,
     ceiling_figure,
     ceiling_page,
     ceiling_rows,
     collision_blame,
     policy_success,
+    search_section,
 )
 from aemcarl.cli import main
 
@@ -66,3 +68,26 @@ def test_the_blame_section_reads_who_closed_the_gap_from_each_result(tmp_path):
     section = blame_section(blame)
     assert "| ORCA | 0.526 / 0.106 (20%) | 0.400 / 0.100 (25%) |" in section
     assert "5 humans: 500; replay eth_univ: 100." in section
+
+
+def test_the_search_section_pairs_the_planner_with_each_policy_case_by_case(tmp_path):
+    protocol = {"time_step": 0.2, "human_policy": "orca", "scenario": "circle_crossing", "human_num": 20,
+                "robot_visible": False}
+    for name, wins, lookahead in (("search_cv", [1, 1, 1, 1, 0], None), ("sarl_paper", [1, 0, 0, 1, 0], None),
+                                  ("aemcarl_robust", [0, 0, 1, 1, 1], "constant_velocity")):
+        episodes = [{"case": c, "outcome": "success" if w else "collision"} for c, w in enumerate(wins)]
+        (tmp_path / f"{name}.json").write_text(json.dumps(
+            {"policy": name, "protocol": {**protocol, "lookahead": lookahead}, "episodes": episodes}))
+    outcomes = case_outcomes(sorted(tmp_path.glob("*.json")))
+    assert outcomes[("aemcarl_robust (constant_velocity)", "20 humans")] == {0: False, 1: False, 2: True, 3: True,
+                                                                             4: True}
+    section = search_section(outcomes, [{"humans": 20, "decisions": 9, "p50_ms": 90.0, "p99_ms": 150.0,
+                                         "period_ms": 200.0, "p99_over_period": 0.75}])
+    assert "| 20 humans | SARL (paper preset) | 5 | 0.800 | 0.400 | +0.400 | 5.0e-01 |" in section
+    assert "| 20 humans | AEMCARL (robust) (constant_velocity) | 5 | 0.800 | 0.600 | +0.200 |" in section
+    assert "| 20 | 9 | 90.0 | 150.0 | 200 | 0.75 |" in section
+
+
+def test_ceiling_flags_are_refused_by_the_reproduction_page(capsys):
+    assert main(["report", "reproduction", "--latency", "x.json"]) == 2
+    assert "--latency belong to `report ceiling`" in capsys.readouterr().err

@@ -259,6 +259,77 @@ def blame_section(blame: dict[tuple[str, str], dict]) -> str:
     return "\n".join(lines)
 
 
+def _setting(scenario: str, humans: int | None, recording: str | None) -> str:
+    return f"{humans} humans" if scenario == "circle_crossing" else f"replay {recording}"
+
+
+def case_outcomes(results: list[Path]) -> dict[tuple[str, str], dict[int, bool]]:
+    """{(policy, setting): {case: success}} of the invisible-robot paper-preset results, case by case.
+
+    From the `episodes` of an `aemcarl evaluate --out` JSON, or a benchmark folder's `episodes.jsonl`.
+    """
+    found: dict[tuple[str, str], dict[int, bool]] = {}
+    for folder in results:
+        if Path(folder).is_file():
+            run = json.loads(Path(folder).read_text())
+            protocol = run["protocol"]
+            if protocol.get("robot_visible") or protocol.get("time_step") != 0.2 or not run.get("episodes"):
+                continue
+            name = run["policy"] + (f" ({protocol['lookahead']})" if protocol.get("lookahead") == "constant_velocity"
+                                    and run["policy"] not in ("search_cv",) else "")
+            key = (name, _setting(protocol["scenario"], protocol.get("human_num"), protocol.get("recording")))
+            found.setdefault(key, {}).update({e["case"]: e["outcome"] == "success" for e in run["episodes"]})
+            continue
+        summary = json.loads((Path(folder) / "summary.json").read_text())
+        if summary.get("protocol", {}).get("preset") != "paper" or not (Path(folder) / "episodes.jsonl").is_file():
+            continue
+        for line in (Path(folder) / "episodes.jsonl").read_text().splitlines():
+            row = json.loads(line)
+            if row.get("visible") or row.get("human_policy") not in (None, "orca") or \
+                    row["scenario"] not in ("circle_crossing", "replay"):
+                continue
+            key = (row["policy"], _setting(row["scenario"], row.get("humans"), row.get("recording")))
+            found.setdefault(key, {})[row["case"]] = row["outcome"] == "success"
+    return found
+
+
+def search_section(outcomes: dict[tuple[str, str], dict[int, bool]], latency: list[dict] | None = None,
+                   planner: str = "search_cv") -> str:
+    """`planner` paired with every other policy on the cases both played, per setting, and its decision time."""
+    from aemcarl.benchmark.compare import paired_success_difference
+
+    lines = ["## The search planner against the learned policies", "",
+             f"`{planner}` plans from what a robot sees (constant-velocity predictions); the learned policies plan "
+             "with their own lookahead: the simulator's human model (an oracle of the people's next step) unless "
+             "the name says `constant_velocity`. Paired on the cases both played (exact McNemar test on the "
+             "discordant cases; difference = the planner's success minus the policy's).", "",
+             f"| setting | method | cases | {planner} success | method success | difference | p |",
+             "|---|---|---:|---:|---:|---:|---:|"]
+    settings = sorted({s for p, s in outcomes if p == planner}, key=lambda s: (not s[0].isdigit(), len(s), s))
+    for setting in settings:
+        mine = outcomes[(planner, setting)]
+        for (policy, other), theirs in sorted(outcomes.items()):
+            if other != setting or policy == planner:
+                continue
+            paired = paired_success_difference(mine, theirs)
+            if paired is None:
+                continue
+            common = sorted(set(mine) & set(theirs))
+            rate = sum(mine[c] for c in common) / len(common)
+            lines.append(f"| {setting} | {_label(policy)} | {len(common)} | {rate:.3f} | {rate - paired[0]:.3f} | "
+                         f"{paired[0]:+.3f} | {paired[1]:.1e} |")
+    if latency:
+        lines += ["", "Decision time on one core (`python benchmarks/search_latency.py --json`: every decision of "
+                  "its episodes, on the machine and day the page was written):", "",
+                  "| humans | decisions | p50 (ms) | p99 (ms) | control period (ms) | p99 / period |",
+                  "|---:|---:|---:|---:|---:|---:|"]
+        for row in latency:
+            lines.append(f"| {row['humans']} | {row['decisions']} | {row['p50_ms']:.1f} | {row['p99_ms']:.1f} | "
+                         f"{row['period_ms']:.0f} | {row['p99_over_period']:.2f} |")
+    lines.append("")
+    return "\n".join(lines)
+
+
 def ceiling_figure(rows: list[dict], path: Path, success: dict[tuple, dict[str, float]] | None = None) -> None:
     """Success vs crowd size: the ceiling at each margin as lines, the policies' success as markers."""
     import matplotlib

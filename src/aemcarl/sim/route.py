@@ -7,9 +7,9 @@ planner routes around the static map, a local planner handles the people. Here t
 field, for the robot and for every person alike (`sim.humans.base.human_targets`):
 
 - nodes every `CELL` m over the obstacles' bounding box (padded by `PAD`), a node blocked where a robot
-  disc there would come within `MARGIN` of an obstacle (`sim.obstacles.clearance`): the field is the length of the
-  shortest collision-free path, no cost for passing close (keeping clear of walls and people is the
-  local planner's job, which sees both);
+  disc there would come within `MARGIN` of an obstacle (the clearance rule of `sim.obstacles`): the
+  field is the length of the shortest collision-free path, no cost for passing close (keeping clear of
+  walls and people is the local planner's job, which sees both);
 - every free node in plain sight of the goal at its straight distance, then Dijkstra from them over the
   32 neighbour moves of a 3-cell stencil (directions 9 degrees apart at worst), a move allowed only if
   every node it passes is free;
@@ -32,8 +32,8 @@ from typing import NamedTuple, TypeVar
 import numba
 import numpy as np
 
-from aemcarl.sim.kernels import segment_distance
-from aemcarl.sim.obstacles import clearance, footprint, unpack
+from aemcarl.sim.kernels import _point_segment, segment_distance
+from aemcarl.sim.obstacles import footprint, inside_polygons, unpack
 
 T = TypeVar("T")
 
@@ -121,15 +121,30 @@ def _in_sight(points: np.ndarray, goals: np.ndarray, radius: np.ndarray, segs: n
     return out
 
 
+@numba.njit(cache=True)
+def _nearest_edge(points: np.ndarray, segs: np.ndarray) -> np.ndarray:
+    """(P,) distance from each point (P, 2) to the nearest segment (M, 4)."""
+    out = np.full(points.shape[0], np.inf)
+    for p in range(points.shape[0]):
+        for s in range(segs.shape[0]):
+            out[p] = min(out[p], _point_segment(points[p, 0], points[p, 1], segs[s, 0], segs[s, 1],
+                                                segs[s, 2], segs[s, 3]))
+    return out
+
+
 def free_space(polygons: tuple[np.ndarray, ...], radius: float) -> FreeSpace:
-    """The nodes a disc of `radius` may stand on among `polygons` (their box padded by `PAD`)."""
+    """The nodes a disc of `radius` may stand on among `polygons` (their box padded by `PAD`).
+
+    Free: `clearance` (the obstacles' own rule, inside a polygon negative) of at least `MARGIN`.
+    """
     shape = footprint(list(polygons))
     points = np.concatenate(polygons)
     lo, hi = points.min(0) - PAD, points.max(0) + PAD
     size = np.ceil((hi - lo) / CELL).astype(int) + 1
-    nodes = lo + np.stack(np.meshgrid(np.arange(size[0]), np.arange(size[1]), indexing="ij"), -1) * CELL
-    cost = np.where(clearance(nodes, radius, shape) < MARGIN, np.inf, 1.0)
-    return FreeSpace(lo, cost, float(radius), shape.segments)
+    nodes = (lo + np.stack(np.meshgrid(np.arange(size[0]), np.arange(size[1]), indexing="ij"), -1) * CELL)
+    gap = _nearest_edge(nodes.reshape(-1, 2), shape.segments).reshape(size[0], size[1]) - radius
+    free = (gap >= MARGIN) & ~inside_polygons(nodes, shape)
+    return FreeSpace(lo, np.where(free, 1.0, np.inf), float(radius), shape.segments)
 
 
 def build_field(space: FreeSpace, goal: np.ndarray) -> RouteField:
@@ -191,30 +206,88 @@ def field_distance(field: RouteField, points: np.ndarray) -> np.ndarray:
     return value
 
 
+@numba.njit(cache=True)
+def _grid_value(grid: np.ndarray, ox: float, oy: float, x: float, y: float) -> float:
+    """`field_distance` at one point inside the grid (nan outside it)."""
+    width, height = grid.shape
+    rx, ry = (x - ox) / CELL, (y - oy) / CELL
+    if rx < 0 or ry < 0 or rx > width - 1 or ry > height - 1:
+        return np.nan
+    ix, iy = min(int(np.floor(rx)), width - 2), min(int(np.floor(ry)), height - 2)
+    fx, fy = min(max(rx - ix, 0.0), 1.0), min(max(ry - iy, 0.0), 1.0)
+    total, value = 0.0, 0.0
+    for cx, cy, weight in ((ix, iy, (1 - fx) * (1 - fy)), (ix + 1, iy, fx * (1 - fy)),
+                           (ix, iy + 1, (1 - fx) * fy), (ix + 1, iy + 1, fx * fy)):
+        corner = np.float64(grid[cx, cy])
+        if np.isfinite(corner):
+            total += weight + 1e-9
+            value += corner * (weight + 1e-9)
+    return value / total if total > 0 else np.inf
+
+
+@numba.njit(cache=True)
+def _descend(grid: np.ndarray, ox: float, oy: float, points: np.ndarray, ring: np.ndarray) -> np.ndarray:
+    """(P, 4) distance, direction x, y, and 1 where found (0: off every route, nan: beyond the grid)."""
+    count = ring.shape[0]
+    out = np.zeros((points.shape[0], 4))
+    around = np.empty(count)
+    for p in range(points.shape[0]):
+        x, y = points[p, 0], points[p, 1]
+        centre = _grid_value(grid, ox, oy, x, y)
+        beyond = np.isnan(centre)
+        best = 0
+        for k in range(count):
+            around[k] = _grid_value(grid, ox, oy, x + ring[k, 0], y + ring[k, 1])
+            beyond = beyond or np.isnan(around[k])
+            if around[k] < around[best]:
+                best = k
+        if beyond:
+            out[p, 3] = np.nan
+            continue
+        low, mid, high = around[best - 1], around[best], around[(best + 1) % count]
+        shift = 0.0
+        curvature = low - 2 * mid + high
+        if np.isfinite(curvature) and curvature > 0:
+            shift = min(max(0.5 * (low - high) / curvature, -0.5), 0.5)
+        angle = (best + shift) * (2 * np.pi / count)
+        if np.isfinite(centre) and np.isfinite(mid):
+            out[p, 0], out[p, 1], out[p, 2], out[p, 3] = centre, np.cos(angle), np.sin(angle), 1.0
+    return out
+
+
 def route(field: RouteField, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Distances (P,) to the goal along the route from points (P, 2) and unit directions (P, 2) to start along it.
 
     The direction of steepest descent among `HEADINGS` ones `2 * CELL` away, refined by a parabola through
     the best and its neighbours (a tie, as straight behind a pillar, goes to the first: one side, never into
-    it); off every route (no reachable node near), the straight distance and direction.
+    it); off every route (no reachable node near), the straight distance and direction. Compiled for points
+    well inside the grid; the rest through `field_distance`'s edge rule.
     """
+    points = np.ascontiguousarray(points, dtype=np.float64)
     offset = field.goal - points
     straight = np.linalg.norm(offset, axis=-1)
-    centre = field_distance(field, points)
+    toward = offset / np.maximum(straight, 1e-12)[:, None]
     angles = np.arange(HEADINGS) * (2 * np.pi / HEADINGS)
     ring = 2 * CELL * np.stack([np.cos(angles), np.sin(angles)], -1)
-    around = field_distance(field, (points[:, None] + ring).reshape(-1, 2)).reshape(len(points), HEADINGS)
-    best = np.argmin(around, axis=-1)
-    rows = np.arange(len(points))
-    low, mid, high = around[rows, best - 1], around[rows, best], around[rows, (best + 1) % HEADINGS]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        curvature = low - 2 * mid + high
-        shift = np.where(np.isfinite(curvature) & (curvature > 0), 0.5 * (low - high) / curvature, 0.0)
-    angle = angles[best] + np.clip(shift, -0.5, 0.5) * (2 * np.pi / HEADINGS)
-    usable = np.isfinite(centre) & np.isfinite(mid)
-    direction = np.where(usable[:, None], np.stack([np.cos(angle), np.sin(angle)], -1),
-                         offset / np.maximum(straight, 1e-12)[:, None])
-    return np.where(usable, centre, straight), direction
+    found = _descend(field.distance, float(field.space.origin[0]), float(field.space.origin[1]), points, ring)
+    distance = np.where(found[:, 3] == 1, found[:, 0], straight)
+    direction = np.where((found[:, 3] == 1)[:, None], found[:, 1:3], toward)
+    beyond = np.isnan(found[:, 3])
+    if beyond.any():
+        far = points[beyond]
+        centre = field_distance(field, far)
+        around = field_distance(field, (far[:, None] + ring).reshape(-1, 2)).reshape(len(far), HEADINGS)
+        best = np.argmin(around, axis=-1)
+        rows = np.arange(len(far))
+        low, mid, high = around[rows, best - 1], around[rows, best], around[rows, (best + 1) % HEADINGS]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            curvature = low - 2 * mid + high
+            shift = np.where(np.isfinite(curvature) & (curvature > 0), 0.5 * (low - high) / curvature, 0.0)
+        angle = angles[best] + np.clip(shift, -0.5, 0.5) * (2 * np.pi / HEADINGS)
+        usable = np.isfinite(centre) & np.isfinite(mid)
+        distance[beyond] = np.where(usable, centre, straight[beyond])
+        direction[beyond] = np.where(usable[:, None], np.stack([np.cos(angle), np.sin(angle)], -1), toward[beyond])
+    return distance, direction
 
 
 _SPACES: OrderedDict[bytes, FreeSpace] = OrderedDict()

@@ -583,13 +583,16 @@ def cmd_report(args: argparse.Namespace) -> int:
     if args.page == "reproduction":
         return _report_reproduction(args, command)
     from aemcarl.benchmark.ceiling_page import (
+        CROWDNAV_SETTINGS,
         blame_section,
         case_outcomes,
         ceiling_figure,
         ceiling_page,
         ceiling_rows,
         collision_blame,
+        crowdnav_section,
         policy_success,
+        recorded_crowdnav_success,
         recorded_success,
         search_section,
     )
@@ -607,6 +610,9 @@ def cmd_report(args: argparse.Namespace) -> int:
     figure = out.parent / "figures" / "ceiling_vs_humans.png"
     ceiling_figure(rows, figure, success)
     page = ceiling_page(rows, success, command) + f"\n![ceiling vs humans](figures/{figure.name})\n"
+    crowdnav = ceiling_rows(CROWDNAV_SETTINGS, (0.0,), workers=args.workers, progress=not args.no_progress,
+                            only_cached=args.cached_only)
+    page += "\n" + crowdnav_section(crowdnav, recorded_crowdnav_success())
     outcomes = case_outcomes([Path(f) for f in args.results])
     if any(policy == "search_cv" for policy, _ in outcomes):
         latency = None

@@ -10,7 +10,9 @@ from aemcarl.benchmark.ceiling_page import (
     ceiling_page,
     ceiling_rows,
     collision_blame,
+    crowdnav_section,
     policy_success,
+    recorded_crowdnav_success,
     search_section,
 )
 from aemcarl.cli import main
@@ -91,3 +93,13 @@ def test_the_search_section_pairs_the_planner_with_each_policy_case_by_case(tmp_
 def test_ceiling_flags_are_refused_by_the_reproduction_page(capsys):
     assert main(["report", "reproduction", "--latency", "x.json"]) == 2
     assert "--latency belong to `report ceiling`" in capsys.readouterr().err
+
+
+def test_the_crowdnav_section_sets_its_checkpoints_against_their_own_preset():
+    rows = [{"humans": 5, "ceiling": 1.0, "solvable": 500, "exhausted": 0, "mean_arrival": 9.1, "cases": 500,
+             "search_core_seconds": 50.0}, {"humans": 10, "ceiling": None, "cases": 500}]
+    section = crowdnav_section(rows, {5: {"sarl": 0.98}, 10: {"sarl": 0.932}})
+    assert "| 5 | 1.000 | 500 | 0 | 9.10 | 0.10 |" in section and "| 10 | not computed yet |" in section
+    assert "| SARL | 0.980 (0.980) |" in section
+    shipped = recorded_crowdnav_success()
+    assert set(shipped[5]) >= {"sarl", "lm_sarl", "lstm_rl", "cadrl"}

@@ -29,16 +29,21 @@ class Setting:
     humans: int | None
     recording: str | None
     cases: int
+    preset: str = "paper"
 
     def config(self) -> SimConfig:
-        """The simulator config of the setting (paper preset, invisible robot)."""
+        """The simulator config of the setting (its preset, invisible robot)."""
         if self.recording is not None:
-            return make_config("paper", scenario="replay", train_scenario="replay", recording=self.recording)
-        return make_config("paper", human_num=self.humans)
+            return make_config(self.preset, scenario="replay", train_scenario="replay", recording=self.recording)
+        return make_config(self.preset, human_num=self.humans)
 
 
 SETTINGS = (*(Setting(f"{n} humans", n, None, 500) for n in CROWDS),
             *(Setting(f"replay {name}", None, name, 200) for name in RECORDINGS))
+CROWDNAV_SETTINGS = tuple(Setting(f"{n} humans", n, None, 500, preset="crowdnav") for n in (5, 10, 15, 20))
+"""CrowdNav's own preset (0.25 s steps, 25 s limit), where its four checkpoints were trained and tested."""
+CROWDNAV_PROTOCOL = {"time_step": 0.25, "time_limit": 25.0, "scenario": "circle_crossing", "human_policy": "orca",
+                     "robot_visible": False, "kinematics": "holonomic"}
 
 
 def ceiling_rows(settings: tuple[Setting, ...] = SETTINGS, margins: tuple[float, ...] = MARGINS, workers: int = 1,
@@ -123,6 +128,51 @@ def _label(name: str) -> str:
 
     base, _, rest = name.partition(" (")
     return label(base) + (f" ({rest}" if rest else "")
+
+
+def recorded_crowdnav_success() -> dict[int, dict[str, float]]:
+    """{humans: {checkpoint: success}} of the shipped checkpoints tested in CrowdNav's preset (500 cases)."""
+    from importlib import resources
+
+    root = Path(str(resources.files("aemcarl") / "checkpoints"))
+    found: dict[int, dict[str, float]] = {}
+    for manifest in sorted(root.glob("*/*.json")):
+        data = json.loads(manifest.read_text())
+        for humans, metrics in (data.get("test_metrics_by_humans") or {}).items():
+            protocol = metrics.get("protocol", {})
+            if metrics.get("cases") == 500 and all(protocol.get(k) == v for k, v in CROWDNAV_PROTOCOL.items()):
+                found.setdefault(int(humans), {})[manifest.stem] = float(metrics["success_rate"])
+    return found
+
+
+def crowdnav_section(rows: list[dict], success: dict[int, dict[str, float]]) -> str:
+    """The ceiling of CrowdNav's preset (margin 0) and its checkpoints' recorded success as a share of it."""
+    done = [r for r in rows if r["ceiling"] is not None]
+    lines = ["## CrowdNav's preset", "",
+             "The checkpoints `sarl`, `lm_sarl`, `lstm_rl` and `cadrl` were trained and tested in CrowdNav's own "
+             "preset (0.25 s steps, 25 s limit, invisible robot, ORCA humans): its ceiling on the same 500 test "
+             "cases, at the protocol's rule (margin 0), and their recorded success as a share of it (success in "
+             "brackets; `aemcarl ceiling --preset crowdnav --humans N`).", "",
+             "| humans | ceiling | solvable | not shown (search limit) | mean earliest arrival (s) | "
+             "search, core s per case |", "|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        if r["ceiling"] is None:
+            lines.append(f"| {r['humans']} | not computed yet | | | | |")
+            continue
+        arrival = "-" if r["mean_arrival"] is None else f"{r['mean_arrival']:.2f}"
+        lines.append(f"| {r['humans']} | {r['ceiling']:.3f} | {r['solvable']} | {r['exhausted']} | {arrival} | "
+                     f"{r['search_core_seconds'] / max(1, r['cases']):.2f} |")
+    zero = {r["humans"]: r["ceiling"] for r in done}
+    crowds = [h for h in zero if h in success]
+    if crowds:
+        lines += ["", "| method | " + " | ".join(f"{h} humans" for h in crowds) + " |",
+                  "|---" * (len(crowds) + 1) + "|"]
+        for policy in dict.fromkeys(p for h in crowds for p in success[h]):
+            cells = [f"{success[h][policy] / zero[h]:.3f} ({success[h][policy]:.3f})" if policy in success[h]
+                     and zero[h] else "-" for h in crowds]
+            lines.append(f"| {_label(policy)} | " + " | ".join(cells) + " |")
+    lines.append("")
+    return "\n".join(lines)
 
 
 def ceiling_page(rows: list[dict], success: dict[tuple, dict[str, float]] | None = None,

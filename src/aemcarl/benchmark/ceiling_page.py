@@ -77,7 +77,7 @@ def policy_success(results: list[Path]) -> dict[tuple, dict[str, float]]:
             run = json.loads(Path(folder).read_text())
             protocol = run["protocol"]
             paper = protocol.get("time_step") == 0.2 and protocol.get("human_policy") == "orca"
-            if protocol.get("robot_visible") or not paper:
+            if protocol.get("robot_visible") or not paper or protocol["scenario"] not in ("circle_crossing", "replay"):
                 continue
             key = ((protocol["human_num"], None) if protocol["scenario"] == "circle_crossing"
                    else (None, protocol.get("recording")))
@@ -89,7 +89,8 @@ def policy_success(results: list[Path]) -> dict[tuple, dict[str, float]]:
         if summary.get("protocol", {}).get("preset") != "paper":
             continue
         for cell in summary["cells"]:
-            if cell.get("visible") or cell.get("human_policy") not in (None, "orca"):
+            if cell.get("visible") or cell.get("human_policy") not in (None, "orca") or \
+                    cell["scenario"] not in ("circle_crossing", "replay"):
                 continue
             key = (cell["humans"], None) if cell["scenario"] == "circle_crossing" else (None, cell.get("recording"))
             found.setdefault(key, {})[cell["policy"]] = cell["success_rate"]

@@ -324,7 +324,8 @@ def case_outcomes(results: list[Path]) -> dict[tuple[str, str], dict[int, bool]]
         if Path(folder).is_file():
             run = json.loads(Path(folder).read_text())
             protocol = run["protocol"]
-            if protocol.get("robot_visible") or protocol.get("time_step") != 0.2 or not run.get("episodes"):
+            if protocol.get("robot_visible") or protocol.get("time_step") != 0.2 or not run.get("episodes") or \
+                    protocol["scenario"] not in ("circle_crossing", "replay"):
                 continue
             name = run["policy"] + (f" ({protocol['lookahead']})" if protocol.get("lookahead") == "constant_velocity"
                                     and run["policy"] not in ("search_cv",) else "")

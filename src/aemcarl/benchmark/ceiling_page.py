@@ -350,7 +350,7 @@ def search_section(outcomes: dict[tuple[str, str], dict[int, bool]], latency: li
     """`planner` paired with every other policy on the cases both played, per setting, and its decision time."""
     from aemcarl.benchmark.compare import paired_success_difference
 
-    lines = ["## The search planner against the learned policies", "",
+    lines = ["## The search planner against the other policies", "",
              f"`{planner}` plans from what a robot sees (constant-velocity predictions); the learned policies plan "
              "with their own lookahead: the simulator's human model (an oracle of the people's next step) unless "
              "the name says `constant_velocity`. Paired on the cases both played (exact McNemar test on the "

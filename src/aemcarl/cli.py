@@ -605,8 +605,8 @@ def cmd_report(args: argparse.Namespace) -> int:
     rows = ceiling_rows(margins=tuple(args.margin), workers=args.workers, progress=not args.no_progress,
                         only_cached=args.cached_only)
     success = recorded_success()
-    for key, rates in policy_success([Path(f) for f in args.results]).items():  # a given result wins
-        success.setdefault(key, {}).update(rates)
+    for key, rates in policy_success([Path(f) for f in args.results]).items():  # a checkpoint's own 500-case test
+        success[key] = {**rates, **success.get(key, {})}  # wins over a suite's smaller sample of it
     figure = out.parent / "figures" / "ceiling_vs_humans.png"
     ceiling_figure(rows, figure, success)
     page = ceiling_page(rows, success, command) + f"\n![ceiling vs humans](figures/{figure.name})\n"

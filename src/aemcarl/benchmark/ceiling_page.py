@@ -69,9 +69,17 @@ def policy_success(results: list[Path]) -> dict[tuple, dict[str, float]]:
     """{(humans, recording): {policy: success}} of invisible-robot paper-preset results.
 
     Each result is a benchmark folder (its `summary.json`, every cell) or the JSON `aemcarl evaluate --out`
-    wrote (one policy in one setting; its name says the lookahead where it is not the policy's own).
+    wrote (one policy in one setting; its name says the lookahead where it is not the policy's own); of two
+    results of one policy and setting, the one with more episodes.
     """
     found: dict[tuple, dict[str, float]] = {}
+    episodes: dict[tuple, int] = {}
+
+    def keep(key: tuple, policy: str, run: dict) -> None:  # the larger sample of a policy and setting wins
+        n = int(run.get("n_episodes") or 0)
+        if n >= episodes.get((*key, policy), 0):
+            found.setdefault(key, {})[policy], episodes[(*key, policy)] = run["success_rate"], n
+
     for folder in results:
         if Path(folder).is_file():
             run = json.loads(Path(folder).read_text())
@@ -83,7 +91,7 @@ def policy_success(results: list[Path]) -> dict[tuple, dict[str, float]]:
                    else (None, protocol.get("recording")))
             name = run["policy"] + (f" ({protocol['lookahead']})" if protocol.get("lookahead") == "constant_velocity"
                                     and run["policy"] not in ("search_cv",) else "")
-            found.setdefault(key, {})[name] = run["success_rate"]
+            keep(key, name, run)
             continue
         summary = json.loads((Path(folder) / "summary.json").read_text())
         if summary.get("protocol", {}).get("preset") != "paper":
@@ -93,7 +101,7 @@ def policy_success(results: list[Path]) -> dict[tuple, dict[str, float]]:
                     cell["scenario"] not in ("circle_crossing", "replay"):
                 continue
             key = (cell["humans"], None) if cell["scenario"] == "circle_crossing" else (None, cell.get("recording"))
-            found.setdefault(key, {})[cell["policy"]] = cell["success_rate"]
+            keep(key, cell["policy"], cell)
     return found
 
 
@@ -215,10 +223,11 @@ def ceiling_page(rows: list[dict], success: dict[tuple, dict[str, float]] | None
         policies = list(dict.fromkeys(p for k in keys for p in success[k]))
         lines += ["## The policies against it", "",
                   "Success as a share of the zero-margin ceiling (success itself in brackets) on the same test "
-                  "cases: the results the page was given, and every shipped checkpoint's own recorded test "
-                  "(its manifest's `test_metrics_by_humans`, paper protocol, each with its own lookahead; the "
-                  "CrowdNav-preset checkpoints `sarl`, `lm_sarl`, `lstm_rl`, `cadrl` were tested in their own "
-                  "preset, whose ceiling is not computed):",
+                  "cases: every shipped checkpoint's own recorded test (its manifest's `test_metrics_by_humans`, "
+                  "500 cases, paper protocol, each with its own lookahead), else the results the page was given "
+                  "(the `robust` suite: 100 cases; the CrowdNav-preset checkpoints `sarl`, `lm_sarl`, `lstm_rl`, "
+                  "`cadrl` appear here as that suite played them in the paper preset, and against their own "
+                  "preset's ceiling below):",
                   "", "| method | " + " | ".join(f"{h} humans" if h else f"replay {rec}" for h, rec in keys) + " |",
                   "|---" * (len(keys) + 1) + "|"]
         for policy in policies:

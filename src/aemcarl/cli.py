@@ -692,7 +692,8 @@ def cmd_train(args: argparse.Namespace) -> int:
         policy = f"aemcarl_gru{args.gru_steps}"
     overrides: dict = {}
     reward = {k: v for k, v in (("beta", args.beta), ("sigma_xy", args.sigma_xy), ("sigma_theta", args.sigma_theta),
-                                ("dt_agent", args.dt_agent), ("dt_obstacle", args.dt_obstacle)) if v is not None}
+                                ("dt_agent", args.dt_agent), ("dt_obstacle", args.dt_obstacle),
+                                ("progress", args.progress_reward)) if v is not None}
     if args.reward is not None:
         if args.reward == "vanilla" and policy == "aemcarl":
             policy = "aemcarl_vanilla"
@@ -1147,6 +1148,9 @@ def build_parser() -> argparse.ArgumentParser:
                        ("dt-obstacle", "human look-ahead s (0.5)")):
         kind = non_negative_float if flag == "beta" else positive_float
         p.add_argument(f"--{flag}", type=kind, default=None, help=f"adaptive reward: {text}")
+    p.add_argument("--progress-reward", type=non_negative_float, default=None, metavar="W",
+                   help="add W per metre of progress toward the goal along the route (default 0: CrowdNav's "
+                        "reward; for scenes with obstacles)")
     _sim_arguments(p)
     p.add_argument("--out", default=None, help="run directory (default runs/POLICY)")
     p.add_argument("--resume", action="store_true", help="continue the run in --out")

@@ -93,3 +93,36 @@ def test_people_each_get_their_own_route():
     steered = steering_goals(positions, goals, np.array([[0.3, 0.3]]), vertices, following)
     sideways = steered - positions
     assert abs(sideways[0, 0, 1]) > 0.1 and abs(sideways[0, 1, 0]) > 0.1  # both step aside of the box
+
+
+def test_the_progress_reward_pays_route_metres_and_is_off_by_default():
+    import dataclasses
+
+    from aemcarl.sim.rewards import ProgressReward, VanillaReward, make_reward
+    from aemcarl.sim.simulator import lookahead
+    from aemcarl.sim.state import CrowdState
+
+    cfg = make_config("paper", human_num=1)
+    assert isinstance(make_reward(cfg), VanillaReward)  # CrowdNav's reward, untouched
+    shaped_cfg = dataclasses.replace(cfg, reward=dataclasses.replace(cfg.reward, progress=0.5))
+    shaped = make_reward(shaped_cfg)
+    assert isinstance(shaped, ProgressReward)
+    case = scene_case(case_seed("test", 0), cfg, "corridor", 1)._replace(
+        obstacles=BLOCK, robot=np.array([0.0, -3.0, 0.0, 3.0, RADIUS, 1.0]),
+        humans=np.array([[-3.0, -6.0, -3.0, -7.0, 0.3, 1.0]]))
+    state = CrowdState.from_cases([case])
+    moves = np.array([[[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0]]])  # toward the wall's end, away from it, straight up
+    plain = lookahead(state, moves, cfg, make_reward(cfg)).reward
+    extra = (lookahead(state, moves, shaped_cfg, shaped).reward - plain)[0] / (0.5 * cfg.time_step)
+    # round the end at x = 3.4: east is progress although the straight distance grows; west is a loss
+    assert extra[0] > 0.5 and extra[1] < -0.3 and extra[0] > extra[2]
+
+
+def test_a_negative_progress_weight_is_refused():
+    import pytest
+
+    from aemcarl.errors import ConfigError
+    from aemcarl.sim.config import RewardConfig
+
+    with pytest.raises(ConfigError, match="reward.progress must be a finite number >= 0, got -1"):
+        RewardConfig(progress=-1)

@@ -44,6 +44,10 @@ class RewardConfig:
     """Adaptive reward: look-ahead (s) of the robot's coverage disc, v_robot * dt_agent ahead."""
     dt_obstacle: float = 0.5
     """Adaptive reward: support radius of a human's distribution is v_human * dt_obstacle."""
+    progress: float = 0.0
+    """Reward per metre the step brings the robot closer to its goal along its route (`sim.route`: around
+    static obstacles, straight on an open plane), added to any reward kind; 0 (the default and CrowdNav's)
+    adds nothing. A dense signal for scenes where the sparse goal reward is rarely found."""
 
     def __post_init__(self) -> None:
         from aemcarl.sim.rewards import REWARDS  # the registry itself: plugins are valid here too
@@ -52,6 +56,8 @@ class RewardConfig:
         for name in ("discomfort_dist", "sigma_xy", "sigma_theta", "dt_agent", "dt_obstacle"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"reward.{name} must be > 0, got {getattr(self, name)!r}")
+        if not 0 <= self.progress < float("inf"):
+            raise ConfigError(f"reward.progress must be a finite number >= 0, got {self.progress!r}")
 
 
 @dataclass(frozen=True)

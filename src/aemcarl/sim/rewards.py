@@ -60,6 +60,27 @@ def register_reward(name: str, factory: Callable[[SimConfig], Reward]) -> None:
     REWARDS.register(name, factory)
 
 
+class ProgressReward:
+    """A reward plus `progress` per metre gained toward the goal along the route (`RewardConfig.progress`).
+
+    Gain: the route distance (`sim.route.route_distances`) before the step minus after it, for every
+    candidate; a step away from the goal costs as much as the same step toward it earns.
+    """
+
+    def __init__(self, base: Reward, weight: float) -> None:
+        self.base, self.weight = base, weight
+
+    def __call__(self, state: CrowdState, outcome: StepOutcome) -> np.ndarray:
+        """(B, K) the base reward plus the weighted route gain of each candidate."""
+        from aemcarl.sim.route import route_distances
+
+        args = (state.robot_goal, state.robot_radius, state.obstacle_vertices, state.obstacle_next)
+        before = route_distances(state.robot_pos[:, None], *args)
+        after = route_distances(outcome.motion.pos, *args)
+        return self.base(state, outcome) + self.weight * (before - after)
+
+
 def make_reward(cfg: SimConfig) -> Reward:
-    """The reward named by `cfg.reward.kind`."""
-    return REWARDS.factory(cfg.reward.kind)(cfg)
+    """The reward named by `cfg.reward.kind`, with the route-progress term when `cfg.reward.progress` > 0."""
+    reward = REWARDS.factory(cfg.reward.kind)(cfg)
+    return ProgressReward(reward, cfg.reward.progress) if cfg.reward.progress > 0 else reward

@@ -339,6 +339,26 @@ def steering_goals(positions: np.ndarray, goals: np.ndarray, radius: np.ndarray,
     return out
 
 
+def route_distances(positions: np.ndarray, goals: np.ndarray, radius: np.ndarray, vertices: np.ndarray,
+                    following: np.ndarray) -> np.ndarray:
+    """(B, Q) distances to the goal (B, 2) along the route from positions (B, Q, 2); straight where in sight.
+
+    `radius` (B,) and the packed obstacles as for `steering_goals`: what the steering goals' distance is.
+    """
+    distance = np.linalg.norm(positions - goals[:, None], axis=-1)
+    for b in range(positions.shape[0]):
+        if not (following[b] >= 0).any():
+            continue
+        points = np.ascontiguousarray(positions[b], dtype=np.float64)
+        seen = _in_sight(points, np.ascontiguousarray(np.broadcast_to(goals[b], points.shape)),
+                         np.full(len(points), float(radius[b]) + MARGIN), _segments(vertices[b], following[b]))
+        if seen.all():
+            continue
+        field = _field(vertices[b], following[b], float(radius[b]), np.asarray(goals[b], np.float64))
+        distance[b, ~seen] = route(field, points[~seen])[0]
+    return distance
+
+
 def _segments(vertices: np.ndarray, following: np.ndarray) -> np.ndarray:
     """The (M, 4) edges of one env's packed obstacles, from a cache (asked every step)."""
     key = _space_key(vertices, following, 0.0)
@@ -352,4 +372,5 @@ def _field(vertices: np.ndarray, following: np.ndarray, radius: float, goal: np.
     return _remember(_FIELDS, key + goal.tobytes(), CACHE_SIZE, lambda: build_field(space, goal))
 
 
-__all__ = ["FreeSpace", "RouteField", "build_field", "field_distance", "free_space", "route", "steering_goals"]
+__all__ = ["FreeSpace", "RouteField", "build_field", "field_distance", "free_space", "route", "route_distances",
+           "steering_goals"]

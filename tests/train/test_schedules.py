@@ -54,3 +54,13 @@ def test_status_of_a_run_and_of_no_run(tmp_path, capsys):
                  "--cases", "2", "--workers", "1", "--no-progress"]) == 0
     assert main(["train", "--status", str(tmp_path / "none")]) == 2
     assert "no training run there" in capsys.readouterr().err
+
+
+def test_status_of_a_run_without_imitation_says_so(tmp_path):
+    from aemcarl.train.status import run_status
+
+    (tmp_path / "config.json").write_text(json.dumps({"train": {
+        "policy": "sarl_obstacles", "schedule": "default", "il": {"episodes": 0, "epochs": 50},
+        "rl": {"episodes": 100}}}))
+    (tmp_path / "log.csv").write_text("time,phase,epoch,episode\n10.0,rl,,50\n")
+    assert run_status(tmp_path).lines()[1] == "no imitation; RL episodes 50 / 100 (50.0%)"

@@ -33,9 +33,10 @@ class RunStatus:
         """Human-readable lines: progress, time, the last `last` validations."""
         (epochs, of_epochs), (episodes, of_episodes) = self.il_epochs, self.rl_episodes
         eta = "-" if self.eta_seconds is None else f"{self.eta_seconds / 3600:.2f} h"
+        imitation = f"imitation epochs {epochs} / {of_epochs}" if of_epochs else "no imitation"
         out = [f"{self.path}: {self.policy}, schedule {self.schedule}, phase {self.phase}",
-               f"imitation epochs {epochs} / {of_epochs}; RL episodes {episodes} / {of_episodes} "
-               f"({episodes / of_episodes:.1%})" if of_episodes else f"imitation epochs {epochs} / {of_epochs}",
+               f"{imitation}; RL episodes {episodes} / {of_episodes} ({episodes / of_episodes:.1%})"
+               if of_episodes else imitation,
                f"trained {self.seconds / 3600:.2f} h; ETA {eta}"]
         for v in self.validations[-last:]:
             out.append(f"validation at episode {v['episode']}: success {float(v['success_rate']):.3f}, "
@@ -64,5 +65,6 @@ def run_status(path: Path) -> RunStatus:
     finished = episodes >= total and (path / "best.pt").is_file() and bool(validations)
     phase = "done" if finished else ("rl" if episodes or rl else "il" if rows else "starting")
     epochs = max((int(float(r["epoch"])) + 1 for r in il if r["epoch"]), default=0)
+    planned = int(config["il"]["epochs"]) if int(config["il"]["episodes"]) else 0  # no demonstrations: no imitation
     return RunStatus(path, config["policy"], config.get("schedule", "default"), phase,
-                     (epochs, int(config["il"]["epochs"])), (episodes, total), seconds, eta, validations)
+                     (epochs, planned), (episodes, total), seconds, eta, validations)

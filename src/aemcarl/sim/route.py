@@ -56,7 +56,7 @@ class FreeSpace(NamedTuple):
     """Where a disc of one radius may stand among one obstacle set: the nodes a route may use."""
 
     origin: np.ndarray  # (2,) world position of node [0, 0]
-    cost: np.ndarray  # (W, H) 1 where free, inf where the disc would touch an obstacle
+    free: np.ndarray  # (W, H) bool: where the disc keeps `MARGIN` off every obstacle
     radius: float
     segments: np.ndarray  # (M, 4) the obstacle edges
 
@@ -70,12 +70,9 @@ class RouteField(NamedTuple):
 
 
 @numba.njit(cache=True)
-def _dijkstra(cost: np.ndarray, seed: np.ndarray, moves: np.ndarray, cell: float) -> np.ndarray:
-    """Distances over the nodes of finite `cost` (W, H), cost per metre.
-
-    From the nodes `seed` (W, H) holds finite, each starting at its value.
-    """
-    width, height = cost.shape
+def _dijkstra(free: np.ndarray, seed: np.ndarray, moves: np.ndarray, cell: float) -> np.ndarray:
+    """Path lengths over the `free` nodes (W, H) from the nodes `seed` (W, H) holds finite, each at its value."""
+    width, height = free.shape
     dist = seed.copy()
     heap = [(dist[x, y], x, y) for x in range(width) for y in range(height) if np.isfinite(dist[x, y])]
     heapq.heapify(heap)
@@ -86,7 +83,7 @@ def _dijkstra(cost: np.ndarray, seed: np.ndarray, moves: np.ndarray, cell: float
         for m in range(moves.shape[0]):
             dx, dy = moves[m, 0], moves[m, 1]
             nx, ny = x + dx, y + dy
-            if nx < 0 or ny < 0 or nx >= width or ny >= height or not np.isfinite(cost[nx, ny]):
+            if nx < 0 or ny < 0 or nx >= width or ny >= height or not free[nx, ny]:
                 continue
             steps = max(abs(dx), abs(dy))
             ok = True
@@ -94,11 +91,11 @@ def _dijkstra(cost: np.ndarray, seed: np.ndarray, moves: np.ndarray, cell: float
                 fx, fy = x + dx * s / steps, y + dy * s / steps
                 for ix in (int(np.floor(fx)), int(np.ceil(fx))):
                     for iy in (int(np.floor(fy)), int(np.ceil(fy))):
-                        if not np.isfinite(cost[ix, iy]):
+                        if not free[ix, iy]:
                             ok = False
             if not ok:
                 continue
-            nd = d + cell * np.sqrt(dx * dx + dy * dy) * 0.5 * (cost[x, y] + cost[nx, ny])
+            nd = d + cell * np.sqrt(dx * dx + dy * dy)
             if nd < dist[nx, ny]:
                 dist[nx, ny] = nd
                 heapq.heappush(heap, (nd, nx, ny))
@@ -143,8 +140,7 @@ def free_space(polygons: tuple[np.ndarray, ...], radius: float) -> FreeSpace:
     size = np.ceil((hi - lo) / CELL).astype(int) + 1
     nodes = (lo + np.stack(np.meshgrid(np.arange(size[0]), np.arange(size[1]), indexing="ij"), -1) * CELL)
     gap = _nearest_edge(nodes.reshape(-1, 2), shape.segments).reshape(size[0], size[1]) - radius
-    free = (gap >= MARGIN) & ~inside_polygons(nodes, shape)
-    return FreeSpace(lo, np.where(free, 1.0, np.inf), float(radius), shape.segments)
+    return FreeSpace(lo, (gap >= MARGIN) & ~inside_polygons(nodes, shape), float(radius), shape.segments)
 
 
 def build_field(space: FreeSpace, goal: np.ndarray) -> RouteField:
@@ -153,12 +149,11 @@ def build_field(space: FreeSpace, goal: np.ndarray) -> RouteField:
     Every free node in plain sight of the goal starts at its straight distance (exact there, and a goal off
     the grid is reached straight from its edge); Dijkstra carries the rest round the obstacles.
     """
-    width, height = space.cost.shape
+    width, height = space.free.shape
     nodes = (space.origin + np.stack(np.meshgrid(np.arange(width), np.arange(height), indexing="ij"), -1)
              * CELL).reshape(-1, 2)
-    free = np.isfinite(space.cost).reshape(-1)
     seed = np.full(width * height, np.inf)
-    candidates = np.flatnonzero(free)
+    candidates = np.flatnonzero(space.free)
     goals = np.broadcast_to(goal, (len(candidates), 2))
     seen = _in_sight(nodes[candidates], np.ascontiguousarray(goals),
                      np.full(len(candidates), space.radius + MARGIN), space.segments)
@@ -166,7 +161,7 @@ def build_field(space: FreeSpace, goal: np.ndarray) -> RouteField:
     if not seen.any():  # a goal walled in: its nearest node roots the field
         nearest = np.argmin(np.linalg.norm(nodes - goal, axis=-1))
         seed[nearest] = float(np.linalg.norm(nodes[nearest] - goal))
-    distance = _dijkstra(space.cost, seed.reshape(width, height), _MOVES, CELL)
+    distance = _dijkstra(space.free, seed.reshape(width, height), _MOVES, CELL)
     return RouteField(space, distance.astype(np.float32), np.asarray(goal, dtype=np.float64))
 
 
@@ -175,23 +170,12 @@ def field_distance(field: RouteField, points: np.ndarray) -> np.ndarray:
 
     A point beyond the grid: the straight way to the edge node in its sight that gives the shortest total.
     """
-    origin = field.space.origin
-    rel = (points - origin) / CELL
-    width, height = field.distance.shape
-    ix = np.clip(np.floor(rel[:, 0]).astype(int), 0, width - 2)
-    iy = np.clip(np.floor(rel[:, 1]).astype(int), 0, height - 2)
-    fx, fy = np.clip(rel[:, 0] - ix, 0.0, 1.0), np.clip(rel[:, 1] - iy, 0.0, 1.0)
-    grid = field.distance
-    corners = np.stack([grid[ix, iy], grid[ix + 1, iy], grid[ix, iy + 1], grid[ix + 1, iy + 1]], -1).astype(np.float64)
-    weights = np.stack([(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy], -1)
-    reachable = np.isfinite(corners)
-    weights = np.where(reachable, weights + 1e-9, 0.0)
-    total = weights.sum(-1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        value = (np.where(reachable, corners, 0.0) * weights).sum(-1) / total
-    value = np.where(total > 0, value, np.inf)
-    far = ((rel < 0) | (rel > np.array([width - 1, height - 1]))).any(-1)
+    points = np.ascontiguousarray(points, dtype=np.float64)
+    origin, grid = field.space.origin, field.distance
+    value = _grid_values(grid, float(origin[0]), float(origin[1]), points)
+    far = np.isnan(value)
     if far.any():  # beyond the grid (no obstacle there): straight to the best node of its edge
+        width, height = grid.shape
         edge = np.zeros((width, height), dtype=bool)
         edge[[0, -1], :] = edge[:, [0, -1]] = True
         edge &= np.isfinite(grid)
@@ -226,31 +210,49 @@ def _grid_value(grid: np.ndarray, ox: float, oy: float, x: float, y: float) -> f
 
 
 @numba.njit(cache=True)
+def _grid_values(grid: np.ndarray, ox: float, oy: float, points: np.ndarray) -> np.ndarray:
+    """(P,) `_grid_value` at each point (P, 2)."""
+    out = np.empty(points.shape[0])
+    for p in range(points.shape[0]):
+        out[p] = _grid_value(grid, ox, oy, points[p, 0], points[p, 1])
+    return out
+
+
+@numba.njit(cache=True)
+def _heading(centre: float, around: np.ndarray) -> tuple[bool, float]:
+    """Whether the field leads anywhere from a point, and the angle of its way down.
+
+    `centre`: the field at the point; `around` (HEADINGS,): at the ring `2 * CELL` away. The lowest of the
+    ring, refined by a parabola through it and its neighbours (a tie goes to the first).
+    """
+    count = around.shape[0]
+    best = 0
+    for k in range(count):
+        if around[k] < around[best]:
+            best = k
+    low, mid, high = around[best - 1], around[best], around[(best + 1) % count]
+    shift = 0.0
+    curvature = low - 2 * mid + high
+    if np.isfinite(curvature) and curvature > 0:
+        shift = min(max(0.5 * (low - high) / curvature, -0.5), 0.5)
+    return np.isfinite(centre) and np.isfinite(mid), (best + shift) * (2 * np.pi / count)
+
+
+@numba.njit(cache=True)
 def _descend(grid: np.ndarray, ox: float, oy: float, points: np.ndarray, ring: np.ndarray) -> np.ndarray:
     """(P, 4) distance, direction x, y, and 1 where found (0: off every route, nan: beyond the grid)."""
-    count = ring.shape[0]
     out = np.zeros((points.shape[0], 4))
-    around = np.empty(count)
+    around = np.empty(ring.shape[0])
     for p in range(points.shape[0]):
         x, y = points[p, 0], points[p, 1]
         centre = _grid_value(grid, ox, oy, x, y)
-        beyond = np.isnan(centre)
-        best = 0
-        for k in range(count):
+        for k in range(ring.shape[0]):
             around[k] = _grid_value(grid, ox, oy, x + ring[k, 0], y + ring[k, 1])
-            beyond = beyond or np.isnan(around[k])
-            if around[k] < around[best]:
-                best = k
-        if beyond:
+        if np.isnan(centre) or np.isnan(around).any():
             out[p, 3] = np.nan
             continue
-        low, mid, high = around[best - 1], around[best], around[(best + 1) % count]
-        shift = 0.0
-        curvature = low - 2 * mid + high
-        if np.isfinite(curvature) and curvature > 0:
-            shift = min(max(0.5 * (low - high) / curvature, -0.5), 0.5)
-        angle = (best + shift) * (2 * np.pi / count)
-        if np.isfinite(centre) and np.isfinite(mid):
+        found, angle = _heading(centre, around)
+        if found:
             out[p, 0], out[p, 1], out[p, 2], out[p, 3] = centre, np.cos(angle), np.sin(angle), 1.0
     return out
 
@@ -273,20 +275,11 @@ def route(field: RouteField, points: np.ndarray) -> tuple[np.ndarray, np.ndarray
     distance = np.where(found[:, 3] == 1, found[:, 0], straight)
     direction = np.where((found[:, 3] == 1)[:, None], found[:, 1:3], toward)
     beyond = np.isnan(found[:, 3])
-    if beyond.any():
-        far = points[beyond]
-        centre = field_distance(field, far)
-        around = field_distance(field, (far[:, None] + ring).reshape(-1, 2)).reshape(len(far), HEADINGS)
-        best = np.argmin(around, axis=-1)
-        rows = np.arange(len(far))
-        low, mid, high = around[rows, best - 1], around[rows, best], around[rows, (best + 1) % HEADINGS]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            curvature = low - 2 * mid + high
-            shift = np.where(np.isfinite(curvature) & (curvature > 0), 0.5 * (low - high) / curvature, 0.0)
-        angle = angles[best] + np.clip(shift, -0.5, 0.5) * (2 * np.pi / HEADINGS)
-        usable = np.isfinite(centre) & np.isfinite(mid)
-        distance[beyond] = np.where(usable, centre, straight[beyond])
-        direction[beyond] = np.where(usable[:, None], np.stack([np.cos(angle), np.sin(angle)], -1), toward[beyond])
+    for p in np.flatnonzero(beyond):  # near or past the grid's edge: the same rule on `field_distance`
+        centre = field_distance(field, points[p][None])[0]
+        found, angle = _heading(centre, field_distance(field, points[p] + ring))
+        if found:
+            distance[p], direction[p] = centre, (np.cos(angle), np.sin(angle))
     return distance, direction
 
 
@@ -312,6 +305,35 @@ def _space_key(vertices: np.ndarray, following: np.ndarray, radius: float) -> by
                      np.ascontiguousarray(following, dtype=np.int64).tobytes(), np.float64(radius).tobytes()])
 
 
+def _routes(positions: np.ndarray, goals: np.ndarray, radius: np.ndarray, vertices: np.ndarray,
+            following: np.ndarray, skip: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Route distance (B, Q), direction (B, Q, 2) and `seen` (B, Q): the goal in plain sight (or skipped).
+
+    Where `seen`, the straight distance and direction; elsewhere the field's, one `route` call per field.
+    """
+    offset = goals - positions
+    distance = np.linalg.norm(offset, axis=-1)
+    direction = offset / np.maximum(distance, 1e-12)[..., None]
+    seen = np.ones(positions.shape[:2], dtype=bool)
+    for b in range(positions.shape[0]):
+        if not (following[b] >= 0).any():
+            continue
+        seen[b] = _in_sight(np.ascontiguousarray(positions[b], dtype=np.float64), np.ascontiguousarray(goals[b]),
+                            np.ascontiguousarray(radius[b] + MARGIN, dtype=np.float64),
+                            _segments(vertices[b], following[b]))
+        if skip is not None:
+            seen[b] |= skip[b]
+        queries: dict[bytes, list[int]] = {}  # by field: the robot's candidates share one, people have one each
+        for q in np.flatnonzero(~seen[b]):
+            goal = np.asarray(goals[b, q], np.float64)
+            queries.setdefault(np.float64(radius[b, q]).tobytes() + goal.tobytes(), []).append(q)
+        for same in queries.values():
+            field = _field(vertices[b], following[b], float(radius[b, same[0]]),
+                           np.asarray(goals[b, same[0]], np.float64))
+            distance[b, same], direction[b, same] = route(field, positions[b, same])
+    return distance, direction, seen
+
+
 def steering_goals(positions: np.ndarray, goals: np.ndarray, radius: np.ndarray, vertices: np.ndarray,
                    following: np.ndarray, skip: np.ndarray | None = None) -> np.ndarray:
     """(B, Q, 2) points to aim at from positions (B, Q, 2): the route's distance away, along the route.
@@ -323,40 +345,19 @@ def steering_goals(positions: np.ndarray, goals: np.ndarray, radius: np.ndarray,
     """
     goals = np.broadcast_to(goals[:, None] if goals.ndim == 2 else goals, positions.shape)
     radius = np.broadcast_to(radius[:, None] if np.ndim(radius) == 1 else radius, positions.shape[:2])
-    out = np.array(goals, dtype=np.float64)
-    for b in range(positions.shape[0]):
-        if not (following[b] >= 0).any():
-            continue
-        seen = _in_sight(np.ascontiguousarray(positions[b], dtype=np.float64), np.ascontiguousarray(goals[b]),
-                         np.ascontiguousarray(radius[b] + MARGIN, dtype=np.float64),
-                         _segments(vertices[b], following[b]))
-        if skip is not None:
-            seen |= skip[b]
-        for q in np.flatnonzero(~seen):
-            field = _field(vertices[b], following[b], float(radius[b, q]), np.asarray(goals[b, q], np.float64))
-            distance, direction = route(field, positions[b, q][None])
-            out[b, q] = positions[b, q] + distance[0] * direction[0]
-    return out
+    distance, direction, seen = _routes(positions, goals, radius, vertices, following, skip)
+    return np.where(seen[..., None], goals, positions + distance[..., None] * direction)
 
 
 def route_distances(positions: np.ndarray, goals: np.ndarray, radius: np.ndarray, vertices: np.ndarray,
                     following: np.ndarray) -> np.ndarray:
     """(B, Q) distances to the goal (B, 2) along the route from positions (B, Q, 2); straight where in sight.
 
-    `radius` (B,) and the packed obstacles as for `steering_goals`: what the steering goals' distance is.
+    `radius` (B,) and the packed obstacles as for `steering_goals`: the steering goals' distance.
     """
-    distance = np.linalg.norm(positions - goals[:, None], axis=-1)
-    for b in range(positions.shape[0]):
-        if not (following[b] >= 0).any():
-            continue
-        points = np.ascontiguousarray(positions[b], dtype=np.float64)
-        seen = _in_sight(points, np.ascontiguousarray(np.broadcast_to(goals[b], points.shape)),
-                         np.full(len(points), float(radius[b]) + MARGIN), _segments(vertices[b], following[b]))
-        if seen.all():
-            continue
-        field = _field(vertices[b], following[b], float(radius[b]), np.asarray(goals[b], np.float64))
-        distance[b, ~seen] = route(field, points[~seen])[0]
-    return distance
+    goals = np.broadcast_to(goals[:, None], positions.shape)
+    radius = np.broadcast_to(np.asarray(radius)[:, None], positions.shape[:2])
+    return _routes(positions, goals, radius, vertices, following, None)[0]
 
 
 def _segments(vertices: np.ndarray, following: np.ndarray) -> np.ndarray:

@@ -63,3 +63,17 @@ def test_the_teacher_section_pairs_two_results_folders(tmp_path):
     text = teacher_section(tmp_path / "a", tmp_path / "b", [])
     row = next(line for line in text.splitlines() if line.startswith("| x | 5 |"))
     assert len(row.split("|")) == 9 and "## The clairvoyant planner as a teacher" in text
+
+
+def test_the_cache_key_names_the_cases_and_the_search_not_the_reward():
+    """A step's pay never changes the ceiling: a reward setting keeps every cached case, the crowd does not."""
+    import dataclasses
+
+    from aemcarl.evaluate.ceiling import cache_key
+    from aemcarl.sim.config import make_config
+
+    cfg = make_config("paper", human_num=5)
+    shaped = dataclasses.replace(cfg, reward=dataclasses.replace(cfg.reward, kind="adaptive", progress=0.1))
+    assert cache_key(shaped, "test", 0.0, 0.05, 10) == cache_key(cfg, "test", 0.0, 0.05, 10)
+    assert cache_key(make_config("paper", human_num=10), "test", 0.0, 0.05, 10) != cache_key(cfg, "test", 0.0, 0.05, 10)
+    assert cache_key(cfg, "test", 0.1, 0.05, 10) != cache_key(cfg, "test", 0.0, 0.05, 10)

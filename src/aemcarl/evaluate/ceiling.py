@@ -36,8 +36,13 @@ SEARCH_VERSION = 1
 
 
 def cache_key(cfg: SimConfig, phase: str, margin: float, grid: float, max_expansions: int) -> str:
-    """A digest naming the case set and the search: the same key means the same answers."""
-    blob = json.dumps({"sim": dataclasses.asdict(cfg), "phase": phase, "margin": margin, "grid": grid,
+    """A digest naming the case set and the search: the same key means the same answers.
+
+    The reward is left out: the ceiling is the simulator's goal, collision and time rules, whatever a step
+    pays, so a reward setting (or a reward field added later) keeps every cached case.
+    """
+    sim = {key: value for key, value in dataclasses.asdict(cfg).items() if key != "reward"}
+    blob = json.dumps({"sim": sim, "phase": phase, "margin": margin, "grid": grid,
                        "expansions": max_expansions, "version": SEARCH_VERSION}, sort_keys=True, default=str)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 

@@ -65,6 +65,13 @@ def ceiling_rows(settings: tuple[Setting, ...] = SETTINGS, margins: tuple[float,
     return rows
 
 
+def _run_name(run: dict) -> str:
+    """The policy of an `aemcarl evaluate --out` JSON, with its lookahead where that is not its own."""
+    lookahead = run["protocol"].get("lookahead")
+    return run["policy"] + (f" ({lookahead})" if lookahead == "constant_velocity" and run["policy"] != "search_cv"
+                            else "")
+
+
 def policy_success(results: list[Path]) -> dict[tuple, dict[str, float]]:
     """{(humans, recording): {policy: success}} of invisible-robot paper-preset results.
 
@@ -89,8 +96,7 @@ def policy_success(results: list[Path]) -> dict[tuple, dict[str, float]]:
                 continue
             key = ((protocol["human_num"], None) if protocol["scenario"] == "circle_crossing"
                    else (None, protocol.get("recording")))
-            name = run["policy"] + (f" ({protocol['lookahead']})" if protocol.get("lookahead") == "constant_velocity"
-                                    and run["policy"] not in ("search_cv",) else "")
+            name = _run_name(run)
             keep(key, name, run)
             continue
         summary = json.loads((Path(folder) / "summary.json").read_text())
@@ -111,6 +117,21 @@ PAPER_PROTOCOL = {"time_step": 0.2, "time_limit": 20.0, "outcome_order": "collis
 """The protocol of the ceiling's crowd rows, as an evaluation records it (each policy with its own lookahead)."""
 
 
+def _recorded(protocol: dict) -> dict[int, dict[str, float]]:
+    """{humans: {checkpoint: success}} the shipped manifests recorded on 500 test cases of `protocol`."""
+    from importlib import resources
+
+    root = Path(str(resources.files("aemcarl") / "checkpoints"))
+    found: dict[int, dict[str, float]] = {}
+    for manifest in sorted(root.glob("*/*.json")):
+        data = json.loads(manifest.read_text())
+        for humans, metrics in (data.get("test_metrics_by_humans") or {}).items():
+            recorded = metrics.get("protocol", {})
+            if metrics.get("cases") == 500 and all(recorded.get(k) == v for k, v in protocol.items()):
+                found.setdefault(int(humans), {})[manifest.stem] = float(metrics["success_rate"])
+    return found
+
+
 def recorded_success() -> dict[tuple, dict[str, float]]:
     """{(humans, None): {policy: success}} every shipped checkpoint's manifest recorded on the ceiling's own cases.
 
@@ -118,17 +139,7 @@ def recorded_success() -> dict[tuple, dict[str, float]]:
     protocol count, each policy planning with its own lookahead (CrowdNav-preset checkpoints were tested in
     their own preset).
     """
-    from importlib import resources
-
-    root = Path(str(resources.files("aemcarl") / "checkpoints"))
-    found: dict[tuple, dict[str, float]] = {}
-    for manifest in sorted(root.glob("*/*.json")):
-        data = json.loads(manifest.read_text())
-        for humans, metrics in (data.get("test_metrics_by_humans") or {}).items():
-            protocol = metrics.get("protocol", {})
-            if metrics.get("cases") == 500 and all(protocol.get(k) == v for k, v in PAPER_PROTOCOL.items()):
-                found.setdefault((int(humans), None), {})[manifest.stem] = float(metrics["success_rate"])
-    return found
+    return {(humans, None): rates for humans, rates in _recorded(PAPER_PROTOCOL).items()}
 
 
 def _label(name: str) -> str:
@@ -141,17 +152,26 @@ def _label(name: str) -> str:
 
 def recorded_crowdnav_success() -> dict[int, dict[str, float]]:
     """{humans: {checkpoint: success}} of the shipped checkpoints tested in CrowdNav's preset (500 cases)."""
-    from importlib import resources
+    return _recorded(CROWDNAV_PROTOCOL)
 
-    root = Path(str(resources.files("aemcarl") / "checkpoints"))
-    found: dict[int, dict[str, float]] = {}
-    for manifest in sorted(root.glob("*/*.json")):
-        data = json.loads(manifest.read_text())
-        for humans, metrics in (data.get("test_metrics_by_humans") or {}).items():
-            protocol = metrics.get("protocol", {})
-            if metrics.get("cases") == 500 and all(protocol.get(k) == v for k, v in CROWDNAV_PROTOCOL.items()):
-                found.setdefault(int(humans), {})[manifest.stem] = float(metrics["success_rate"])
-    return found
+
+def _ceiling_cells(row: dict) -> str:
+    """A ceiling row's cells: ceiling, solvable, not shown, mean earliest arrival, core seconds per case."""
+    if row["ceiling"] is None:
+        return "not computed yet | | | |"
+    arrival = "-" if row["mean_arrival"] is None else f"{row['mean_arrival']:.2f}"
+    return (f"{row['ceiling']:.3f} | {row['solvable']} | {row['exhausted']} | {arrival} | "
+            f"{row['search_core_seconds'] / max(1, row['cases']):.2f}")
+
+
+def _share_lines(keys: list, zero: dict, success: dict) -> list[str]:
+    """One table row per policy: its success at each key as a share of the ceiling there (itself in brackets)."""
+    lines = []
+    for policy in dict.fromkeys(p for k in keys for p in success[k]):
+        cells = [f"{success[k][policy] / zero[k]:.3f} ({success[k][policy]:.3f})"
+                 if policy in success[k] and zero[k] else "-" for k in keys]
+        lines.append(f"| {_label(policy)} | " + " | ".join(cells) + " |")
+    return lines
 
 
 def crowdnav_section(rows: list[dict], success: dict[int, dict[str, float]]) -> str:
@@ -164,22 +184,12 @@ def crowdnav_section(rows: list[dict], success: dict[int, dict[str, float]]) -> 
              "brackets; `aemcarl ceiling --preset crowdnav --humans N`).", "",
              "| humans | ceiling | solvable | not shown (search limit) | mean earliest arrival (s) | "
              "search, core s per case |", "|---:|---:|---:|---:|---:|---:|"]
-    for r in rows:
-        if r["ceiling"] is None:
-            lines.append(f"| {r['humans']} | not computed yet | | | | |")
-            continue
-        arrival = "-" if r["mean_arrival"] is None else f"{r['mean_arrival']:.2f}"
-        lines.append(f"| {r['humans']} | {r['ceiling']:.3f} | {r['solvable']} | {r['exhausted']} | {arrival} | "
-                     f"{r['search_core_seconds'] / max(1, r['cases']):.2f} |")
+    lines += [f"| {r['humans']} | {_ceiling_cells(r)} |" for r in rows]
     zero = {r["humans"]: r["ceiling"] for r in done}
     crowds = [h for h in zero if h in success]
     if crowds:
         lines += ["", "| method | " + " | ".join(f"{h} humans" for h in crowds) + " |",
-                  "|---" * (len(crowds) + 1) + "|"]
-        for policy in dict.fromkeys(p for h in crowds for p in success[h]):
-            cells = [f"{success[h][policy] / zero[h]:.3f} ({success[h][policy]:.3f})" if policy in success[h]
-                     and zero[h] else "-" for h in crowds]
-            lines.append(f"| {_label(policy)} | " + " | ".join(cells) + " |")
+                  "|---" * (len(crowds) + 1) + "|", *_share_lines(crowds, zero, success)]
     lines.append("")
     return "\n".join(lines)
 
@@ -206,13 +216,7 @@ def ceiling_page(rows: list[dict], success: dict[tuple, dict[str, float]] | None
              "`aemcarl evaluate --policy P --preset paper --humans N --cases 500 --out P_N.json`).", "",
              "| setting | margin (m) | cases | ceiling | solvable | not shown (search limit) | mean earliest arrival "
              "(s) | search, core s per case |", "|---|---:|---:|---:|---:|---:|---:|---:|"]
-    for r in rows:
-        if r["ceiling"] is None:
-            lines.append(f"| {r['setting']} | {r['margin']:g} | {r['cases']} | not computed yet | | | | |")
-            continue
-        arrival = "-" if r["mean_arrival"] is None else f"{r['mean_arrival']:.2f}"
-        lines.append(f"| {r['setting']} | {r['margin']:g} | {r['cases']} | {r['ceiling']:.3f} | {r['solvable']} | "
-                     f"{r['exhausted']} | {arrival} | {r['search_core_seconds'] / max(1, r['cases']):.2f} |")
+    lines += [f"| {r['setting']} | {r['margin']:g} | {r['cases']} | {_ceiling_cells(r)} |" for r in rows]
     done = [r for r in rows if r["ceiling"] is not None]
     total = sum(r["search_core_seconds"] for r in done)
     lines += ["", f"The {len(done)} computed rows: {total / 3600:.2f} core hours of search (cached per case in "
@@ -220,7 +224,6 @@ def ceiling_page(rows: list[dict], success: dict[tuple, dict[str, float]] | None
     if success:
         zero = {(r["humans"], r["recording"]): r["ceiling"] for r in done if r["margin"] == 0}
         keys = [k for k in zero if k in success]
-        policies = list(dict.fromkeys(p for k in keys for p in success[k]))
         lines += ["## The policies against it", "",
                   "Success as a share of the zero-margin ceiling (success itself in brackets) on the same test "
                   "cases: every shipped checkpoint's own recorded test (its manifest's `test_metrics_by_humans`, "
@@ -229,11 +232,7 @@ def ceiling_page(rows: list[dict], success: dict[tuple, dict[str, float]] | None
                   "`cadrl` appear here as that suite played them in the paper preset, and against their own "
                   "preset's ceiling below):",
                   "", "| method | " + " | ".join(f"{h} humans" if h else f"replay {rec}" for h, rec in keys) + " |",
-                  "|---" * (len(keys) + 1) + "|"]
-        for policy in policies:
-            cells = [f"{success[k][policy] / zero[k]:.3f} ({success[k][policy]:.3f})"
-                     if policy in success[k] and zero[k] else "-" for k in keys]
-            lines.append(f"| {_label(policy)} | " + " | ".join(cells) + " |")
+                  "|---" * (len(keys) + 1) + "|", *_share_lines(keys, zero, success)]
         lines.append("")
     return "\n".join(lines)
 
@@ -268,8 +267,7 @@ def collision_blame(results: list[Path]) -> dict[tuple[str, str], dict]:
             protocol = run["protocol"]
             if protocol.get("time_step") != 0.2 or protocol.get("human_policy") != "orca":
                 continue
-            name = run["policy"] + (f" ({protocol['lookahead']})" if protocol.get("lookahead") == "constant_velocity"
-                                    and run["policy"] not in ("search_cv",) else "")
+            name = _run_name(run)
             keep(name, protocol["scenario"], protocol.get("human_num"), protocol.get("recording"),
                  bool(protocol.get("robot_visible")), run)
             continue
@@ -336,8 +334,7 @@ def case_outcomes(results: list[Path]) -> dict[tuple[str, str], dict[int, bool]]
             if protocol.get("robot_visible") or protocol.get("time_step") != 0.2 or not run.get("episodes") or \
                     protocol["scenario"] not in ("circle_crossing", "replay"):
                 continue
-            name = run["policy"] + (f" ({protocol['lookahead']})" if protocol.get("lookahead") == "constant_velocity"
-                                    and run["policy"] not in ("search_cv",) else "")
+            name = _run_name(run)
             key = (name, _setting(protocol["scenario"], protocol.get("human_num"), protocol.get("recording")))
             found.setdefault(key, {}).update({e["case"]: e["outcome"] == "success" for e in run["episodes"]})
             continue

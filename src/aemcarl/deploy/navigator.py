@@ -45,7 +45,7 @@ from aemcarl.sim.actions import action_table
 from aemcarl.sim.config import SimConfig
 from aemcarl.sim.obstacles import nearest_points
 from aemcarl.sim.rewards import Reward, make_reward
-from aemcarl.sim.route import steering_goals
+from aemcarl.sim.route import steered_rows
 from aemcarl.sim.simulator import Lookahead, lookahead
 from aemcarl.sim.state import CrowdState
 
@@ -446,10 +446,8 @@ class OnnxPlanner:
             vertices, following = state.obstacle_vertices[b : b + 1], state.obstacle_next[b : b + 1]
             points, missing = nearest_points(look.robot[b : b + 1, :, 0:2], vertices, following, tokens)
             extra = {"obstacles": points[0], "obstacle_mask": missing[0]}
-            if self.metadata.get("route", False) and vertices.shape[1]:  # the goal columns on the route, as torch
-                robot = robot.copy()
-                robot[:, 5:7] = steering_goals(robot[None, :, 0:2], robot[None, 0, 5:7], robot[None, 0, 4],
-                                               vertices, following)[0]
+            if self.metadata.get("route", False):  # the goal columns on the route, as the torch policy's
+                robot = steered_rows(robot[None], vertices, following)[0]
         if self.lookahead_model == "learned":
             return self.values(robot, state.human_rows()[b], state.human_mask[b], state.robot_rows()[b],
                                **extra)

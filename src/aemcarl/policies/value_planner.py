@@ -22,7 +22,7 @@ from aemcarl.sim.actions import action_table
 from aemcarl.sim.config import SimConfig
 from aemcarl.sim.obstacles import nearest_points
 from aemcarl.sim.rewards import make_reward
-from aemcarl.sim.route import steering_goals
+from aemcarl.sim.route import steered_rows
 from aemcarl.sim.simulator import LOOKAHEAD_MODELS, CrowdSim, Lookahead, lookahead
 from aemcarl.sim.state import CrowdState
 
@@ -147,11 +147,9 @@ class ValuePolicy:
 
     def steered(self, robot: np.ndarray, vertices: np.ndarray | None, following: np.ndarray | None) -> np.ndarray:
         """Robot full states (B, Q, 9) with their goal columns on the route (`FeatureSpec.route`), else as given."""
-        if not self.spec.route or vertices is None or vertices.shape[1] == 0:
+        if not self.spec.route or vertices is None:
             return robot
-        out = robot.copy()
-        out[..., 5:7] = steering_goals(robot[..., 0:2], robot[:, 0, 5:7], robot[:, 0, 4], vertices, following)
-        return out
+        return steered_rows(robot, vertices, following)
 
     def state_rows(self, state: CrowdState) -> tuple[torch.Tensor, torch.Tensor]:
         """Rows (B, N, D) and mask (B, N) of the current states (what the replay memory stores)."""

@@ -349,6 +349,19 @@ def steering_goals(positions: np.ndarray, goals: np.ndarray, radius: np.ndarray,
     return np.where(seen[..., None], goals, positions + distance[..., None] * direction)
 
 
+def steered_rows(robot: np.ndarray, vertices: np.ndarray, following: np.ndarray) -> np.ndarray:
+    """Robot full states (B, Q, 9) (`ROBOT_FIELDS`: goal in columns 5-6) with the goal columns on the route.
+
+    Each env's Q states share the env's goal and radius (its first row's); the same array where no env has
+    obstacles.
+    """
+    if vertices.shape[1] == 0:
+        return robot
+    out = robot.copy()
+    out[..., 5:7] = steering_goals(robot[..., 0:2], robot[:, 0, 5:7], robot[:, 0, 4], vertices, following)
+    return out
+
+
 def route_distances(positions: np.ndarray, goals: np.ndarray, radius: np.ndarray, vertices: np.ndarray,
                     following: np.ndarray) -> np.ndarray:
     """(B, Q) distances to the goal (B, 2) along the route from positions (B, Q, 2); straight where in sight.
@@ -374,4 +387,4 @@ def _field(vertices: np.ndarray, following: np.ndarray, radius: float, goal: np.
 
 
 __all__ = ["FreeSpace", "RouteField", "build_field", "field_distance", "free_space", "route", "route_distances",
-           "steering_goals"]
+           "steered_rows", "steering_goals"]

@@ -566,7 +566,7 @@ def cmd_ceiling(args: argparse.Namespace) -> int:
     return 0
 
 
-REPORT_PAGES = ("ceiling", "reproduction")
+REPORT_PAGES = ("ceiling", "reproduction", "obstacles")
 
 
 def cmd_report(args: argparse.Namespace) -> int:
@@ -582,6 +582,8 @@ def cmd_report(args: argparse.Namespace) -> int:
     command = "aemcarl " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else "aemcarl report"
     if args.page == "reproduction":
         return _report_reproduction(args, command)
+    if args.page == "obstacles":
+        return _report_obstacles(args)
     from aemcarl.benchmark.ceiling_page import (
         CROWDNAV_SETTINGS,
         blame_section,
@@ -637,6 +639,30 @@ def cmd_report(args: argparse.Namespace) -> int:
                                        out.parent / "figures" / "teacher_curves.png")
     atomic_write(out, lambda tmp: Path(tmp).write_text(page))
     print(f"wrote {out} and {figure}")
+    return 0
+
+
+def _report_obstacles(args: argparse.Namespace) -> int:
+    """`aemcarl report obstacles --results FOLDER`: the obstacles suite's section of docs/results.md."""
+    from aemcarl.benchmark.obstacles_page import scene_ceilings, write_obstacles_section
+
+    others = [flag for flag, value in (("--teacher", args.teacher), ("--teacher-runs", args.teacher_runs),
+                                       ("--latency", args.latency), ("--runs", args.runs)) if value]
+    if others:
+        raise ConfigError(f"report obstacles: {', '.join(others)} belong to `report ceiling` / `report reproduction`")
+    if len(args.results) != 1:
+        raise ConfigError("report obstacles: --results takes one results folder of `aemcarl benchmark --suite "
+                          f"obstacles`, got {' '.join(args.results) or 'none'}")
+    folder = Path(args.results[0])
+    summary = folder / "summary.json"
+    if not summary.is_file():
+        raise ConfigError(f"--results {str(folder)!r}: no summary.json there; run `aemcarl benchmark --suite "
+                          f"obstacles --out {folder}` first")
+    rows = json.loads(summary.read_text())["cells"]
+    ceilings = scene_ceilings(sorted({r["humans"] for r in rows if r["humans"] is not None}),
+                              max((r["n_episodes"] for r in rows), default=0))
+    page = write_obstacles_section(Path(args.out or "docs/results.md"), folder, ceilings)
+    print(f"wrote the obstacles section of {page}")
     return 0
 
 
@@ -1029,8 +1055,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("report", help="write a results page of the docs from the package's own measurements")
     p.add_argument("page", help="ceiling: achievable success per setting and margin (docs/ceiling.md); "
+                   "obstacles: the obstacles suite's section of docs/results.md (--out: that page); "
                                 "reproduction: the paper's claims with seeds (docs/reproduction.md)")
-    p.add_argument("--out", default=None, help="the page to write (default docs/PAGE.md)")
+    p.add_argument("--out", default=None, help="the page to write (default docs/PAGE.md; obstacles: docs/results.md)")
     p.add_argument("--results", nargs="*", default=[],
                    help="benchmark result folders, or `evaluate --out` .json files, whose policies' success the "
                         "page sets against the ceiling")

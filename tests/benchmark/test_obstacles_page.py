@@ -1,0 +1,79 @@
+"""The obstacles section: seed means, wall hits and the targets judged from a suite's records."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from aemcarl.benchmark.obstacles_page import BEGIN, END, cells, obstacles_section, write_obstacles_section
+from aemcarl.errors import ConfigError
+
+SCENES = ("corridor", "doorway")
+
+
+def _folder(tmp_path: Path, success: dict[str, dict[tuple[str, int], list[bool]]], walls: int = 0) -> Path:
+    """A results folder whose episodes give each policy these outcomes per (scene, humans); `walls` wall hits."""
+    rows, episodes = [], []
+    for policy, by_cell in success.items():
+        for (scene, humans), outcomes in by_cell.items():
+            n = len(outcomes)
+            hits = walls if policy.startswith("aemcarl_obstacles") else 0
+            rows.append({"policy": policy, "scenario": scene, "humans": humans, "recording": None, "n_episodes": n,
+                         "success_rate": sum(outcomes) / n, "collision_rate": 1 - sum(outcomes) / n,
+                         "collision_obstacle_rate": hits / n})
+            episodes += [{"policy": policy, "scenario": scene, "humans": humans, "case": case,
+                          "outcome": "success" if ok else "collision"} for case, ok in enumerate(outcomes)]
+    (tmp_path / "summary.json").write_text(json.dumps({"cells": rows}))
+    (tmp_path / "episodes.jsonl").write_text("\n".join(json.dumps(e) for e in episodes) + "\n")
+    return tmp_path
+
+
+def _outcomes(successes: int, n: int = 20) -> list[bool]:
+    return [True] * successes + [False] * (n - successes)
+
+
+def test_seed_mean_row_and_spread(tmp_path):
+    folder = _folder(tmp_path, {"aemcarl_obstacles@0": {("corridor", 10): _outcomes(20)},
+                                "aemcarl_obstacles@1": {("corridor", 10): _outcomes(18)},
+                                "orca": {("corridor", 10): _outcomes(8)}})
+    table = cells(json.loads((folder / "summary.json").read_text())["cells"])
+    mean = table[("aemcarl_obstacles", "corridor", 10)]
+    assert mean.success == pytest.approx(0.95) and mean.spread == pytest.approx(0.05)
+    assert table[("aemcarl_obstacles@0", "corridor", 10)].spread is None
+
+
+def test_targets_judged_on_the_seed_mean(tmp_path):
+    cell_outcomes = {(scene, n): _outcomes(19 if n == 10 else 17) for scene in SCENES for n in (10, 20)}
+    folder = _folder(tmp_path, {"aemcarl_obstacles@0": cell_outcomes, "aemcarl_obstacles@1": cell_outcomes,
+                                "orca": {key: _outcomes(5) for key in cell_outcomes}})
+    text = obstacles_section(folder)
+    assert "| success >= 0.95, corridor, 10 humans | 0.950 +- 0.00 (0.05, 0.00) | met |" in text
+    assert "| success >= 0.90, doorway, 20 humans | 0.850 +- 0.00 (0.15, 0.00) | short by 0.050 |" in text
+    assert "4 of 4 cells above" in text and "| met |" in text.split("above ORCA")[1].splitlines()[0]
+
+
+def test_wall_hits_and_a_cell_below_orca_fail_their_targets(tmp_path):
+    folder = _folder(tmp_path, {"aemcarl_obstacles": {("corridor", 10): _outcomes(6), ("doorway", 10): _outcomes(20)},
+                                "orca": {("corridor", 10): _outcomes(8), ("doorway", 10): _outcomes(4)}}, walls=1)
+    text = obstacles_section(folder)
+    assert "1 of 2 cells above (not: corridor 10)" in text
+    assert "at most 0.050 (corridor, 10 humans) | not met |" in text
+    assert "| success >= 0.90, corridor, 20 humans | not played | - |" in text
+
+
+def test_section_written_between_markers_and_kept_on_rewrite(tmp_path):
+    (tmp_path / "results").mkdir()
+    folder = _folder(tmp_path / "results", {"orca": {("doorway", 5): _outcomes(3)}})
+    page = tmp_path / "results.md"
+    page.write_text("# Results\n\n## Tables\n\n## Figures\n\n![x](x.png)\n")
+    write_obstacles_section(page, folder)
+    write_obstacles_section(page, folder)  # a second run replaces the section, it does not add one
+    text = page.read_text()
+    assert text.count(BEGIN) == 1 and text.count(END) == 1
+    assert text.index(BEGIN) < text.index("## Figures") and "| ORCA | - | 0.150 (0.85, 0.00) |" not in text
+    assert "| ORCA | 0.150 (0.85, 0.00) |" in text
+
+
+def test_bad_folder_is_a_config_error(tmp_path):
+    with pytest.raises(ConfigError, match="no summary.json"):
+        obstacles_section(tmp_path)

@@ -6,8 +6,9 @@ import pytest
 from aemcarl.errors import ConfigError
 from aemcarl.evaluate.runner import run_episodes
 from aemcarl.policies.loading import load_policy
-from aemcarl.policies.search import SearchConfig, SearchPolicy, predicted_future
+from aemcarl.policies.search import SearchConfig, SearchPolicy, predicted_future, widest_berth
 from aemcarl.sim import make_config
+from aemcarl.sim.dynamics import evaluate_step
 from aemcarl.sim.simulator import CrowdSim, sample_episode
 
 PAPER = make_config("paper", human_num=5)
@@ -95,3 +96,18 @@ def test_search_cv_runs_on_a_robot_through_the_navigator():
     assert command[1] > 0.5  # nobody in the way: toward the goal
     with pytest.raises(ConfigError, match="no network"):
         Navigator.from_checkpoint("search_cv", backend="onnx")
+
+
+def test_with_nothing_safe_the_widest_berth_keeps_off_the_walls():
+    """A person closing in from below, the door's wall just above: the largest clearance to the person lies
+    through the wall, which the last resort must not take (a wall never moves)."""
+    cfg = make_config("paper", scenario="doorway", train_scenario="doorway", human_num=1)
+    sim = CrowdSim(cfg)
+    sim.reset([sample_episode(cfg, "test", 0)[1]])
+    sim.state.robot_pos[0] = [3.0, -0.32]  # 0.02 m below the wall at y = 0, away from the door
+    sim.state.human_pos[0, 0], sim.state.human_vel[0, 0] = [3.0, -0.95], [0.0, 1.0]
+    one = evaluate_step(sim.state.select(np.array([0])), sim.actions[None], cfg)
+    assert one.wall_clearance[0][np.argmax(one.d_min[0])] < 0  # people alone would say: into the wall
+    chosen = widest_berth(one)
+    assert one.wall_clearance[0][chosen] >= 0
+    assert one.d_min[0][chosen] == one.d_min[0][one.wall_clearance[0] >= 0].max()

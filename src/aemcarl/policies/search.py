@@ -7,7 +7,8 @@ that grows with how far ahead a step is (`base + growth * t`: a prediction is le
 it reaches; several buffers are tried, widest first). The robot takes the plan's first action and
 plans again next period (receding horizon). A buffer is used if under it the robot arrives or
 outlasts the horizon (then the plan ending nearest the goal); if none does, the plan that lasts
-longest under any of them, and with no step possible at all, the action of the largest clearance.
+longest under any of them, and with no step possible at all, the action of the largest clearance
+to people among those that keep off the obstacles.
 
 The first step of every plan is judged exactly as the simulator will judge it (the swept check
 uses each person's current velocity, which the robot observes); only the later steps are
@@ -24,7 +25,7 @@ import numpy as np
 from aemcarl.plan.clairvoyant import CrowdFuture, solve
 from aemcarl.policies.base import state_from_observation
 from aemcarl.sim.config import SimConfig
-from aemcarl.sim.dynamics import evaluate_step
+from aemcarl.sim.dynamics import StepOutcome, evaluate_step
 from aemcarl.sim.simulator import CrowdSim
 from aemcarl.sim.state import CrowdState
 
@@ -61,6 +62,18 @@ def predicted_future(state: CrowdState, b: int, cfg: SimConfig, steps: int) -> C
                        float(state.robot_v_pref[b]), state.obstacle_vertices[b], state.obstacle_next[b])
 
 
+def widest_berth(one: StepOutcome) -> int:
+    """The action of the largest clearance to people among those that keep off every obstacle (nothing safe).
+
+    A wall never moves, so a step into one is never the lesser evil: with obstacles, the candidates that
+    touch one are left out (a stop never touches one, so one always remains).
+    """
+    clearance = one.d_min[0].copy()
+    if one.wall_clearance is not None:
+        clearance[one.wall_clearance[0] < 0] = -np.inf  # negative: the sweep touches an edge
+    return int(np.argmax(clearance))
+
+
 class SearchPolicy:
     """Receding-horizon space-time search on constant-velocity predictions (`search_cv`)."""
 
@@ -92,9 +105,8 @@ class SearchPolicy:
         if fallback is not None:
             self.decision_seconds.append(time.perf_counter() - start)
             return fallback[0]
-        one = evaluate_step(state.select(np.array([b])), self.actions[None], self.cfg)  # nothing safe: widest berth
         self.decision_seconds.append(time.perf_counter() - start)
-        return self.actions[int(np.argmax(one.d_min[0]))]
+        return self.actions[widest_berth(evaluate_step(state.select(np.array([b])), self.actions[None], self.cfg))]
 
     def act_batch(self, sim: CrowdSim) -> np.ndarray:
         """(B, 2) the first action of each env's plan."""

@@ -186,7 +186,7 @@ def test_failures_are_drawn_from_the_log(tmp_path):
     from aemcarl.benchmark.report import failed_cases
 
     suite = suite_from_dict({**TINY, "policies": ["linear", "orca"], "humans": [5, 10],
-                             "render": {"humans": 5, "failures": 2}})
+                             "render": {"humans": 5, "failures": 2, "gif": False}})
     log = run(suite, tmp_path)
     chosen = failed_cases(suite, log)
     assert chosen and all(cell.humans == 5 and 1 <= len(cases) <= 2 for cell, cases in chosen)
@@ -198,6 +198,12 @@ def test_failures_are_drawn_from_the_log(tmp_path):
     assert sorted(p.name for p in written["failures"]) == sorted(
         cell.key.replace("|", "_") + ".png" for cell, _ in chosen)
     assert all(p.stat().st_size > 0 for p in written["failures"])
+    animated = suite_from_dict({**TINY, "policies": ["linear"], "humans": [5],
+                                "render": {"cases": [], "humans": 5, "failures": 1}})
+    log = run(animated, tmp_path / "gif")
+    (cell, _), = failed_cases(animated, log)
+    drawn = write_report(tmp_path / "gif", animated, log, [], render=True)["failures"]
+    assert sorted(p.name for p in drawn) == [cell.key.replace("|", "_") + ".gif", cell.key.replace("|", "_") + ".png"]
     for bad in (-1, True, 1.5):
         with pytest.raises(ConfigError, match="failures must be a whole number"):
             suite_from_dict({**TINY, "render": {"failures": bad}})

@@ -428,21 +428,25 @@ def failed_cases(suite: Suite, log: EpisodeLog) -> list[tuple[Cell, list[int]]]:
     return chosen
 
 
-def render_failures(suite: Suite, cell: Cell, cases: list[int], out: Path) -> Path:
-    """One figure of `cell`'s failed `cases`, played again."""
-    from aemcarl.envs.render import plot_side_by_side
+def render_failures(suite: Suite, cell: Cell, cases: list[int], out: Path) -> list[Path]:
+    """One figure of `cell`'s failed `cases`, played again, and its animation where the suite draws GIFs."""
+    from aemcarl.envs.render import animate_side_by_side, plot_side_by_side
 
     records, trajectories = _replay(suite, cell, cases)
     panels = {f"{label(cell.policy)}, case {r.case}: {r.outcome} at {r.time:.1f} s": trajectories[r.case]
               for r in records}
-    name = cell.key.replace("|", "_").replace(":", "-").replace("/", "-")
-    return plot_side_by_side(panels, out / "failures" / f"{name}.png")
+    stem = out / "failures" / cell.key.replace("|", "_").replace(":", "-").replace("/", "-")
+    written = [plot_side_by_side(panels, stem.with_suffix(".png"))]
+    if suite.render.gif:
+        written.append(animate_side_by_side(panels, stem.with_suffix(".gif")))
+    return written
 
 
 def render_all_failures(suite: Suite, log: EpisodeLog, out: Path, workers: int = 1) -> list[Path]:
     """`render_failures` of every cell `failed_cases` chooses, on `workers` processes."""
-    return _in_processes(render_failures, [(suite, cell, cases, out) for cell, cases in failed_cases(suite, log)],
-                         workers)
+    drawn = _in_processes(render_failures, [(suite, cell, cases, out) for cell, cases in failed_cases(suite, log)],
+                          workers)
+    return [path for paths in drawn for path in paths]
 
 
 def write_report(out: Path, suite: Suite, log: EpisodeLog, runs: list[dict], render: bool = True) -> dict:

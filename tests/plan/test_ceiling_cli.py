@@ -65,8 +65,9 @@ def test_the_teacher_section_pairs_two_results_folders(tmp_path):
     assert len(row.split("|")) == 9 and "## The clairvoyant planner as a teacher" in text
 
 
-def test_the_cache_key_names_the_cases_and_the_search_not_the_reward():
-    """A step's pay never changes the ceiling: a reward setting keeps every cached case, the crowd does not."""
+def test_the_cache_key_names_the_cases_and_the_search_not_the_reward(monkeypatch):
+    """A step's pay never changes the ceiling: a reward setting keeps every cached case, the crowd does not;
+    a new route rule changes the cases of the scenes with obstacles only."""
     import dataclasses
 
     from aemcarl.evaluate.ceiling import cache_key
@@ -77,3 +78,10 @@ def test_the_cache_key_names_the_cases_and_the_search_not_the_reward():
     assert cache_key(shaped, "test", 0.0, 0.05, 10) == cache_key(cfg, "test", 0.0, 0.05, 10)
     assert cache_key(make_config("paper", human_num=10), "test", 0.0, 0.05, 10) != cache_key(cfg, "test", 0.0, 0.05, 10)
     assert cache_key(cfg, "test", 0.1, 0.05, 10) != cache_key(cfg, "test", 0.0, 0.05, 10)
+    import aemcarl.evaluate.ceiling as ceiling
+
+    door = make_config("paper", scenario="doorway", human_num=5)
+    before = cache_key(door, "test", 0.0, 0.05, 10), cache_key(cfg, "test", 0.0, 0.05, 10)
+    monkeypatch.setattr(ceiling, "ROUTE_VERSION", ceiling.ROUTE_VERSION + 1)
+    assert cache_key(door, "test", 0.0, 0.05, 10) != before[0]
+    assert cache_key(cfg, "test", 0.0, 0.05, 10) == before[1]

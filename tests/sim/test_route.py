@@ -6,7 +6,7 @@ from hypothesis import strategies as st
 
 from aemcarl.sim.config import make_config
 from aemcarl.sim.obstacles import box, pack, point_segment_distance, wall
-from aemcarl.sim.route import MARGIN, build_field, free_space, route, steering_goals
+from aemcarl.sim.route import CELL, MARGIN, build_field, free_space, route, steering_goals
 from aemcarl.sim.scenarios import case_seed
 from aemcarl.sim.scenes import scene_case
 from aemcarl.sim.simulator import CrowdSim
@@ -54,6 +54,23 @@ def test_the_route_is_never_shorter_than_the_straight_line_and_its_direction_des
     assert distance[0] >= np.linalg.norm(GOAL - point[0]) - 0.05
     ahead, _ = route(field, point + 0.3 * direction)
     assert ahead[0] < distance[0]
+
+
+@settings(max_examples=30, deadline=None)
+@given(x=st.floats(-3.5, 2.5), gap=st.floats(0.0, MARGIN + 0.1))
+def test_a_disc_hugging_the_wall_is_routed_round_it_not_through_it(x, gap):
+    """Closer to the wall than the free nodes (within MARGIN and a cell of it), no node holds the field: the
+    way is out to the nearest reachable ones, and the distance theirs plus the way out (never the straight line
+    through the wall)."""
+    field = build_field(free_space(BLOCK, RADIUS), GOAL)
+    point = np.array([[x, -RADIUS - gap]])
+    distance, direction = route(field, point)
+    ends = np.array([[-4.0 - RADIUS - MARGIN, 0.0], [3.0 + RADIUS + MARGIN, 0.0]])
+    walks = np.linalg.norm(ends - point[0], axis=-1) + np.linalg.norm(GOAL - ends, axis=-1)
+    assert walks.min() * 0.99 <= distance[0] <= walks.min() * 1.03 + 2 * CELL  # the field's 3%, the way out
+    assert direction[0, 1] <= 0.5  # never up into the wall: along it, or out and along
+    if abs(walks[0] - walks[1]) > 0.5:  # away from the middle, toward the nearer end
+        assert np.sign(direction[0, 0]) == np.sign(ends[np.argmin(walks), 0])
 
 
 def test_a_robot_following_its_route_gets_round_a_wall_that_blocks_the_straight_line():

@@ -24,7 +24,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from aemcarl.plan.clairvoyant import DEFAULT_EXPANSIONS, DEFAULT_GRID, CaseCeiling, ceiling_of, require_non_reactive
-from aemcarl.sim.config import SimConfig
+from aemcarl.sim.config import OBSTACLE_SCENES, SimConfig
+from aemcarl.sim.route import ROUTE_VERSION
 
 
 def default_cache() -> Path:
@@ -39,11 +40,15 @@ def cache_key(cfg: SimConfig, phase: str, margin: float, grid: float, max_expans
     """A digest naming the case set and the search: the same key means the same answers.
 
     The reward is left out: the ceiling is the simulator's goal, collision and time rules, whatever a step
-    pays, so a reward setting (or a reward field added later) keeps every cached case.
+    pays, so a reward setting (or a reward field added later) keeps every cached case. Scenes with obstacles
+    add the route rule's version (`sim.route.ROUTE_VERSION`): their people follow routes.
     """
     sim = {key: value for key, value in dataclasses.asdict(cfg).items() if key != "reward"}
-    blob = json.dumps({"sim": sim, "phase": phase, "margin": margin, "grid": grid,
-                       "expansions": max_expansions, "version": SEARCH_VERSION}, sort_keys=True, default=str)
+    named = {"sim": sim, "phase": phase, "margin": margin, "grid": grid, "expansions": max_expansions,
+             "version": SEARCH_VERSION}
+    if cfg.scenario in OBSTACLE_SCENES:  # the people walk routes there: a change of the route rule is new cases
+        named["routes"] = ROUTE_VERSION
+    blob = json.dumps(named, sort_keys=True, default=str)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 

@@ -219,11 +219,14 @@ def _grid_values(grid: np.ndarray, ox: float, oy: float, points: np.ndarray) -> 
 
 
 @numba.njit(cache=True)
-def _heading(centre: float, around: np.ndarray) -> tuple[bool, float]:
-    """Whether the field leads anywhere from a point, and the angle of its way down.
+def _heading(centre: float, around: np.ndarray) -> tuple[bool, float, float]:
+    """Whether the field leads anywhere from a point, the angle of its way down, and the point's distance.
 
     `centre`: the field at the point; `around` (HEADINGS,): at the ring `2 * CELL` away. The lowest of the
-    ring, refined by a parabola through it and its neighbours (a tie goes to the first).
+    ring, refined by a parabola through it and its neighbours (a tie goes to the first). A point the field
+    does not reach (a disc closer to a wall than `MARGIN`, where no node is free) but whose ring does:
+    the way is out to the ring's lowest point, and the distance that point's plus the ring's radius (the
+    straight line to the goal from there would run through the wall).
     """
     count = around.shape[0]
     best = 0
@@ -235,7 +238,8 @@ def _heading(centre: float, around: np.ndarray) -> tuple[bool, float]:
     curvature = low - 2 * mid + high
     if np.isfinite(curvature) and curvature > 0:
         shift = min(max(0.5 * (low - high) / curvature, -0.5), 0.5)
-    return np.isfinite(centre) and np.isfinite(mid), (best + shift) * (2 * np.pi / count)
+    distance = centre if np.isfinite(centre) else mid + 2 * CELL
+    return np.isfinite(mid), (best + shift) * (2 * np.pi / count), distance
 
 
 @numba.njit(cache=True)
@@ -251,9 +255,9 @@ def _descend(grid: np.ndarray, ox: float, oy: float, points: np.ndarray, ring: n
         if np.isnan(centre) or np.isnan(around).any():
             out[p, 3] = np.nan
             continue
-        found, angle = _heading(centre, around)
+        found, angle, distance = _heading(centre, around)
         if found:
-            out[p, 0], out[p, 1], out[p, 2], out[p, 3] = centre, np.cos(angle), np.sin(angle), 1.0
+            out[p, 0], out[p, 1], out[p, 2], out[p, 3] = distance, np.cos(angle), np.sin(angle), 1.0
     return out
 
 
@@ -262,7 +266,8 @@ def route(field: RouteField, points: np.ndarray) -> tuple[np.ndarray, np.ndarray
 
     The direction of steepest descent among `HEADINGS` ones `2 * CELL` away, refined by a parabola through
     the best and its neighbours (a tie, as straight behind a pillar, goes to the first: one side, never into
-    it); off every route (no reachable node near), the straight distance and direction. Compiled for points
+    it); from a point by a wall that no free node reaches, out to the ring's lowest point; off every route
+    (no reachable node within the ring), the straight distance and direction. Compiled for points
     well inside the grid; the rest through `field_distance`'s edge rule.
     """
     points = np.ascontiguousarray(points, dtype=np.float64)
@@ -277,11 +282,15 @@ def route(field: RouteField, points: np.ndarray) -> tuple[np.ndarray, np.ndarray
     beyond = np.isnan(found[:, 3])
     for p in np.flatnonzero(beyond):  # near or past the grid's edge: the same rule on `field_distance`
         centre = field_distance(field, points[p][None])[0]
-        found, angle = _heading(centre, field_distance(field, points[p] + ring))
+        found, angle, along = _heading(centre, field_distance(field, points[p] + ring))
         if found:
-            distance[p], direction[p] = centre, (np.cos(angle), np.sin(angle))
+            distance[p], direction[p] = along, (np.cos(angle), np.sin(angle))
     return distance, direction
 
+
+ROUTE_VERSION = 2
+"""The route rule's version, in the ceiling cache's keys of scenes with obstacles (their people walk routes).
+2: a disc closer to a wall than the free nodes is routed out to them (1 sent it straight at the goal)."""
 
 _SPACES: OrderedDict[bytes, FreeSpace] = OrderedDict()
 _FIELDS: OrderedDict[bytes, RouteField] = OrderedDict()
@@ -386,5 +395,5 @@ def _field(vertices: np.ndarray, following: np.ndarray, radius: float, goal: np.
     return _remember(_FIELDS, key + goal.tobytes(), CACHE_SIZE, lambda: build_field(space, goal))
 
 
-__all__ = ["FreeSpace", "RouteField", "build_field", "field_distance", "free_space", "route", "route_distances",
-           "steered_rows", "steering_goals"]
+__all__ = ["ROUTE_VERSION", "FreeSpace", "RouteField", "build_field", "field_distance", "free_space", "route",
+           "route_distances", "steered_rows", "steering_goals"]

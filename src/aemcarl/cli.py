@@ -287,11 +287,14 @@ def _check_recordable(args: argparse.Namespace, cfg: SimConfig) -> None:
 
 def _record_in_manifest(args: argparse.Namespace, cfg: SimConfig, policy: object, summary: dict) -> None:
     """Write this evaluation into the checkpoint's manifest (test_metrics_by_humans; test_metrics at 5 humans)."""
-    from aemcarl.policies.loading import shipped_checkpoint
+    from aemcarl.policies.loading import ensemble_base, shipped_checkpoint
     from aemcarl.policies.registry import SCRIPTED
 
     if args.policy in SCRIPTED:
         raise ConfigError(f"--record needs a learned policy with a checkpoint, not {args.policy!r}")
+    if ensemble_base(args.policy):
+        raise ConfigError(f"--record writes into one checkpoint's manifest, and {args.policy!r} plays one per seed: "
+                          "write its result with --out")
     path = Path(args.checkpoint) if args.checkpoint else shipped_checkpoint(args.policy)
     import fcntl
 
@@ -423,8 +426,11 @@ SEED_METRICS = ("success_rate", "collision_rate", "timeout_rate", "nav_time", "d
 
 def _evaluate_seeds(args: argparse.Namespace, cfg: SimConfig, out_path: Path | None) -> int:
     """`evaluate --seeds`: the same cases played by each shipped training seed (NAME@SEED); mean, std, each."""
-    from aemcarl.policies.loading import shipped_seeds, split_seed
+    from aemcarl.policies.loading import ensemble_base, shipped_seeds, split_seed
 
+    if ensemble_base(args.policy):
+        raise ConfigError(f"--seeds plays each shipped seed of a policy NAME, {args.policy!r} all of them at once: "
+                          "drop the @ensemble or --seeds")
     base, seed = split_seed(args.policy)
     if seed is not None or args.checkpoint is not None or args.record:
         raise ConfigError("--seeds evaluates the shipped seeds of a policy NAME: drop the @SEED, --checkpoint "

@@ -51,16 +51,19 @@ class Task:
 def weights_fingerprint(policy: str | PolicyEntry) -> str | None:
     """First 12 hex digits of the SHA-256 of the weights a policy plays with (None for scripted policies).
 
-    A name means its shipped weights; a suite entry its `checkpoint` when it gives one.
+    A name means its shipped weights (`NAME@ensemble`: every seed's, in order); a suite entry its `checkpoint`
+    when it gives one.
     """
-    from aemcarl.policies.loading import shipped_checkpoint
+    from aemcarl.policies.loading import checkpoint_files
     from aemcarl.policies.registry import SCRIPTED
 
     entry = policy if isinstance(policy, PolicyEntry) else PolicyEntry(policy, policy)
     if entry.policy in SCRIPTED:
         return None
-    path = Path(entry.checkpoint) if entry.checkpoint else shipped_checkpoint(entry.policy)
-    return hashlib.sha256(path.read_bytes()).hexdigest()[:12] if path.is_file() else None
+    paths = [Path(entry.checkpoint)] if entry.checkpoint else checkpoint_files(entry.policy)  # an ensemble: each seed
+    if not paths or not all(path.is_file() for path in paths):
+        return None
+    return hashlib.sha256(b"".join(path.read_bytes() for path in paths)).hexdigest()[:12]
 
 
 def episode_row(cell: Cell, record: EpisodeRecord, weights: str | None = None) -> dict:

@@ -76,21 +76,31 @@ def summarize_cells(suite: Suite, log: EpisodeLog) -> list[dict]:
     return rows
 
 
+def _in_package(path: Path) -> str:
+    """A shipped checkpoint's path from the package: aemcarl/checkpoints/NAME/[seeds/]FILE."""
+    parts = path.parts
+    start = len(parts) - 1 - parts[::-1].index("checkpoints")
+    return "/".join(("aemcarl", *parts[start:]))
+
+
 def policy_provenance(policies: tuple[PolicyEntry, ...]) -> dict[str, dict]:
     """Where each policy's weights came from (manifest: command, commit, training preset, lookahead), by label."""
-    from aemcarl.policies.loading import shipped_checkpoint
+    from aemcarl.policies.loading import checkpoint_files, ensemble_base
     from aemcarl.policies.registry import SCRIPTED
 
     info = {}
     for entry in policies:
         own = {k: v for k, v in dataclasses.asdict(entry).items() if v is not None and k not in ("name", "policy")}
-        weights = Path(entry.checkpoint) if entry.checkpoint else shipped_checkpoint(entry.policy)
+        if ensemble_base(entry.policy):  # every seed's weights: the first seed's manifest tells how they trained
+            own["ensemble_of"] = [path.stem for path in checkpoint_files(entry.policy)]
+        files = [Path(entry.checkpoint)] if entry.checkpoint else checkpoint_files(entry.policy)
+        weights = files[0] if files else Path(entry.policy)
         path = weights.with_suffix(".json") if entry.policy not in SCRIPTED else None
         if path is None or not path.is_file():
             info[entry.name] = {"policy": entry.policy, "checkpoint": entry.checkpoint, **own}
             continue
         manifest = json.loads(path.read_text())
-        where = entry.checkpoint or f"aemcarl/checkpoints/{entry.policy}/{entry.policy}.pt"
+        where = entry.checkpoint or ", ".join(_in_package(path) for path in files)
         info[entry.name] = {"policy": entry.policy, "checkpoint": where, "command": manifest.get("command"),
                             "commit": manifest.get("commit"),
                             "trained_preset": manifest.get("train", {}).get("sim_preset"),

@@ -201,14 +201,14 @@ class Suite:
         case_seed(self.phase, self.first_case + self.cases - 1)
         if any(h < 0 for h in self.humans):
             raise ConfigError(f"suite {self.name!r}: humans must be >= 0, got {list(self.humans)!r}")
-        from aemcarl.policies.loading import plugin_factory, split_seed
+        from aemcarl.policies.loading import base_policy, plugin_factory
         from aemcarl.policies.registry import POLICY_NAMES
 
         labels = [entry.name for entry in self.policy_entries()]
         for label in {label for label in labels if labels.count(label) > 1}:
             raise ConfigError(f"suite {self.name!r}: policy name {label!r} appears twice (give each a name = ...)")
         for entry in self.policy_entries():
-            if split_seed(entry.policy)[0] not in POLICY_NAMES and plugin_factory(entry.policy) is None:
+            if base_policy(entry.policy) not in POLICY_NAMES and plugin_factory(entry.policy) is None:
                 raise unknown_name("policy", entry.policy, POLICY_NAMES, where=f"suite {self.name!r}")
             for model in self.human_policies or (None,):  # a bad human model or kinematics fails here, in one line
                 Cell(entry, self.scenarios[0], self.recordings[0] if self.recordings else None, None, False,

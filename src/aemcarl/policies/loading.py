@@ -15,6 +15,15 @@ from aemcarl.policies.orca import LinearPolicy, OrcaPolicy
 from aemcarl.policies.registry import LEARNED, POLICY_NAMES, build_value_policy
 from aemcarl.sim.config import RewardConfig, SimConfig
 
+ENSEMBLE = "ensemble"
+"""`NAME@ensemble`: plan with the mean value of every shipped seed of NAME (`models.ensemble.SeedEnsemble`)."""
+
+
+def ensemble_base(name: str) -> str | None:
+    """`aemcarl@ensemble` -> "aemcarl"; any other name -> None."""
+    base, at, tag = name.partition("@")
+    return base if at and tag == ENSEMBLE and base else None
+
 
 def split_seed(name: str) -> tuple[str, int | None]:
     """`aemcarl@1` -> ("aemcarl", 1); a name without `@` -> (name, None)."""
@@ -22,15 +31,31 @@ def split_seed(name: str) -> tuple[str, int | None]:
     if not at:
         return name, None
     if not seed.isdigit() or not base:
-        raise ConfigError(f"policy {name!r}: expected NAME@SEED with a seed like 0, 1, 2 (e.g. aemcarl@1)")
+        raise ConfigError(f"policy {name!r}: expected NAME@SEED with a seed like 0, 1, 2 (e.g. aemcarl@1), "
+                          f"or NAME@{ENSEMBLE}")
     return base, int(seed)
+
+
+def base_policy(name: str) -> str:
+    """The registered policy a name plays: NAME of NAME, NAME@SEED and NAME@ensemble."""
+    return ensemble_base(name) or split_seed(name)[0]
 
 
 def shipped_checkpoint(name: str) -> Path:
     """Where the package keeps the pretrained weights of `name`: NAME (the seed validation chose) or NAME@SEED."""
+    if ensemble_base(name):
+        raise ConfigError(f"policy {name!r} plays every shipped seed: its weights are `checkpoint_files`")
     base, seed = split_seed(name)
     folder = Path(str(resources.files("aemcarl") / "checkpoints" / base))
     return folder / f"{base}.pt" if seed is None else folder / "seeds" / f"{base}@{seed}.pt"
+
+
+def checkpoint_files(name: str) -> list[Path]:
+    """The shipped weight files `name` plays with: one, or each seed's for `NAME@ensemble`."""
+    base = ensemble_base(name)
+    if base is None:
+        return [shipped_checkpoint(name)]
+    return [shipped_checkpoint(f"{base}@{seed}") for seed in shipped_seeds(base)]
 
 
 def shipped_seeds(name: str) -> list[int]:
@@ -69,8 +94,10 @@ def load_policy(
 
     `lookahead` overrides how a value policy predicts the people for planning (ground_truth,
     constant_velocity, learned); None keeps the one it was trained with. `NAME@SEED` loads the shipped
-    checkpoint of that training seed.
+    checkpoint of that training seed, `NAME@ensemble` every shipped seed (their mean value plans).
     """
+    if ensemble_base(name):
+        return load_ensemble(ensemble_base(name), cfg, checkpoint, safety_space, device, lookahead)
     base, seed = split_seed(name)
     if seed is not None:
         if base not in LEARNED:
@@ -122,3 +149,32 @@ def load_policy(
     if lookahead is not None:
         policy.use_lookahead(lookahead)
     return policy, manifest
+
+
+def load_ensemble(base: str, cfg: SimConfig, checkpoint: str | Path | None = None, safety_space: float = 0.0,
+                  device: str = "cpu", lookahead: str | None = None) -> tuple[Policy, dict]:
+    """`BASE@ensemble`: the value policy of BASE planning with the mean value of its shipped seeds.
+
+    The manifest is the first seed's, with `ensemble_of` naming every member; the planner, its lookahead
+    and its reward are BASE's (the seeds share them: one training command).
+    """
+    from aemcarl.models.ensemble import SeedEnsemble
+    from aemcarl.policies.value_planner import ValuePolicy
+
+    name = f"{base}@{ENSEMBLE}"
+    if checkpoint is not None:
+        raise ConfigError(f"policy {name!r} plays the shipped seeds: drop --checkpoint")
+    if base not in LEARNED:
+        raise ConfigError(f"policy {name!r}: only learned policies have seeds, and {base!r} is not one")
+    seeds = shipped_seeds(base)
+    if len(seeds) < 2:
+        raise ConfigError(f"policy {name!r}: an ensemble needs at least 2 shipped seeds of {base!r}, it ships "
+                          f"{', '.join(f'{base}@{s}' for s in seeds) or 'none'}")
+    members = [load_policy(f"{base}@{seed}", cfg, None, safety_space, device, lookahead) for seed in seeds]
+    policy, manifest = members[0]
+    if type(policy) is not ValuePolicy:  # a planner with a second network (a predictor) of its own
+        raise ConfigError(f"policy {name!r}: ensembles plan with value networks alone; {base!r} also predicts "
+                          "the people with its own network")
+    policy.model = SeedEnsemble([member.model for member, _ in members]).eval()
+    policy.name = name
+    return policy, {**manifest, "ensemble_of": [f"{base}@{seed}" for seed in seeds]}

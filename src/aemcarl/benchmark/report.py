@@ -18,6 +18,7 @@ from aemcarl.benchmark.execute import EpisodeLog
 from aemcarl.benchmark.suite import Cell, PolicyEntry, Suite
 from aemcarl.evaluate.ceiling import cached_ceiling
 from aemcarl.evaluate.metrics import summarize
+from aemcarl.sim.config import OBSTACLE_SCENES
 
 METRICS = ("success_rate", "collision_rate", "timeout_rate", "nav_time", "discounted_return", "danger_frequency",
            "min_separation", "path_length", "intrusion_share", "jerk", "freezing_rate", "frozen_timeout_rate",
@@ -210,7 +211,8 @@ def markdown_tables(rows: list[dict], with_paper: bool = True) -> str:
             parts.append(line)
         parts.append("")
         if len(crowds) > 1:
-            parts.append("Success rate vs number of humans (trained with 5, no retraining):\n")
+            trained = "" if scenario in OBSTACLE_SCENES else " (trained with 5, no retraining)"  # those: 5-20
+            parts.append(f"Success rate vs number of humans{trained}:\n")
             parts.append("| method | " + " | ".join(str(h) for h in crowds) + " |")
             parts.append("|---" * (len(crowds) + 1) + "|")
             for policy in dict.fromkeys(r["policy"] for r in group):

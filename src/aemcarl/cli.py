@@ -650,7 +650,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 def _report_obstacles(args: argparse.Namespace) -> int:
     """`aemcarl report obstacles --results FOLDER`: the obstacles suite's section of docs/results.md."""
-    from aemcarl.benchmark.obstacles_page import scene_ceilings, write_obstacles_section
+    from aemcarl.benchmark.obstacles_page import scene_ceilings, scene_rows, write_obstacles_section
 
     others = [flag for flag, value in (("--teacher", args.teacher), ("--teacher-runs", args.teacher_runs),
                                        ("--latency", args.latency), ("--runs", args.runs)) if value]
@@ -660,13 +660,8 @@ def _report_obstacles(args: argparse.Namespace) -> int:
         raise ConfigError("report obstacles: --results takes one results folder of `aemcarl benchmark --suite "
                           f"obstacles`, got {' '.join(args.results) or 'none'}")
     folder = Path(args.results[0])
-    summary = folder / "summary.json"
-    if not summary.is_file():
-        raise ConfigError(f"--results {str(folder)!r}: no summary.json there; run `aemcarl benchmark --suite "
-                          f"obstacles --out {folder}` first")
-    rows = json.loads(summary.read_text())["cells"]
-    ceilings = scene_ceilings(sorted({r["humans"] for r in rows if r["humans"] is not None}),
-                              max((r["n_episodes"] for r in rows), default=0))
+    rows = scene_rows(folder)
+    ceilings = scene_ceilings(sorted({r["humans"] for r in rows}), max(r["n_episodes"] for r in rows))
     page = write_obstacles_section(Path(args.out or "docs/results.md"), folder, ceilings)
     print(f"wrote the obstacles section of {page}")
     return 0

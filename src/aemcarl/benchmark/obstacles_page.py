@@ -136,16 +136,21 @@ def target_lines(table: dict[tuple[str, str, int], Cell], humans: list[int],
     return lines
 
 
-def obstacles_section(folder: Path, ceilings: dict[tuple[str, int], float] | None = None) -> str:
-    """The section's Markdown: a table per scene (success (collision, wall hits) per policy and crowd), the targets."""
+def scene_rows(folder: Path) -> list[dict]:
+    """The summary rows of a results folder's cells in the obstacle scenes; a one-line error without any."""
     summary_path = Path(folder) / "summary.json"
     if not summary_path.is_file():
         raise ConfigError(f"--results {str(folder)!r}: no summary.json there; run `aemcarl benchmark --suite "
                           f"obstacles --out {folder}` first")
-    summary = json.loads(summary_path.read_text())
-    rows = [r for r in summary["cells"] if r["scenario"] in SCENES]
+    rows = [r for r in json.loads(summary_path.read_text())["cells"] if r["scenario"] in SCENES]
     if not rows:
         raise ConfigError(f"--results {str(folder)!r}: no cell of the scenes {', '.join(SCENES)}")
+    return rows
+
+
+def obstacles_section(folder: Path, ceilings: dict[tuple[str, int], float] | None = None) -> str:
+    """The section's Markdown: a table per scene (success (collision, wall hits) per policy and crowd), the targets."""
+    rows = scene_rows(folder)
     table = cells(rows)
     humans = sorted({r["humans"] for r in rows})
     cases = max(r["n_episodes"] for r in rows)

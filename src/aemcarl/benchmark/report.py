@@ -92,9 +92,9 @@ def policy_provenance(policies: tuple[PolicyEntry, ...]) -> dict[str, dict]:
     info = {}
     for entry in policies:
         own = {k: v for k, v in dataclasses.asdict(entry).items() if v is not None and k not in ("name", "policy")}
-        if ensemble_base(entry.policy):  # every seed's weights: the first seed's manifest tells how they trained
-            own["ensemble_of"] = [path.stem for path in checkpoint_files(entry.policy)]
         files = [Path(entry.checkpoint)] if entry.checkpoint else checkpoint_files(entry.policy)
+        if ensemble_base(entry.policy):  # every seed's weights: the first seed's manifest tells how they trained
+            own["ensemble_of"] = [path.stem for path in files]
         weights = files[0] if files else Path(entry.policy)
         path = weights.with_suffix(".json") if entry.policy not in SCRIPTED else None
         if path is None or not path.is_file():

@@ -96,8 +96,8 @@ def load_policy(
     constant_velocity, learned); None keeps the one it was trained with. `NAME@SEED` loads the shipped
     checkpoint of that training seed, `NAME@ensemble` every shipped seed (their mean value plans).
     """
-    if ensemble_base(name):
-        return load_ensemble(ensemble_base(name), cfg, checkpoint, safety_space, device, lookahead)
+    if (members_of := ensemble_base(name)) is not None:
+        return load_ensemble(members_of, cfg, checkpoint, safety_space, device, lookahead)
     base, seed = split_seed(name)
     if seed is not None:
         if base not in LEARNED:

@@ -67,7 +67,9 @@ def test_a_disc_hugging_the_wall_is_routed_round_it_not_through_it(x, gap):
     distance, direction = route(field, point)
     ends = np.array([[-4.0 - RADIUS - MARGIN, 0.0], [3.0 + RADIUS + MARGIN, 0.0]])
     walks = np.linalg.norm(ends - point[0], axis=-1) + np.linalg.norm(GOAL - ends, axis=-1)
-    assert walks.min() * 0.99 <= distance[0] <= walks.min() * 1.03 + 2 * CELL  # the field's 3%, the way out
+    # the distance is the ring point's field value (within 3% of its walk) plus the ring's radius 2 * CELL; by
+    # the triangle inequality the ring point's walk is at most the point's plus 2 * CELL
+    assert walks.min() * 0.99 <= distance[0] <= (walks.min() + 2 * CELL) * 1.03 + 2 * CELL
     assert direction[0, 1] <= 0.5  # never up into the wall: along it, or out and along
     if abs(walks[0] - walks[1]) > 0.5:  # away from the middle, toward the nearer end
         assert np.sign(direction[0, 0]) == np.sign(ends[np.argmin(walks), 0])

@@ -315,6 +315,25 @@ def test_compare_pairs_the_cases_of_two_results_folders(tmp_path, capsys):
     assert all(by_case[(r["policy"], r["humans"])][r["case"]] == (r["outcome"] == "success") for r in logged)
 
 
+def test_the_paired_readers_skip_a_half_written_line_and_never_rewrite_a_live_folder(tmp_path):
+    """A report read beside a benchmark still appending: the half-written last line is left out with a
+    warning, the file stays byte for byte (the writer's handle would otherwise point at a replaced file)."""
+    from aemcarl.benchmark.compare import case_successes
+    from aemcarl.benchmark.execute import CorruptRecordWarning
+
+    run(suite_from_dict(TINY), tmp_path / "a")
+    file = tmp_path / "a" / EPISODES_FILE
+    whole = file.read_text()
+    file.write_text(whole + whole.splitlines()[0][:40])  # a writer mid-line
+    before = file.read_bytes()
+    with pytest.warns(CorruptRecordWarning, match=f"{EPISODES_FILE}:{len(whole.splitlines()) + 1}: not JSON"):
+        by_case = case_successes(tmp_path / "a", key=lambda row: row["cell"] if row["case"] % 2 == 0 else None)
+    assert file.read_bytes() == before
+    logged = [json.loads(line) for line in whole.splitlines()]
+    assert by_case == {cell: {r["case"]: r["outcome"] == "success" for r in logged
+                              if r["cell"] == cell and r["case"] % 2 == 0} for cell in {r["cell"] for r in logged}}
+
+
 def test_a_results_page_keeps_the_sections_other_commands_wrote(tmp_path):
     from aemcarl.benchmark import write_results_page
 

@@ -21,7 +21,8 @@ def _folder(tmp_path: Path, success: dict[str, dict[tuple[str, int], list[bool]]
             rows.append({"policy": policy, "scenario": scene, "humans": humans, "recording": None, "n_episodes": n,
                          "success_rate": sum(outcomes) / n, "collision_rate": 1 - sum(outcomes) / n,
                          "collision_obstacle_rate": hits / n})
-            episodes += [{"policy": policy, "scenario": scene, "humans": humans, "case": case,
+            episodes += [{"cell": f"{policy}|{scene}|{humans}|invisible", "policy": policy, "scenario": scene,
+                          "humans": humans, "case": case,
                           "outcome": "success" if ok else "collision"} for case, ok in enumerate(outcomes)]
     (tmp_path / "summary.json").write_text(json.dumps({"cells": rows}))
     (tmp_path / "episodes.jsonl").write_text("\n".join(json.dumps(e) for e in episodes) + "\n")
@@ -50,6 +51,8 @@ def test_targets_judged_on_the_seed_mean(tmp_path):
     assert "| success >= 0.95, corridor, 10 humans | 0.950 +- 0.00 (0.05, 0.00) | met |" in text
     assert "| success >= 0.90, doorway, 20 humans | 0.850 +- 0.00 (0.15, 0.00) | short by 0.050 |" in text
     assert "4 of 4 cells above" in text and "| met |" in text.split("above ORCA")[1].splitlines()[0]
+    # paired case by case with ORCA: at 20 humans 12 cases only the network wins, none only ORCA (2 * 0.5^12)
+    assert "largest paired p 0.00049" in text
 
 
 def test_wall_hits_and_a_cell_below_orca_fail_their_targets(tmp_path):

@@ -27,7 +27,8 @@ def test_a_claim_is_reproduced_only_with_three_seeds_and_a_significant_paired_wi
 def test_the_page_from_a_results_folder(tmp_path):
     folder = tmp_path / "results"
     folder.mkdir()
-    rows = [{"policy": policy, "humans": humans, "case": c, "outcome": "success" if ok else "collision"}
+    rows = [{"cell": f"{policy}|circle_crossing|{humans}|invisible", "policy": policy, "humans": humans, "case": c,
+             "outcome": "success" if ok else "collision"}
             for policy, rate in (("aemcarl@0", 0.9), ("aemcarl@1", 0.8), ("aemcarl@2", 0.85), ("orca", 0.4))
             for humans in (5, 20) for c, ok in _seeds(rate, 1, 100)[0].items()]
     (folder / "episodes.jsonl").write_text("\n".join(json.dumps(r) for r in rows) + "\n")

@@ -13,6 +13,7 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
+from aemcarl.benchmark.compare import case_successes
 from aemcarl.evaluate.ceiling import compute_ceiling, progress_bar
 from aemcarl.sim.config import SimConfig, make_config
 
@@ -321,6 +322,14 @@ def _setting(scenario: str, humans: int | None, recording: str | None) -> str:
     return f"{humans} humans" if scenario == "circle_crossing" else f"replay {recording}"
 
 
+def _invisible_setting(row: dict) -> tuple[str, str] | None:
+    """(policy, setting) of a benchmark row the ceiling bounds (invisible robot, ORCA or recorded people)."""
+    if row.get("visible") or row.get("human_policy") not in (None, "orca") or \
+            row["scenario"] not in ("circle_crossing", "replay"):
+        return None
+    return row["policy"], _setting(row["scenario"], row.get("humans"), row.get("recording"))
+
+
 def case_outcomes(results: list[Path]) -> dict[tuple[str, str], dict[int, bool]]:
     """{(policy, setting): {case: success}} of the invisible-robot paper-preset results, case by case.
 
@@ -341,13 +350,8 @@ def case_outcomes(results: list[Path]) -> dict[tuple[str, str], dict[int, bool]]
         summary = json.loads((Path(folder) / "summary.json").read_text())
         if summary.get("protocol", {}).get("preset") != "paper" or not (Path(folder) / "episodes.jsonl").is_file():
             continue
-        for line in (Path(folder) / "episodes.jsonl").read_text().splitlines():
-            row = json.loads(line)
-            if row.get("visible") or row.get("human_policy") not in (None, "orca") or \
-                    row["scenario"] not in ("circle_crossing", "replay"):
-                continue
-            key = (row["policy"], _setting(row["scenario"], row.get("humans"), row.get("recording")))
-            found.setdefault(key, {})[row["case"]] = row["outcome"] == "success"
+        for key, cases in case_successes(folder, key=_invisible_setting).items():
+            found.setdefault(key, {}).update(cases)
     return found
 
 

@@ -13,11 +13,12 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Hashable
 from pathlib import Path
 
 import numpy as np
 
+from aemcarl.benchmark.execute import episode_rows
 from aemcarl.errors import ConfigError
 from aemcarl.evaluate.metrics import Z95
 
@@ -89,15 +90,23 @@ def _mean(rows: np.ndarray) -> float:
     return float(rows[:, 0].mean()) if len(rows) else float("nan")
 
 
-def case_successes(folder: str | Path) -> dict[tuple[str, int], dict[int, bool]]:
-    """(policy, humans) -> {case: success} from a results folder's episode records (one scenario and visibility).
+def by_policy_and_crowd(row: dict) -> tuple[str, int]:
+    """The default key of `case_successes`: (policy, humans)."""
+    return row["policy"], row["humans"]
 
-    What the paired tables of scripts/ read; cells that differ in anything but policy and crowd size collide.
+
+def case_successes(folder: str | Path, key: Callable[[dict], Hashable | None] = by_policy_and_crowd
+                   ) -> dict:
+    """{key(row): {case: success}} from a results folder's episode records; rows keyed None are left out.
+
+    What every paired table reads (the ceiling and obstacles sections, the reproduction page, scripts/).
+    With the default key, cells that differ in anything but policy and crowd size collide.
     """
-    out: dict[tuple[str, int], dict[int, bool]] = {}
-    for line in (Path(folder) / "episodes.jsonl").read_text().splitlines():
-        row = json.loads(line)
-        out.setdefault((row["policy"], row["humans"]), {})[row["case"]] = row["outcome"] == "success"
+    out: dict = {}
+    for row in episode_rows(Path(folder)):
+        group = key(row)
+        if group is not None:
+            out.setdefault(group, {})[row["case"]] = row["outcome"] == "success"
     return out
 
 

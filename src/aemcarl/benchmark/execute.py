@@ -108,6 +108,45 @@ class CorruptRecordWarning(UserWarning):
     """A line of episodes.jsonl that is not a whole episode record (it is skipped and replayed)."""
 
 
+def whole_records(path: Path) -> tuple[list[dict], list[str], int]:
+    """The whole episode records of an episodes.jsonl, each (cell, case) once (the first), with their lines.
+
+    A line that is not one (half-written by a killed run, or not a record) is skipped with a
+    `CorruptRecordWarning`. Returns the rows, their lines, and how many lines the file has; it never writes.
+    """
+    lines = path.read_text(errors="replace").splitlines(keepends=True)
+    rows, kept, seen = [], [], set()
+    for number, line in enumerate(lines, 1):
+        problem = None
+        try:
+            row = json.loads(line)
+        except json.JSONDecodeError:
+            problem = "not JSON (a half-written line of a killed run?)"
+        else:
+            if not isinstance(row, dict) or not isinstance(row.get("cell"), str) or not isinstance(
+                    row.get("case"), int) or "outcome" not in row:
+                problem = "not an episode record"
+            elif not line.endswith("\n"):
+                problem = "no line end (a half-written line of a killed run?)"
+        if problem is not None:
+            warnings.warn(f"{path}:{number}: {problem}; skipped, its episode will be played again",
+                          CorruptRecordWarning, stacklevel=4)
+            continue
+        if (row["cell"], row["case"]) not in seen:
+            seen.add((row["cell"], row["case"]))
+            rows.append(row)
+            kept.append(line)
+    return rows, kept, len(lines)
+
+
+def episode_rows(folder: Path) -> list[dict]:
+    """A results folder's episode records, read only (safe beside a benchmark still appending to it)."""
+    file = Path(folder) / EPISODES_FILE
+    if not file.is_file():
+        raise ConfigError(f"{str(folder)!r} holds no benchmark results (no {EPISODES_FILE})")
+    return whole_records(file)[0]
+
+
 class EpisodeLog:
     """Append-only JSON Lines of finished episodes, keyed by (cell, case)."""
 
@@ -119,30 +158,11 @@ class EpisodeLog:
         self._handle = open(path, "a")
 
     def _read(self) -> None:
-        lines = self.path.read_text(errors="replace").splitlines(keepends=True)
-        good = []
-        for number, line in enumerate(lines, 1):
-            problem = None
-            try:
-                row = json.loads(line)
-            except json.JSONDecodeError:
-                problem = "not JSON (a half-written line of a killed run?)"
-            else:
-                if not isinstance(row, dict) or not isinstance(row.get("cell"), str) or not isinstance(
-                        row.get("case"), int) or "outcome" not in row:
-                    problem = "not an episode record"
-                elif not line.endswith("\n"):
-                    problem = "no line end (a half-written line of a killed run?)"
-            if problem is not None:
-                warnings.warn(f"{self.path}:{number}: {problem}; skipped, its episode will be played again",
-                              CorruptRecordWarning, stacklevel=3)
-                continue
-            if (row["cell"], row["case"]) not in self.rows:
-                self.rows[(row["cell"], row["case"])] = row
-                good.append(line)
-        if len(good) != len(lines):  # drop the broken or repeated lines, atomically
+        rows, lines, total = whole_records(self.path)
+        self.rows = {(row["cell"], row["case"]): row for row in rows}
+        if len(lines) != total:  # drop the broken or repeated lines, atomically
             tmp = self.path.with_suffix(".tmp")
-            tmp.write_text("".join(good))
+            tmp.write_text("".join(lines))
             os.replace(tmp, self.path)
 
     def __contains__(self, key: tuple[str, int]) -> bool:

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from aemcarl.benchmark.compare import paired_success_difference
+from aemcarl.benchmark.compare import case_successes, paired_success_difference
 from aemcarl.benchmark.report import label
 from aemcarl.errors import ConfigError
 
@@ -86,11 +86,7 @@ def scene_ceilings(humans: list[int], cases: int, cache: Path | None = None) -> 
 
 def scene_outcomes(folder: Path) -> dict[tuple[str, str, int], dict[int, bool]]:
     """{(policy, scene, humans): {case: success}} from a results folder's episode records."""
-    found: dict[tuple[str, str, int], dict[int, bool]] = {}
-    for line in (Path(folder) / "episodes.jsonl").read_text().splitlines():
-        row = json.loads(line)
-        found.setdefault((row["policy"], row["scenario"], row["humans"]), {})[row["case"]] = row["outcome"] == "success"
-    return found
+    return case_successes(folder, key=lambda row: (row["policy"], row["scenario"], row["humans"]))
 
 
 def target_lines(table: dict[tuple[str, str, int], Cell], humans: list[int],

@@ -5,7 +5,15 @@ from pathlib import Path
 
 import pytest
 
-from aemcarl.benchmark.obstacles_page import BEGIN, END, cells, obstacles_section, write_obstacles_section
+from aemcarl.benchmark.obstacles_page import (
+    BEGIN,
+    END,
+    cells,
+    figure_rows,
+    obstacles_section,
+    success_figure,
+    write_obstacles_section,
+)
 from aemcarl.errors import ConfigError
 
 SCENES = ("corridor", "doorway")
@@ -18,8 +26,10 @@ def _folder(tmp_path: Path, success: dict[str, dict[tuple[str, int], list[bool]]
         for (scene, humans), outcomes in by_cell.items():
             n = len(outcomes)
             hits = walls if policy.startswith("aemcarl_obstacles") else 0
-            rows.append({"policy": policy, "scenario": scene, "humans": humans, "recording": None, "n_episodes": n,
-                         "success_rate": sum(outcomes) / n, "collision_rate": 1 - sum(outcomes) / n,
+            rate = sum(outcomes) / n
+            rows.append({"policy": policy, "scenario": scene, "humans": humans, "recording": None, "visible": False,
+                         "n_episodes": n, "success_rate": rate, "success_rate_ci": [rate, rate],
+                         "collision_rate": 1 - rate,
                          "collision_obstacle_rate": hits / n})
             episodes += [{"cell": f"{policy}|{scene}|{humans}|invisible", "policy": policy, "scenario": scene,
                           "humans": humans, "case": case,
@@ -75,6 +85,24 @@ def test_section_written_between_markers_and_kept_on_rewrite(tmp_path):
     assert text.count(BEGIN) == 1 and text.count(END) == 1
     assert text.index(BEGIN) < text.index("## Figures") and "| ORCA | - | 0.150 (0.85, 0.00) |" not in text
     assert "| ORCA | 0.150 (0.85, 0.00) |" in text
+    assert "success_vs_humans.png" not in text  # one crowd size: no line to draw
+
+
+def test_the_figure_draws_a_seeded_policy_once_at_its_mean_with_its_seeds_range(tmp_path):
+    by_seed = {"aemcarl_obstacles@0": (20, 10), "aemcarl_obstacles@1": (16, 12), "orca": (8, 2)}
+    folder = _folder(tmp_path, {name: {("corridor", 10): _outcomes(at_10), ("corridor", 20): _outcomes(at_20)}
+                                for name, (at_10, at_20) in by_seed.items()})
+    rows = json.loads((folder / "summary.json").read_text())["cells"]
+    drawn = figure_rows(rows, {("corridor", 10): 1.0})
+    assert sorted(r["policy"] for r in drawn) == ["aemcarl_obstacles"] * 2 + ["orca"] * 2
+    mean = next(r for r in drawn if r["policy"] == "aemcarl_obstacles" and r["humans"] == 10)
+    assert mean["success_rate"] == pytest.approx(0.9) and mean["success_rate_ci"] == [0.8, 1.0]
+    assert mean["ceiling"] == 1.0 and all("ceiling" not in r for r in drawn if r["humans"] == 20)
+    assert success_figure(rows, {("corridor", 10): 1.0}, tmp_path / "f.png").stat().st_size > 0
+    page = tmp_path / "results.md"
+    page.write_text("# Results\n")
+    assert "](figures/obstacles/success_vs_humans.png)" in write_obstacles_section(page, folder).read_text()
+    assert (tmp_path / "figures" / "obstacles" / "success_vs_humans.png").stat().st_size > 0
 
 
 def test_bad_folder_is_a_config_error(tmp_path):

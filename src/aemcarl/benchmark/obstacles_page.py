@@ -29,6 +29,8 @@ JUDGED = ("aemcarl_obstacles", "sarl_obstacles")
 BEGIN = "<!-- obstacles table: aemcarl report obstacles -->"
 END = "<!-- end obstacles table -->"
 FIGURES = Path("figures") / "obstacles"
+SUCCESS_FIGURE = "success_vs_humans.png"
+"""The section's figure: success against crowd size, a panel per scene."""
 
 
 @dataclass(frozen=True)
@@ -67,6 +69,34 @@ def cells(rows: list[dict]) -> dict[tuple[str, str, int], Cell]:
                               for m in ("success_rate", "collision_rate", "collision_obstacle_rate")),
                             spread=float(np.std([r["success_rate"] for r in group])))
     return out
+
+
+def figure_rows(rows: list[dict], ceilings: dict[tuple[str, int], float]) -> list[dict]:
+    """The rows the success figure draws, with the ceiling of their scene and crowd where it has been computed.
+
+    Each policy once: one trained with seeds (`NAME@SEED` rows) as its seed mean, the interval its seeds' range.
+    """
+    drawn = [dict(r) for r in rows if base_name(r["policy"]) == r["policy"]]
+    seeded: dict[tuple[str, str, int], list[dict]] = {}
+    for r in rows:
+        if base_name(r["policy"]) != r["policy"]:
+            seeded.setdefault((base_name(r["policy"]), r["scenario"], r["humans"]), []).append(r)
+    for (policy, _, _), group in seeded.items():
+        rates = [r["success_rate"] for r in group]
+        drawn.append({**group[0], "policy": policy, "success_rate": float(np.mean(rates)),
+                      "success_rate_ci": [min(rates), max(rates)]})
+    for r in drawn:
+        r.pop("ceiling", None)
+        if (r["scenario"], r["humans"]) in ceilings:
+            r["ceiling"] = ceilings[(r["scenario"], r["humans"])]
+    return drawn
+
+
+def success_figure(rows: list[dict], ceilings: dict[tuple[str, int], float], path: Path) -> Path | None:
+    """Success against crowd size, a panel per scene (`report.plot_versus_humans`), from `figure_rows`."""
+    from aemcarl.benchmark.report import plot_versus_humans
+
+    return plot_versus_humans(figure_rows(rows, ceilings), "success_rate", "success rate", path)
 
 
 def scene_ceilings(humans: list[int], cases: int, cache: Path | None = None) -> dict[tuple[str, int], float]:
@@ -144,8 +174,12 @@ def scene_rows(folder: Path) -> list[dict]:
     return rows
 
 
-def obstacles_section(folder: Path, ceilings: dict[tuple[str, int], float] | None = None) -> str:
-    """The section's Markdown: a table per scene (success (collision, wall hits) per policy and crowd), the targets."""
+def obstacles_section(folder: Path, ceilings: dict[tuple[str, int], float] | None = None,
+                      figure: str | None = None) -> str:
+    """The section's Markdown: a table per scene (success (collision, wall hits) per policy and crowd), the targets.
+
+    `figure`: the success figure's link, relative to the page, where one was drawn.
+    """
     rows = scene_rows(folder)
     table = cells(rows)
     humans = sorted({r["humans"] for r in rows})
@@ -177,6 +211,10 @@ def obstacles_section(folder: Path, ceilings: dict[tuple[str, int], float] | Non
             lines.append("| **ceiling** (clairvoyant) | " + " | ".join(
                 f"{ceilings[(scene, n)]:.3f}" if (scene, n) in ceilings else "-" for n in humans) + " |")
         lines.append("")
+    if figure is not None:
+        lines += [f"![Success against crowd size in every scene: a policy trained with seeds at its seed mean, its "
+                  f"bar spanning its seeds; the others with their 95% interval; the ceiling dashed where computed]"
+                  f"({figure})", ""]
     lines += target_lines(table, humans, scene_outcomes(Path(folder)))
     failures = sorted((Path(folder) / "failures").glob("*"))
     if failures:
@@ -188,7 +226,6 @@ def obstacles_section(folder: Path, ceilings: dict[tuple[str, int], float] | Non
 
 def write_obstacles_section(page: Path, folder: Path, ceilings: dict[tuple[str, int], float] | None = None) -> Path:
     """Write the section into `page` between its markers (added before the figures the first time), with figures."""
-    body = obstacles_section(folder, ceilings)
     page = Path(page)
     if not page.is_file():
         raise ConfigError(f"--out {str(page)!r}: no results page there; write it first with `aemcarl benchmark "
@@ -199,11 +236,11 @@ def write_obstacles_section(page: Path, folder: Path, ceilings: dict[tuple[str, 
         page.write_text(f"{head}\n{BEGIN}\n{END}\n{figures}{tail}" if figures else f"{text}\n{BEGIN}\n{END}\n")
     target = page.parent / FIGURES
     shutil.rmtree(target, ignore_errors=True)
-    failures = sorted((Path(folder) / "failures").glob("*"))
-    if failures:
-        target.mkdir(parents=True)
-        for figure in failures:
-            shutil.copy2(figure, target / figure.name)
+    target.mkdir(parents=True)
+    for figure in sorted((Path(folder) / "failures").glob("*")):
+        shutil.copy2(figure, target / figure.name)
+    drawn = success_figure(scene_rows(folder), ceilings or {}, target / SUCCESS_FIGURE)  # None: one crowd size
+    body = obstacles_section(folder, ceilings, (FIGURES / SUCCESS_FIGURE).as_posix() if drawn else None)
     from aemcarl.io import rewrite_section
 
     rewrite_section(page, BEGIN, END, body)

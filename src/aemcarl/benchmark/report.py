@@ -295,10 +295,15 @@ def plot_versus_humans(rows: list[dict], metric: str, ylabel: str, path: Path) -
     groups = {k: g for k, g in _groups(rows).items() if len({r["humans"] for r in g} - {None}) > 1}
     if not groups:
         return None
-    fig, axes = plt.subplots(1, len(groups), figsize=(5.5 * len(groups) + 2.4, 4.2), dpi=100, squeeze=False)
+    columns = min(len(groups), PANELS_PER_ROW)
+    lines = -(-len(groups) // columns)
+    fig, axes = plt.subplots(lines, columns, figsize=(5.5 * columns + 2.4, 4.2 * lines), dpi=100, squeeze=False)
     policies = list(dict.fromkeys(r["policy"] for r in rows))
+    used = axes.flat[: len(groups)]
+    for spare in axes.flat[len(groups):]:  # a last row not full: its empty places hold the legend
+        spare.axis("off")
     try:
-        for ax, (key, group) in zip(axes.flat, groups.items(), strict=True):
+        for ax, (key, group) in zip(used, groups.items(), strict=True):
             for policy in dict.fromkeys(r["policy"] for r in group):
                 mine = sorted((r for r in group if r["policy"] == policy), key=lambda r: r["humans"])
                 x = np.array([r["humans"] for r in mine])
@@ -309,8 +314,8 @@ def plot_versus_humans(rows: list[dict], metric: str, ylabel: str, path: Path) -
                 ax.errorbar(x, y, yerr=yerr, capsize=3, label=label(policy), **_line_style(policy, policies))
             ceiling = sorted({(r["humans"], r["ceiling"]) for r in group if "ceiling" in r and r["humans"]})
             if metric == "success_rate" and ceiling:
-                ax.plot(*zip(*ceiling, strict=True), color="black", linewidth=2.5, linestyle="--",
-                        label="ceiling (clairvoyant)", zorder=5)
+                ax.plot(*zip(*ceiling, strict=True), color="black", linewidth=2.5, linestyle="--", marker="D",
+                        markersize=6, label="ceiling (clairvoyant)", zorder=5)  # the marker: a lone crowd size shows
             ax.set_xlabel("number of humans")
             ax.set_ylabel(ylabel)
             ax.set_title(_title(*key), fontsize=10)
@@ -318,13 +323,21 @@ def plot_versus_humans(rows: list[dict], metric: str, ylabel: str, path: Path) -
             ax.set_xticks(sorted({r["humans"] for r in group}))
             if metric.endswith("_rate"):
                 ax.set_ylim(-0.02, 1.02)
-        axes.flat[-1].legend(fontsize=8, loc="center left", bbox_to_anchor=(1.02, 0.5))  # outside the data
+        handles, names = [], []  # every panel's lines once (a ceiling may be drawn in some panels only)
+        for ax in used:
+            for handle, name in zip(*ax.get_legend_handles_labels(), strict=True):
+                if name not in names:
+                    handles.append(handle)
+                    names.append(name)
+        used[-1].legend(handles, names, fontsize=8, loc="center left", bbox_to_anchor=(1.02, 0.5))  # outside the data
         save_figure(fig, path)
     finally:
         plt.close(fig)
     return path
 
 
+PANELS_PER_ROW = 3
+"""Settings side by side in a figure before it wraps (the obstacle suite's five scenes: two rows)."""
 MARKERS = ("o", "s", "^", "v", "D", "P", "X", "<", ">", "h", "*", "p", "d", "8")
 
 

@@ -196,7 +196,8 @@ def obstacles_section(folder: Path, ceilings: dict[tuple[str, int], float] | Non
              "collisions), collisions counting the wall hits; a `NAME` row under its `NAME@SEED` rows is their "
              "mean +- standard deviation over the seeds. The pre-obstacle checkpoints cannot see walls (their "
              "lookahead still refuses a step into one); the ceiling row is the clairvoyant planner's verified "
-             "achievable success on the same cases where it has been computed (`aemcarl ceiling --preset paper "
+             "achievable success on the same cases where it has been computed (a lower bound: a case whose search "
+             "ran out of its budget counts as unsolved; `aemcarl ceiling --preset paper "
              f"--scenario SCENE --humans N --cases {cases}`).", ""]
     for scene in SCENES:
         if not any(k[1] == scene for k in table):

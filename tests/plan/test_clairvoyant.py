@@ -96,3 +96,29 @@ def test_zero_margin_plans_pass_within_millimetres():
     cfg = make_config("paper", human_num=20)
     clearances = [ceiling_of(cfg, c, sample_episode(cfg, "test", c)[1]).min_clearance for c in range(4)]
     assert all(0 <= d for d in clearances) and min(clearances) < 0.01
+
+
+def _wall_clearances(cfg, future, actions) -> list[float]:
+    """Each planned step's swept clearance to the walls (holonomic: the action is the velocity)."""
+    from aemcarl.sim.kernels import obstacle_clearance
+
+    points = future.robot_pos + np.cumsum(np.vstack([[0.0, 0.0], actions * cfg.time_step]), axis=0)
+    return [obstacle_clearance(*a, *b, future.robot_radius, future.obstacle_vertices, future.obstacle_next)
+            for a, b in zip(points[:-1], points[1:], strict=True)]
+
+
+def test_a_wall_margin_keeps_every_step_that_far_from_the_walls():
+    """Round the door's frame from off to its side: the earliest arrival under the protocol's rule (0) grazes
+    the frame; a wall margin of 0.1 m keeps every step 0.1 m off it, and a robot that starts nearer the wall
+    than that still gets a plan."""
+    cfg = make_config("paper", scenario="doorway", train_scenario="doorway", human_num=1)
+    future = dataclasses.replace(roll_out(cfg, sample_episode(cfg, "test", 0)[1]), robot_pos=np.array([2.5, -1.5]))
+    grazing = _wall_clearances(cfg, future, solve(future, cfg).actions)
+    kept = _wall_clearances(cfg, future, solve(future, cfg, wall_margin=0.1).actions)
+    assert min(grazing) < 0.05 and min(kept) >= 0.1
+    near = dataclasses.replace(future, robot_pos=np.array([3.0, -0.32]))  # 0.02 m below the door's wall
+    plan = solve(near, cfg, wall_margin=0.1, horizon=10)
+    chain = plan.actions if plan.solved else plan.partial
+    assert chain is not None and len(chain) and min(_wall_clearances(cfg, near, chain)) >= 0.02 - 1e-9
+    with pytest.raises(ConfigError, match="wall_margin"):
+        solve(future, cfg, wall_margin=-0.1)

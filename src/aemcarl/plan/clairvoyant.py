@@ -29,6 +29,7 @@ from aemcarl.errors import ConfigError
 from aemcarl.plan.kernels import space_time_search
 from aemcarl.sim.actions import action_table
 from aemcarl.sim.config import SimConfig
+from aemcarl.sim.kernels import obstacle_clearance
 from aemcarl.sim.scenarios import Case
 from aemcarl.sim.simulator import CrowdSim
 
@@ -139,15 +140,24 @@ class Plan:
 
 
 def solve(future: CrowdFuture, cfg: SimConfig, margin: float | np.ndarray = 0.0, grid: float = DEFAULT_GRID,
-          max_expansions: int = DEFAULT_EXPANSIONS, horizon: int | None = None) -> Plan:
+          max_expansions: int = DEFAULT_EXPANSIONS, horizon: int | None = None, wall_margin: float = 0.0) -> Plan:
     """A* over space-time for the earliest step at which the robot reaches its goal with `margin` clearance.
 
-    `margin` is one clearance (m) for every step or one per step (T,); `horizon` stops the search at
+    `margin` is one clearance (m) to people for every step or one per step (T,); `horizon` stops the search at
     that many steps (the plan then leads to the deepest node nearest the goal when no arrival is found).
+    `wall_margin` (m) is the clearance every step keeps from the static obstacles (0: the simulator's rule,
+    not touching one); from a start already closer than that, steps keep at least the start's clearance.
     """
     margins = np.broadcast_to(np.asarray(margin, dtype=np.float64), (future.steps,))
     if not (np.isfinite(margins).all() and (margins >= 0).all()):
         raise ConfigError(f"margin must be a clearance >= 0 m, got {margin!r}")
+    if not (math.isfinite(wall_margin) and wall_margin >= 0):
+        raise ConfigError(f"wall_margin must be a clearance >= 0 m, got {wall_margin!r}")
+    vertices, following = _obstacles_of(future)
+    if wall_margin > 0 and following.shape[0]:  # a robot already nearer the wall may still move off or along it
+        x, y = float(future.robot_pos[0]), float(future.robot_pos[1])
+        wall_margin = min(wall_margin, max(obstacle_clearance(x, y, x, y, future.robot_radius, vertices, following),
+                                           0.0))
     start = time.perf_counter()
     table = np.ascontiguousarray(action_table(cfg.kinematics, cfg.robot_v_pref, cfg.speed_samples,
                                               cfg.rotation_samples))
@@ -159,8 +169,8 @@ def solve(future: CrowdFuture, cfg: SimConfig, margin: float | np.ndarray = 0.0,
         float(future.robot_pos[1]), future.robot_theta, float(future.robot_goal[0]), float(future.robot_goal[1]),
         future.robot_radius, table, unicycle, cfg.time_step, cfg.episode_time_limit - 1,
         cfg.outcome_order == "timeout_first", np.ascontiguousarray(margins), grid, HEADING_BINS, reach,
-        future.steps if horizon is None else horizon, max_expansions, horizon is None,
-        *_obstacles_of(future))
+        future.steps if horizon is None else horizon, max_expansions, horizon is None, vertices, following,
+        float(wall_margin))
     seconds = time.perf_counter() - start
     if status == 1:
         return Plan(table[chain], int(expansions), seconds, partial=None)

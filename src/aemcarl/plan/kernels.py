@@ -29,14 +29,15 @@ def _to_go(d, radius, reach):
 @numba.njit(cache=True)
 def space_time_search(pos, vel, mask, times, human_radius, start_x, start_y, start_theta, goal_x, goal_y,
                       robot_radius, actions, unicycle, dt, timeout_at, timeout_first, margins, grid, heading_bins,
-                      reach, horizon, max_expansions, prune, obstacle_vertices, obstacle_next):
+                      reach, horizon, max_expansions, prune, obstacle_vertices, obstacle_next, wall_margin):
     """A* from the robot's start through the people's future (T steps) for the earliest arrival.
 
     `margins` (T,) is the clearance required at each step. With `horizon` < T the search stops at
     that depth: the leaves count as plan ends (a receding-horizon planner's use). `prune` drops nodes
     that cannot arrive before the last step even at full speed (a full search; never a receding one,
     whose leaves need not arrive). Static obstacles (packed vertices and next indices) forbid every step
-    whose swept disc touches an edge: the simulator's rule (`sim.kernels.obstacle_clearance`).
+    whose swept disc comes within `wall_margin` of an edge (0: touches one, the simulator's rule,
+    `sim.kernels.obstacle_clearance`).
 
     Returns:
         (status, chain, expansions): status 1 an arrival, 0 no arrival (the chain leads to the deepest
@@ -95,7 +96,8 @@ def space_time_search(pos, vel, mask, times, human_radius, start_x, start_y, sta
                 near_mask[:near], actions[a, 0], actions[a, 1], unicycle, dt)
             if hit or clearance < margins[k]:
                 continue
-            if walls and obstacle_clearance(rx, ry, px, py, robot_radius, obstacle_vertices, obstacle_next) < 0:
+            if walls and obstacle_clearance(rx, ry, px, py, robot_radius, obstacle_vertices,
+                                            obstacle_next) < wall_margin:
                 continue
             if at_goal:
                 if timeout and timeout_first:

@@ -45,6 +45,8 @@ class SearchConfig:
     """Metres per search cell."""
     max_expansions: int = 4000
     """Nodes one decision may expand (bounds its time)."""
+    wall_margin: float = 0.0
+    """Clearance (m) every planned step keeps from the static obstacles (walls are known, so it does not grow)."""
 
 
 def predicted_future(state: CrowdState, b: int, cfg: SimConfig, steps: int) -> CrowdFuture:
@@ -93,7 +95,8 @@ class SearchPolicy:
         future = predicted_future(state, b, self.cfg, self.steps + 1)
         fallback: np.ndarray | None = None
         for margins in self._margins:  # the widest buffer under which the robot arrives or outlasts the horizon
-            plan = solve(future, self.cfg, margins, self.config.grid, self.config.max_expansions, horizon=self.steps)
+            plan = solve(future, self.cfg, margins, self.config.grid, self.config.max_expansions, horizon=self.steps,
+                         wall_margin=self.config.wall_margin)
             chain = plan.actions if plan.solved else plan.partial
             if chain is None or not len(chain):
                 continue

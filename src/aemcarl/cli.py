@@ -821,6 +821,14 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     from aemcarl.benchmark.suite import added_policies, suite_settings
 
     suite = load_suite(args.suite)
+    playing = suite
+    if args.only:
+        names = suite.policy_names()
+        unknown = [name for name in args.only if name not in names]
+        if unknown:
+            raise ConfigError(f"--only {' '.join(unknown)}: not a policy of suite {suite.name!r} "
+                              f"(its policies: {', '.join(names)})")
+        playing = dataclasses.replace(suite, policies=tuple(suite.entry(name) for name in dict.fromkeys(args.only)))
     out = Path(args.out or f"results/{suite.name}")
     stored = out / "suite.json"
     settings = suite_settings(suite)
@@ -839,7 +847,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     save_json(suite.to_dict(), stored)
     _first_compile_notice()
     backend = "ray" if args.ray or args.ray_address else "local"
-    log, seconds = play(suite, out, workers=args.workers, use_ray=args.ray, ray_address=args.ray_address,
+    log, seconds = play(playing, out, workers=args.workers, use_ray=args.ray, ray_address=args.ray_address,
                         chunk=args.chunk, batch=args.batch, show_progress=not args.no_progress)
     timing = out / "timing.json"  # one entry per run that played episodes
     runs = json.loads(timing.read_text())["runs"] if timing.is_file() else []
@@ -1093,6 +1101,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"episodes simulated together in a task (default {DEFAULT_BATCH})")
     p.add_argument("--results-page", default=None, help="also write a Markdown results page (e.g. docs/results.md)")
     p.add_argument("--no-render", action="store_true", help="skip the trajectory plots and GIFs")
+    p.add_argument("--only", nargs="+", default=None, metavar="POLICY",
+                   help="play only these of the suite's policies now (e.g. one just shipped); the folder keeps the "
+                        "whole suite, a later run without --only plays the rest")
     p.add_argument("--ceiling", action="store_true",
                    help="also the clairvoyant ceiling of every non-reactive setting (a ceiling row in the tables and "
                         "a line in the success plot; cached, so a second run only reads it)")

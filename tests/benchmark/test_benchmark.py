@@ -181,6 +181,26 @@ def test_a_suite_with_added_policies_extends_its_folder(tmp_path, capsys):
         assert "holds another suite" in capsys.readouterr().err
 
 
+def test_only_plays_the_named_policies_and_a_later_run_the_rest(tmp_path, capsys):
+    """`--only` plays one policy's cells of the suite now; the folder keeps the whole suite, and a run without
+    it plays the others and replays nothing."""
+    from aemcarl.cli import main
+
+    suite = tmp_path / "two.toml"
+    suite.write_text('name = "two"\npreset = "paper"\ncases = 3\npolicies = ["orca", "linear"]\nhumans = [5]\n'
+                     'visible = [false]\n')
+    args = ["benchmark", "--suite", str(suite), "--out", str(tmp_path / "r"), "--no-progress", "--no-render"]
+    assert main([*args, "--only", "linear"]) == 0
+    log = tmp_path / "r" / EPISODES_FILE
+    first = log.read_text()
+    assert {json.loads(line)["policy"] for line in first.splitlines()} == {"linear"}
+    assert json.loads((tmp_path / "r" / "suite.json").read_text())["policies"] == ["orca", "linear"]
+    assert main(args) == 0
+    assert log.read_text().startswith(first) and len(log.read_text().splitlines()) == 6
+    assert main([*args, "--only", "sarl"]) == 2
+    assert "--only sarl: not a policy of suite 'two' (its policies: orca, linear)" in capsys.readouterr().err
+
+
 def test_failures_are_drawn_from_the_log(tmp_path):
     """The first failed cases of each cell at the render crowd, one figure per cell; none where all succeed."""
     from aemcarl.benchmark.report import failed_cases

@@ -227,6 +227,7 @@ def obstacles_section(folder: Path, ceilings: dict[tuple[str, int], float] | Non
 
 def write_obstacles_section(page: Path, folder: Path, ceilings: dict[tuple[str, int], float] | None = None) -> Path:
     """Write the section into `page` between its markers (added before the figures the first time), with figures."""
+    rows = scene_rows(folder)  # a folder without the suite's cells fails here, before the page is touched
     page = Path(page)
     if not page.is_file():
         raise ConfigError(f"--out {str(page)!r}: no results page there; write it first with `aemcarl benchmark "
@@ -240,7 +241,7 @@ def write_obstacles_section(page: Path, folder: Path, ceilings: dict[tuple[str, 
     target.mkdir(parents=True)
     for figure in sorted((Path(folder) / "failures").glob("*")):
         shutil.copy2(figure, target / figure.name)
-    drawn = success_figure(scene_rows(folder), ceilings or {}, target / SUCCESS_FIGURE)  # None: one crowd size
+    drawn = success_figure(rows, ceilings or {}, target / SUCCESS_FIGURE)  # None: one crowd size
     body = obstacles_section(folder, ceilings, (FIGURES / SUCCESS_FIGURE).as_posix() if drawn else None)
     from aemcarl.io import rewrite_section
 

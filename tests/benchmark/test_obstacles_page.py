@@ -14,6 +14,7 @@ from aemcarl.benchmark.obstacles_page import (
     success_figure,
     write_obstacles_section,
 )
+from aemcarl.benchmark.report import label
 from aemcarl.errors import ConfigError
 
 SCENES = ("corridor", "doorway")
@@ -108,3 +109,13 @@ def test_the_figure_draws_a_seeded_policy_once_at_its_mean_with_its_seeds_range(
 def test_bad_folder_is_a_config_error(tmp_path):
     with pytest.raises(ConfigError, match="no summary.json"):
         obstacles_section(tmp_path)
+
+
+def test_a_cell_still_being_played_says_how_far_and_its_verdicts_are_so_far(tmp_path):
+    folder = _folder(tmp_path, {"sarl_obstacles": {("corridor", 10): _outcomes(10, n=12)},
+                                "orca": {("corridor", 10): _outcomes(8)}})
+    text = obstacles_section(folder)
+    assert "| SARL (obstacles) | 0.833 (0.17, 0.00; 12 of 20 played) |" in text.replace(
+        label("sarl_obstacles"), "SARL (obstacles)")
+    assert "short by 0.117 (the cell is still being played)" in text
+    assert "| so far met |" in text and "| ORCA | 0.400 (0.60, 0.00) |" in text

@@ -41,11 +41,21 @@ class Cell:
     collision: float
     wall: float
     spread: float | None = None  # standard deviation of success over the seeds; None for one run
+    episodes: int | None = None
+    """Episodes played (the fewest of the seeds'); the suite's cases once the cell is whole."""
+    cases: int | None = None
+    """The suite's cases a cell: a cell still being played says how far it is."""
+
+    @property
+    def partial(self) -> bool:
+        """Whether the cell has fewer episodes than the suite's cases (its benchmark is still running)."""
+        return self.episodes is not None and self.cases is not None and self.episodes < self.cases
 
     def text(self) -> str:
-        """The table cell: success (+- seed spread) (collision, wall collisions)."""
+        """The table cell: success (+- seed spread) (collision, wall collisions[; n of N played])."""
         spread = f" +- {self.spread:.2f}" if self.spread is not None else ""
-        return f"{self.success:.3f}{spread} ({self.collision:.2f}, {self.wall:.2f})"
+        played = f"; {self.episodes} of {self.cases} played" if self.partial else ""
+        return f"{self.success:.3f}{spread} ({self.collision:.2f}, {self.wall:.2f}{played})"
 
 
 def base_name(policy: str) -> str:
@@ -58,16 +68,19 @@ def cells(rows: list[dict]) -> dict[tuple[str, str, int], Cell]:
     """{(policy, scene, humans): Cell} of a suite summary's rows, plus a seed mean under each `NAME@SEED`'s base."""
     out: dict[tuple[str, str, int], Cell] = {}
     seeded: dict[tuple[str, str, int], list[dict]] = {}
+    cases = max((r.get("n_episodes", 0) for r in rows), default=0) or None  # the suite's cases: its whole cells'
     for r in rows:
         key = (r["policy"], r["scenario"], r["humans"])
-        out[key] = Cell(r["success_rate"], r["collision_rate"], r.get("collision_obstacle_rate", 0.0))
+        out[key] = Cell(r["success_rate"], r["collision_rate"], r.get("collision_obstacle_rate", 0.0),
+                        episodes=r.get("n_episodes"), cases=cases)
         if base_name(r["policy"]) != r["policy"]:
             seeded.setdefault((base_name(r["policy"]), r["scenario"], r["humans"]), []).append(r)
     for key, group in seeded.items():
         if len(group) > 1 and key not in out:
             out[key] = Cell(*(float(np.mean([r[m] if m in r else 0.0 for r in group]))
                               for m in ("success_rate", "collision_rate", "collision_obstacle_rate")),
-                            spread=float(np.std([r["success_rate"] for r in group])))
+                            spread=float(np.std([r["success_rate"] for r in group])),
+                            episodes=min((r.get("n_episodes", 0) for r in group), default=None), cases=cases)
     return out
 
 
@@ -132,18 +145,22 @@ def target_lines(table: dict[tuple[str, str, int], Cell], humans: list[int],
                 lines.append(f"| success >= {least:.2f}, {scene}, {n} humans | not played | - |")
                 continue
             verdict = "met" if cell.success >= least else f"short by {least - cell.success:.3f}"
+            if cell.partial:
+                verdict = f"so far {verdict} (the cell is still being played)"
             lines.append(f"| success >= {least:.2f}, {scene}, {n} humans | {cell.text()} | {verdict} |")
-        above, played, worst = [], 0, []
+        above, played, worst, unfinished = [], 0, [], False
         for scene in SCENES:
             for n in humans:
                 cell, orca = table.get((policy, scene, n)), table.get(("orca", scene, n))
                 if cell is None or orca is None:
                     continue
                 played += 1
+                unfinished = unfinished or cell.partial
                 worst.append((cell.wall, scene, n))
                 if cell.success > orca.success:
                     above.append((scene, n))
         if played:
+            so_far = "so far " if unfinished else ""  # some cells are still being played
             below = [f"{s} {n}" for s in SCENES for n in humans
                      if (policy, s, n) in table and ("orca", s, n) in table and (s, n) not in above]
             runs = [name for name, _, _ in outcomes if base_name(name) == policy]  # the policy, or each of its seeds
@@ -154,10 +171,10 @@ def target_lines(table: dict[tuple[str, str, int], Cell], humans: list[int],
             lines.append(f"| above ORCA in every cell | {len(above)} of {played} cells above"
                          + (f" (not: {', '.join(below)})" if below else "")
                          + (f"; largest paired p {p_max:.2g}" if np.isfinite(p_max) else "")
-                         + f" | {'met' if len(above) == played else 'not met'} |")
+                         + f" | {so_far}{'met' if len(above) == played else 'not met'} |")
             wall, scene, n = max(worst, key=lambda item: item[0])  # the first of the worst cells
             lines.append(f"| wall collisions <= {WALL_LIMIT:.2f} in every cell | at most {wall:.3f} ({scene}, "
-                         f"{n} humans) | {'met' if wall <= WALL_LIMIT else 'not met'} |")
+                         f"{n} humans) | {so_far}{'met' if wall <= WALL_LIMIT else 'not met'} |")
         lines.append("")
     return lines
 

@@ -572,7 +572,7 @@ def cmd_ceiling(args: argparse.Namespace) -> int:
     return 0
 
 
-REPORT_PAGES = ("ceiling", "reproduction", "obstacles")
+REPORT_PAGES = ("ceiling", "reproduction", "obstacles", "fault")
 
 
 def cmd_report(args: argparse.Namespace) -> int:
@@ -590,6 +590,12 @@ def cmd_report(args: argparse.Namespace) -> int:
         return _report_reproduction(args, command)
     if args.page == "obstacles":
         return _report_obstacles(args)
+    for folder in args.results:
+        if not ((Path(folder) / "summary.json").is_file() or Path(folder).suffix == ".json" and Path(folder).is_file()):
+            raise ConfigError(f"--results {folder!r}: neither a folder `aemcarl benchmark` wrote (summary.json) nor "
+                              "the .json of `aemcarl evaluate --out`")
+    if args.page == "fault":
+        return _report_fault(args)
     from aemcarl.benchmark.ceiling_page import (
         CROWDNAV_SETTINGS,
         blame_section,
@@ -599,16 +605,13 @@ def cmd_report(args: argparse.Namespace) -> int:
         ceiling_rows,
         collision_blame,
         crowdnav_section,
+        kept_fault_section,
         policy_success,
         recorded_crowdnav_success,
         recorded_success,
         search_section,
     )
 
-    for folder in args.results:
-        if not ((Path(folder) / "summary.json").is_file() or Path(folder).suffix == ".json" and Path(folder).is_file()):
-            raise ConfigError(f"--results {folder!r}: neither a folder `aemcarl benchmark` wrote (summary.json) nor "
-                              "the .json of `aemcarl evaluate --out`")
     out = Path(args.out or f"docs/{args.page}.md")
     rows = ceiling_rows(margins=tuple(args.margin), workers=args.workers, progress=not args.no_progress,
                         only_cached=args.cached_only)
@@ -643,8 +646,27 @@ def cmd_report(args: argparse.Namespace) -> int:
                 raise ConfigError(f"--teacher {str(folder)!r}: not a results folder of `aemcarl benchmark`")
         page += "\n" + teacher_section(orca, planned, [Path(r) for r in args.teacher_runs],
                                        out.parent / "figures" / "teacher_curves.png")
+    kept = kept_fault_section(out)  # written by `aemcarl report fault` from other results: kept
+    page += f"\n{kept}" if kept else ""
     atomic_write(out, lambda tmp: Path(tmp).write_text(page))
     print(f"wrote {out} and {figure}")
+    return 0
+
+
+def _report_fault(args: argparse.Namespace) -> int:
+    """`aemcarl report fault --results FOLDER...`: every given policy's at-fault table, a section of docs/ceiling.md."""
+    from aemcarl.benchmark.ceiling_page import write_fault_section
+
+    others = [flag for flag, value in (("--teacher", args.teacher), ("--teacher-runs", args.teacher_runs),
+                                       ("--latency", args.latency), ("--runs", args.runs),
+                                       ("--cached-only", args.cached_only)) if value]
+    if others:
+        raise ConfigError(f"report fault: {', '.join(others)} belong to `report ceiling` / `report reproduction`")
+    if not args.results:
+        raise ConfigError("report fault: --results takes the results folders (or `evaluate --out` .json files) "
+                          "whose collisions it classifies, got none")
+    page = write_fault_section(Path(args.out or "docs/ceiling.md"), [Path(f) for f in args.results])
+    print(f"wrote the at-fault section of {page}")
     return 0
 
 
@@ -1064,9 +1086,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("report", help="write a results page of the docs from the package's own measurements")
     p.add_argument("page", help="ceiling: achievable success per setting and margin (docs/ceiling.md); "
+                   "fault: who closed the gap, every policy of --results (a section of docs/ceiling.md); "
                    "obstacles: the obstacles suite's section of docs/results.md (--out: that page); "
                                 "reproduction: the paper's claims with seeds (docs/reproduction.md)")
-    p.add_argument("--out", default=None, help="the page to write (default docs/PAGE.md; obstacles: docs/results.md)")
+    p.add_argument("--out", default=None, help="the page to write (default docs/PAGE.md; obstacles: docs/results.md; "
+                                                  "fault: docs/ceiling.md)")
     p.add_argument("--results", nargs="*", default=[],
                    help="benchmark result folders, or `evaluate --out` .json files, whose policies' success the "
                         "page sets against the ceiling")

@@ -1,5 +1,6 @@
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,6 +24,27 @@ def test_shipped_suites_load(name):
 
     benchmark = build_parser()._subparsers._group_actions[0].choices["benchmark"]  # the CLI names it
     assert name in next(a for a in benchmark._actions if "--suite" in a.option_strings).help
+
+
+@pytest.mark.parametrize("path", sorted(str(p) for p in (Path(__file__).parents[2] / "benchmarks").rglob("*.toml")))
+def test_the_experiment_suites_in_benchmarks_load(path):
+    """The suite files of benchmarks/ (the teacher experiment, the at-fault pass) stay valid suites.
+
+    A suite of checkpoints trained into a local run folder (`runs/...`, never committed) may only lack those.
+    """
+    try:
+        suite = load_suite(path)
+    except ConfigError as exc:
+        assert "no checkpoint at 'runs/" in str(exc)
+        return
+    assert suite.cells() and suite.cases >= 1
+
+
+def test_the_fault_pass_is_the_paper_suite_invisible():
+    fault = load_suite(str(Path(__file__).parents[2] / "benchmarks/fault/paper_invisible.toml"))
+    paper = load_suite("paper")
+    assert fault.policy_names() == paper.policy_names() and fault.preset == paper.preset == "paper"
+    assert {c.visible for c in fault.cells()} == {False} and {c.humans for c in fault.cells()} == {5, 10, 15, 20}
 
 
 def test_paper_suite_is_the_paper_protocol():

@@ -11,9 +11,11 @@ from aemcarl.benchmark.ceiling_page import (
     ceiling_rows,
     collision_blame,
     crowdnav_section,
+    kept_fault_section,
     policy_success,
     recorded_crowdnav_success,
     search_section,
+    write_fault_section,
 )
 from aemcarl.cli import main
 
@@ -103,3 +105,37 @@ def test_the_crowdnav_section_sets_its_checkpoints_against_their_own_preset():
     assert "| SARL | 0.980 (0.980) |" in section
     shipped = recorded_crowdnav_success()
     assert set(shipped[5]) >= {"sarl", "lm_sarl", "lstm_rl", "cadrl"}
+
+
+def _fault_folder(tmp_path, at_fault: float):
+    folder = tmp_path / f"fault{at_fault}"
+    folder.mkdir()
+    (folder / "summary.json").write_text(json.dumps({"protocol": {"preset": "paper"}, "cells": [
+        {"policy": "cadrl", "scenario": "circle_crossing", "recording": None, "humans": 20, "visible": False,
+         "human_policy": None, "n_episodes": 100, "collision_rate": 0.31, "collision_at_fault": at_fault}]}))
+    return folder
+
+
+def test_the_fault_section_is_appended_once_replaced_after_and_kept_by_the_ceiling_page(tmp_path):
+    page = tmp_path / "ceiling.md"
+    page.write_text("# The ceiling\n\nrows\n")
+    write_fault_section(page, [_fault_folder(tmp_path, 0.2)])
+    first = page.read_text()
+    assert first.startswith("# The ceiling\n\nrows\n") and "| CADRL | 0.310 / 0.200 (65%) |" in first
+    write_fault_section(page, [_fault_folder(tmp_path, 0.1)])
+    second = page.read_text()
+    assert second.count("every policy of the paper suite") == 1 and "| CADRL | 0.310 / 0.100 (32%) |" in second
+    kept = kept_fault_section(page)
+    assert kept.startswith("<!-- fault table") and kept.rstrip().endswith("<!-- end fault table -->")
+    assert "0.310 / 0.100" in kept and "rows" not in kept
+    assert kept_fault_section(tmp_path / "absent.md") == ""
+
+
+def test_the_fault_page_refuses_no_results_and_a_folder_that_is_not_one(tmp_path, capsys):
+    assert main(["report", "fault"]) == 2
+    assert "--results takes the results folders" in capsys.readouterr().err
+    assert main(["report", "fault", "--results", str(tmp_path)]) == 2
+    assert "neither a folder `aemcarl benchmark` wrote" in capsys.readouterr().err
+    assert main(["report", "fault", "--results", str(_fault_folder(tmp_path, 0.2)),
+                 "--out", str(tmp_path / "none.md")]) == 2
+    assert "no page there" in capsys.readouterr().err

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from aemcarl.benchmark.compare import case_successes
+from aemcarl.errors import ConfigError
 from aemcarl.evaluate.ceiling import compute_ceiling, progress_bar
 from aemcarl.sim.config import SimConfig, make_config
 
@@ -283,7 +284,16 @@ def collision_blame(results: list[Path]) -> dict[tuple[str, str], dict]:
     return found
 
 
-def blame_section(blame: dict[tuple[str, str], dict]) -> str:
+BLAME_HEADING = "## Who closed the gap: collisions that were the robot's"
+
+FAULT_BEGIN = "<!-- fault table: aemcarl report fault -->"
+FAULT_END = "<!-- end fault table -->"
+"""Markers of the section `aemcarl report fault` writes into the ceiling page (kept when the page is rewritten)."""
+
+FAULT_HEADING = "## Who closed the gap, every policy of the paper suite"
+
+
+def blame_section(blame: dict[tuple[str, str], dict], heading: str = BLAME_HEADING) -> str:
     """Who closed the gap: each policy's collision rate, the robot's share of it, per setting."""
 
     def order(setting: str) -> tuple:
@@ -292,7 +302,7 @@ def blame_section(blame: dict[tuple[str, str], dict]) -> str:
 
     settings = sorted(dict.fromkeys(s for _, s in blame), key=order)
     policies = list(dict.fromkeys(p for p, _ in blame))
-    lines = ["## Who closed the gap: collisions that were the robot's", "",
+    lines = [heading, "",
              "At first contact the robot is at fault when it was closing the gap: it moved toward the person "
              "at least as fast as the person moved toward it (a robot standing still, backing away or overtaken "
              "is never at fault, a head-on at equal speeds is; a wall is always the robot's; "
@@ -465,3 +475,34 @@ def teacher_section(orca: Path, ceiling: Path, runs: list[Path], figure: Path | 
             plot_curves(runs, figure)
             lines += ["", f"![teacher curves](figures/{figure.name})"]
     return "\n".join(lines) + "\n"
+
+
+def kept_fault_section(page: Path) -> str:
+    """The `report fault` section of an existing page, markers included ("" when it has none)."""
+    text = Path(page).read_text() if Path(page).is_file() else ""
+    if FAULT_BEGIN not in text or FAULT_END not in text:
+        return ""
+    return FAULT_BEGIN + text.split(FAULT_BEGIN, 1)[1].split(FAULT_END, 1)[0] + FAULT_END + "\n"
+
+
+def write_fault_section(page: Path, results: list[Path]) -> Path:
+    """Write every given result's at-fault table into `page` between the fault markers (appended the first time).
+
+    Shown apart from the ceiling page's own at-fault table: these folders hold every policy of a suite (e.g.
+    `benchmarks/fault/paper_invisible.toml`, the paper suite's policies on 100 test cases), where that table
+    holds the results the ceiling was measured against.
+    """
+    blame = collision_blame(results)  # a folder that is not a results folder fails here, before the page is touched
+    if not blame:
+        raise ConfigError("report fault: no paper-preset result among --results classifies its collisions "
+                          "(`collision_at_fault`); play them with this version of `aemcarl benchmark`")
+    page = Path(page)
+    if not page.is_file():
+        raise ConfigError(f"--out {str(page)!r}: no page there; write it first with `aemcarl report ceiling`")
+    text = page.read_text()
+    if FAULT_BEGIN not in text:
+        page.write_text(f"{text.rstrip()}\n\n{FAULT_BEGIN}\n{FAULT_END}\n")
+    from aemcarl.io import rewrite_section
+
+    rewrite_section(page, FAULT_BEGIN, FAULT_END, blame_section(blame, FAULT_HEADING))
+    return page

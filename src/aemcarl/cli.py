@@ -572,7 +572,7 @@ def cmd_ceiling(args: argparse.Namespace) -> int:
     return 0
 
 
-REPORT_PAGES = ("ceiling", "reproduction", "obstacles", "fault")
+REPORT_PAGES = ("ceiling", "reproduction", "obstacles", "fault", "seeds")
 
 
 def cmd_report(args: argparse.Namespace) -> int:
@@ -590,6 +590,8 @@ def cmd_report(args: argparse.Namespace) -> int:
         return _report_reproduction(args, command)
     if args.page == "obstacles":
         return _report_obstacles(args)
+    if args.page == "seeds":
+        return _report_seeds(args)
     for folder in args.results:
         if not ((Path(folder) / "summary.json").is_file() or Path(folder).suffix == ".json" and Path(folder).is_file()):
             raise ConfigError(f"--results {folder!r}: neither a folder `aemcarl benchmark` wrote (summary.json) nor "
@@ -686,6 +688,23 @@ def _report_obstacles(args: argparse.Namespace) -> int:
     ceilings = scene_ceilings(sorted({r["humans"] for r in rows}), max(r["n_episodes"] for r in rows))
     page = write_obstacles_section(Path(args.out or "docs/results.md"), folder, ceilings)
     print(f"wrote the obstacles section of {page}")
+    return 0
+
+
+def _report_seeds(args: argparse.Namespace) -> int:
+    """`aemcarl report seeds --results FOLDER`: the paired seeds section of docs/results.md."""
+    from aemcarl.benchmark.seeds_page import write_seeds_section
+
+    others = [flag for flag, value in (("--teacher", args.teacher), ("--teacher-runs", args.teacher_runs),
+                                       ("--latency", args.latency), ("--runs", args.runs),
+                                       ("--cached-only", args.cached_only)) if value]
+    if others:
+        raise ConfigError(f"report seeds: {', '.join(others)} belong to `report ceiling` / `report reproduction`")
+    if len(args.results) != 1:
+        raise ConfigError("report seeds: --results takes one results folder of `aemcarl benchmark --suite seeds`, "
+                          f"got {' '.join(args.results) or 'none'}")
+    page = write_seeds_section(Path(args.out or "docs/results.md"), Path(args.results[0]))
+    print(f"wrote the paired seeds section of {page}")
     return 0
 
 
@@ -1088,9 +1107,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("page", help="ceiling: achievable success per setting and margin (docs/ceiling.md); "
                    "fault: who closed the gap, every policy of --results (a section of docs/ceiling.md); "
                    "obstacles: the obstacles suite's section of docs/results.md (--out: that page); "
+                   "seeds: the seeds suite's paired section of docs/results.md; "
                                 "reproduction: the paper's claims with seeds (docs/reproduction.md)")
-    p.add_argument("--out", default=None, help="the page to write (default docs/PAGE.md; obstacles: docs/results.md; "
-                                                  "fault: docs/ceiling.md)")
+    p.add_argument("--out", default=None, help="the page to write (default docs/PAGE.md; obstacles, seeds: "
+                                                  "docs/results.md; fault: docs/ceiling.md)")
     p.add_argument("--results", nargs="*", default=[],
                    help="benchmark result folders, or `evaluate --out` .json files, whose policies' success the "
                         "page sets against the ceiling")

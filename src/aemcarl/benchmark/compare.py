@@ -90,6 +90,12 @@ def _mean(rows: np.ndarray) -> float:
     return float(rows[:, 0].mean()) if len(rows) else float("nan")
 
 
+def method_of(policy: str) -> str:
+    """The method a played policy is a seed of: `aemcarl@1` -> `aemcarl`; `aemcarl@ensemble` is its own."""
+    name, _, seed = policy.partition("@")
+    return name if seed.isdigit() else policy
+
+
 def by_policy_and_crowd(row: dict) -> tuple[str, int]:
     """The default key of `case_successes`: (policy, humans)."""
     return row["policy"], row["humans"]

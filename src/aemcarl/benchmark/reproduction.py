@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from aemcarl.benchmark.compare import case_successes, paired_bootstrap
+from aemcarl.benchmark.compare import case_successes, method_of, paired_bootstrap
 
 ALPHA = 0.05
 RESAMPLES = 10_000
@@ -61,7 +61,7 @@ def method_cases(folder: Path) -> dict[str, dict[int, list[dict[int, bool]]]]:
     """The success of each case, per seed, per crowd size, per method (NAME@SEED grouped under NAME)."""
     out: dict[str, dict[int, list[dict[int, bool]]]] = defaultdict(lambda: defaultdict(list))
     for (policy, humans), cases in sorted(case_successes(folder).items()):
-        out[policy.split("@")[0]][humans].append(cases)
+        out[method_of(policy)][humans].append(cases)
     return out
 
 

@@ -1,51 +1,49 @@
-"""The seeds table: every training seed of a method on the same seeded cases, and paired tests between methods.
+"""The paired seeds section of docs/results.md (`aemcarl report seeds`): every training seed on the same cases.
 
-Usage: python scripts/seeds_table.py [RESULTS] [--docs]
-  RESULTS: the folder of `aemcarl benchmark --suite seeds --out RESULTS` (default results/seeds).
-  Prints each seed's success per crowd size with each method's mean +- std over its seeds, then, for every
-  pair of methods, the difference of each seed pair (exact McNemar on the per-case successes: both play the
-  same cases) and of the methods' seed means (paired bootstrap over the cases, 10,000 resamples: a case's
-  outcome is shared by every seed's row, so the cases, not the seed-case pairs, are resampled). A method
-  shipped with one seed (rgl_linear) is paired with every seed of the other. --docs rewrites the section
-  between its markers in docs/results.md (kept when `aemcarl benchmark --results-page` regenerates the page).
+A method is its shipped seeds (`NAME@SEED`; a bare name is a method of one seed), played on the same seeded
+cases (the `seeds` suite), so every comparison is paired: two seeds by the exact McNemar test on the
+per-case successes, two methods' seed means by the paired bootstrap over the cases (a case's outcome is
+shared by every seed's row, so the cases, not the seed-case pairs, are resampled). A seed ensemble
+(`NAME@ensemble`: one plan from the mean value of every seed) is its own row, paired with each seed of its
+method and with their mean: what planning with all seeds buys over one.
 """
 
 from __future__ import annotations
 
 import itertools
 import json
-import sys
 from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
 
-from aemcarl.benchmark.compare import case_successes, paired_success_difference
+from aemcarl.benchmark.compare import case_successes, method_of, paired_success_difference
 from aemcarl.benchmark.reproduction import RESAMPLES, seed_mean_difference
-from aemcarl.io import rewrite_section
+from aemcarl.errors import ConfigError
 
-REPO = Path(__file__).resolve().parents[1]
 ALPHA = 0.05
-BEGIN = "<!-- paired seeds table: python scripts/seeds_table.py --docs -->"
+BEGIN = "<!-- paired seeds table: aemcarl report seeds -->"
 END = "<!-- end paired seeds table -->"
 INTRO = """## Training seeds, paired
 
 A learned result is a distribution over training seeds. Here every shipped seed of AEMCARL and of SARL
 trained by AEMCARL's own command (`sarl_paper`: the same preset, schedule, engine and checkpoint
-selection), and the shipped RGL-Linear, play the same 500 seeded test cases (`aemcarl benchmark --suite
-seeds --out results/seeds --workers 2`, then `python scripts/seeds_table.py --docs`). Differences of two
-seeds are exact McNemar tests on the per-case successes; differences of two methods' seed means are
-paired bootstrap tests over the cases. Every rate equals the one the checkpoint's manifest records from
-`aemcarl evaluate` (a replay of the same seeded cases plays the same episodes).
+selection), the seed ensembles (`NAME@ensemble`: one plan from the mean value of the three seeds) and the
+shipped RGL-Linear play the same 500 seeded test cases (`aemcarl benchmark --suite seeds --out
+results/seeds --workers 2`, then `aemcarl report seeds --results results/seeds`). Differences of two
+seeds, or of an ensemble and one seed, are exact McNemar tests on the per-case successes; differences of
+two methods' seed means (or of an ensemble and its seeds' mean) are paired bootstrap tests over the cases.
+Every seed's rate equals the one its manifest records from `aemcarl evaluate` (a replay of the same seeded
+cases plays the same episodes).
 
 """
 
 
 def methods(policies: list[str]) -> dict[str, list[str]]:
-    """Methods -> their policies, in the order given (NAME@SEED grouped under NAME; a bare name is its own method)."""
+    """Methods -> their policies, in the order given."""
     out: dict[str, list[str]] = defaultdict(list)
     for policy in policies:
-        out[policy.split("@")[0]].append(policy)
+        out[method_of(policy)].append(policy)
     return dict(out)
 
 
@@ -61,8 +59,21 @@ def _significance(p: float, resamples: int | None = None) -> str:
     return f"{shown}{', significant' if p < ALPHA else ''}"
 
 
-def table(folder: Path) -> str:
-    """Per-seed success with method means, then the paired differences, as Markdown."""
+def _pairs(groups: dict[str, list[str]]) -> list[tuple[str, list[str], str, list[str]]]:
+    """The method pairs compared: an ensemble with its own seeds only; any two other methods with each other."""
+    ensembles = [m for m in groups if m.endswith("@ensemble")]
+    pairs = [(m, groups[m], m.split("@")[0], groups[m.split("@")[0]]) for m in ensembles
+             if m.split("@")[0] in groups]
+    plain = [(m, s) for m, s in groups.items() if m not in ensembles]
+    return pairs + [(a, sa, b, sb) for (a, sa), (b, sb) in itertools.combinations(plain, 2)]
+
+
+def seeds_table(folder: Path) -> str:
+    """Per-seed success with method means, then the paired differences, as Markdown.
+
+    Only the crowd sizes every played policy has played whole are shown (a suite still being played, or played
+    with `--only`, says which are pending); a policy with no episode yet is left out.
+    """
     data = case_successes(folder)
     groups = methods(suite_order(folder, {policy for policy, _ in data}))
     suite = json.loads((folder / "suite.json").read_text()) if (folder / "suite.json").is_file() else {}
@@ -92,10 +103,10 @@ def table(folder: Path) -> str:
             lines.append(f"| **{method}** (mean +- std) | {len(members)} | " + " | ".join(cells) + " |")
     lines += ["", "| A vs B | " + " | ".join(f"{h} humans: A - B (p)" for h in crowds) + " |",
               "|---|" + "---|" * len(crowds)]
-    for (name_a, seeds_a), (name_b, seeds_b) in itertools.combinations(groups.items(), 2):
+    for name_a, seeds_a, name_b, seeds_b in _pairs(groups):
         if len(seeds_a) > 1 and len(seeds_b) > 1:  # seed i against seed i
             pairs = list(zip(seeds_a, seeds_b, strict=False))
-        else:  # a single-seed method against each seed of the other
+        else:  # a single-seed method (or an ensemble) against each seed of the other
             pairs = [(a, b) for a in seeds_a for b in seeds_b]
         for a, b in pairs:
             cells = []
@@ -115,23 +126,24 @@ def table(folder: Path) -> str:
     if pending:
         lines += ["", f"Not yet played by every policy (resumable, left out above): "
                       f"{', '.join(map(str, pending))} humans."]
+    unplayed = [p if isinstance(p, str) else p["name"] for p in suite.get("policies", [])]
+    unplayed = [p for p in unplayed if p not in every]
+    if unplayed:
+        lines += ["", f"Not played yet: {', '.join(unplayed)}."]
     return "\n".join(lines)
 
 
-def main() -> None:
-    """Print the table, or put it between its markers in docs/results.md (--docs)."""
-    args = [a for a in sys.argv[1:] if not a.startswith("--")]
-    folder = Path(args[0]) if args else REPO / "results" / "seeds"
-    if not (folder / "episodes.jsonl").is_file():
-        print(f"{str(folder)!r} holds no episodes.jsonl: run `aemcarl benchmark --suite seeds --out {folder}` first",
-              file=sys.stderr)
-        sys.exit(2)
-    body = table(folder)
-    if "--docs" in sys.argv[1:]:
-        rewrite_section(REPO / "docs" / "results.md", BEGIN, END, INTRO + body)
-    else:
-        print(body)
+def write_seeds_section(page: Path, folder: Path) -> Path:
+    """Put the section between its markers of `page` (docs/results.md; kept when the benchmark rewrites it)."""
+    if not (Path(folder) / "episodes.jsonl").is_file():
+        raise ConfigError(f"--results {str(folder)!r}: holds no episodes.jsonl; play it first with "
+                          f"`aemcarl benchmark --suite seeds --out {folder}`")
+    body = INTRO + seeds_table(Path(folder))  # read before the page is touched
+    page = Path(page)
+    if not page.is_file():
+        raise ConfigError(f"--out {str(page)!r}: no results page there; write it first with `aemcarl benchmark "
+                          "--results-page`")
+    from aemcarl.io import rewrite_section
 
-
-if __name__ == "__main__":
-    main()
+    rewrite_section(page, BEGIN, END, body)
+    return page

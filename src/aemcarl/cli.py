@@ -22,6 +22,7 @@ import numpy as np
 from aemcarl.deploy.contract import DEFAULT_MAX_PEOPLE, DEFAULT_VIEW_RADIUS
 from aemcarl.errors import AemcarlError, ConfigError
 from aemcarl.io import save_json
+from aemcarl.plan.clairvoyant import DEFAULT_EXPANSIONS
 from aemcarl.sim.config import PRESETS, SCENARIOS, SimConfig, human_policies, make_config
 from aemcarl.sim.driver import DEFAULT_BATCH
 from aemcarl.sim.scenarios import CASE_FIELDS, case_seed
@@ -554,7 +555,7 @@ def cmd_ceiling(args: argparse.Namespace) -> int:
     for margin in args.margin:
         bar = None if args.no_progress else progress_bar(args.cases, f"ceiling margin {margin:g} m")
         results.append(compute_ceiling(cfg, range(args.cases), margin, args.phase, args.workers, cache=cache,
-                                       progress=bar))
+                                       progress=bar, max_expansions=args.max_expansions))
     protocol = _describe(cfg)
     if args.json:
         print(json.dumps({"protocol": protocol, "phase": args.phase, "results": [
@@ -1098,6 +1099,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="clearance (m) required at every step, one or more (default 0: the protocol's rule)")
     p.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1,
                    help="processes (default: one per core)")
+    p.add_argument("--max-expansions", type=positive_int, default=DEFAULT_EXPANSIONS,
+                   help=f"the search's node budget per case (default {DEFAULT_EXPANSIONS:,}); a larger one searches "
+                        "again only the cached cases a smaller one left undecided")
     p.add_argument("--cache", default=None, help="cache folder (default results/ceiling)")
     p.add_argument("--json", action="store_true", help="print one JSON object (per-case rows included)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -75,13 +75,32 @@ def test_the_cache_key_names_the_cases_and_the_search_not_the_reward(monkeypatch
 
     cfg = make_config("paper", human_num=5)
     shaped = dataclasses.replace(cfg, reward=dataclasses.replace(cfg.reward, kind="adaptive", progress=0.1))
-    assert cache_key(shaped, "test", 0.0, 0.05, 10) == cache_key(cfg, "test", 0.0, 0.05, 10)
-    assert cache_key(make_config("paper", human_num=10), "test", 0.0, 0.05, 10) != cache_key(cfg, "test", 0.0, 0.05, 10)
-    assert cache_key(cfg, "test", 0.1, 0.05, 10) != cache_key(cfg, "test", 0.0, 0.05, 10)
+    assert cache_key(shaped, "test", 0.0, 0.05) == cache_key(cfg, "test", 0.0, 0.05)
+    assert cache_key(make_config("paper", human_num=10), "test", 0.0, 0.05) != cache_key(cfg, "test", 0.0, 0.05)
+    assert cache_key(cfg, "test", 0.1, 0.05) != cache_key(cfg, "test", 0.0, 0.05)
     import aemcarl.evaluate.ceiling as ceiling
 
     door = make_config("paper", scenario="doorway", human_num=5)
-    before = cache_key(door, "test", 0.0, 0.05, 10), cache_key(cfg, "test", 0.0, 0.05, 10)
+    before = cache_key(door, "test", 0.0, 0.05), cache_key(cfg, "test", 0.0, 0.05)
     monkeypatch.setattr(ceiling, "ROUTE_VERSION", ceiling.ROUTE_VERSION + 1)
-    assert cache_key(door, "test", 0.0, 0.05, 10) != before[0]
-    assert cache_key(cfg, "test", 0.0, 0.05, 10) == before[1]
+    assert cache_key(door, "test", 0.0, 0.05) != before[0]
+    assert cache_key(cfg, "test", 0.0, 0.05) == before[1]
+
+
+def test_a_larger_budget_searches_again_only_what_a_smaller_one_left_undecided(capsys, tmp_path):
+    """Budget 50 decides no 20-human case; 200,000 searches them again into the same file; a budget
+    between them then reads the decided cases and searches nothing."""
+    def run(budget: int) -> dict:
+        assert main(["ceiling", "--preset", "paper", "--humans", "20", "--cases", "2", "--workers", "1",
+                     "--max-expansions", str(budget), "--json", "--no-progress", "--cache", str(tmp_path / "c")]) == 0
+        return json.loads(capsys.readouterr().out)["results"][0]
+
+    small = run(50)
+    assert small["exhausted"] == 2 and small["ceiling"] == 0.0 and small["computed"] == 2
+    large = run(200_000)
+    assert large["computed"] == 2 and large["exhausted"] == 0 and large["ceiling"] == 1.0
+    assert run(1000)["computed"] == 0
+    assert len(next((tmp_path / "c").glob("*.jsonl")).read_text().splitlines()) == 4  # one file, budget apart
+    with pytest.raises(SystemExit) as exit_:
+        main(["ceiling", "--max-expansions", "0"])
+    assert exit_.value.code == 2 and "--max-expansions" in capsys.readouterr().err

@@ -16,6 +16,7 @@ from pathlib import Path
 from aemcarl.benchmark.compare import case_successes
 from aemcarl.errors import ConfigError
 from aemcarl.evaluate.ceiling import compute_ceiling, progress_bar
+from aemcarl.plan.clairvoyant import DEFAULT_EXPANSIONS
 from aemcarl.sim.config import SimConfig, make_config
 
 CROWDS = (5, 10, 15, 20, 25, 30)
@@ -215,7 +216,9 @@ def ceiling_page(rows: list[dict], success: dict[tuple, dict[str, float]] | None
              "500 test cases per crowd, 200 replayed crossings per recording. Reproduce: "
              f"`{command or f'aemcarl report ceiling --margin {margins}'}` "
              "(one cell: `aemcarl ceiling --preset paper --humans 20 --margin 0 0.1 0.2`; the policies' results: "
-             "`aemcarl evaluate --policy P --preset paper --humans N --cases 500 --out P_N.json`).", "",
+             "`aemcarl evaluate --policy P --preset paper --humans N --cases 500 --out P_N.json`). \"Not shown "
+             f"(search limit)\": cases the search's budget ({DEFAULT_EXPANSIONS:,} nodes a case) left undecided, "
+             "counted as unsolved; `aemcarl ceiling --max-expansions N` searches only those again.", "",
              "| setting | margin (m) | cases | ceiling | solvable | not shown (search limit) | mean earliest arrival "
              "(s) | search, core s per case |", "|---|---:|---:|---:|---:|---:|---:|---:|"]
     lines += [f"| {r['setting']} | {r['margin']:g} | {r['cases']} | {_ceiling_cells(r)} |" for r in rows]

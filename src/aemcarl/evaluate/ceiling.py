@@ -6,8 +6,11 @@ simulator; a case counts as solvable only if that replay succeeds with the asked
 share of solvable cases is the ceiling, a lower bound of the best achievable success rate.
 
 Cases are cached one JSON line each in `results/ceiling/<key>.jsonl` (`$AEMCARL_CEILING_CACHE`), the key a digest of the
-simulator config, the phase, the margin and the search settings, so a later run (or `evaluate
---ceiling`) computes only the cases it has not seen; an interrupted run keeps every finished case.
+simulator config, the phase, the margin and the grid, so a later run (or `evaluate --ceiling`) computes
+only the cases it has not seen; an interrupted run keeps every finished case. The search's expansion
+budget is not in the key: a case the search decided (a verified arrival, or none within the grid) is
+decided for any budget, and a case a budget left undecided (`exhausted`) is searched again only by a run
+with a larger budget (`aemcarl ceiling --max-expansions`), whose answer replaces it in the same file.
 """
 
 from __future__ import annotations
@@ -32,20 +35,20 @@ def default_cache() -> Path:
     """Where case ceilings are cached: `results/ceiling` beside the results, or `$AEMCARL_CEILING_CACHE`."""
     return Path(os.environ.get("AEMCARL_CEILING_CACHE", "results/ceiling"))
 CHUNK = 10
-SEARCH_VERSION = 1
-"""Bumped when the search changes what it finds: old cache entries then no longer match."""
+SEARCH_VERSION = 2
+"""Bumped when the search changes what it finds: old cache entries then no longer match (2: the expansion
+budget left the key)."""
 
 
-def cache_key(cfg: SimConfig, phase: str, margin: float, grid: float, max_expansions: int) -> str:
-    """A digest naming the case set and the search: the same key means the same answers.
+def cache_key(cfg: SimConfig, phase: str, margin: float, grid: float) -> str:
+    """A digest naming the case set and the search: the same key means the same answers (budget apart).
 
     The reward is left out: the ceiling is the simulator's goal, collision and time rules, whatever a step
     pays, so a reward setting (or a reward field added later) keeps every cached case. Scenes with obstacles
     add the route rule's version (`sim.route.ROUTE_VERSION`): their people follow routes.
     """
     sim = {key: value for key, value in dataclasses.asdict(cfg).items() if key != "reward"}
-    named = {"sim": sim, "phase": phase, "margin": margin, "grid": grid, "expansions": max_expansions,
-             "version": SEARCH_VERSION}
+    named = {"sim": sim, "phase": phase, "margin": margin, "grid": grid, "version": SEARCH_VERSION}
     if cfg.scenario in OBSTACLE_SCENES:  # the people walk routes there: a change of the route rule is new cases
         named["routes"] = ROUTE_VERSION
     blob = json.dumps(named, sort_keys=True, default=str)
@@ -100,16 +103,18 @@ def compute_ceiling(cfg: SimConfig, cases: Sequence[int], margin: float = 0.0, p
                     use_cache: bool = True, only_cached: bool = False) -> Ceiling | None:
     """The ceiling of `cases` of `phase`, from the cache where known; `progress(done, solvable)` per chunk.
 
+    A cached case left undecided by a smaller budget than `max_expansions` is searched again.
+
     `cache` is the cache folder (default `default_cache()`); `use_cache=False` neither reads nor writes one;
     `only_cached=True` searches nothing and returns None unless the cache holds every case.
     """
     require_non_reactive(cfg)
     start = time.perf_counter()
     folder = Path(cache) if cache is not None else default_cache()
-    path = folder / f"{cache_key(cfg, phase, margin, grid, max_expansions)}.jsonl" if use_cache else None
+    path = folder / f"{cache_key(cfg, phase, margin, grid)}.jsonl" if use_cache else None
     known = _read(path) if path is not None else {}
     wanted = list(cases)
-    missing = [c for c in wanted if c not in known]
+    missing = [c for c in wanted if c not in known or undecided(known[c], max_expansions)]
     if only_cached and missing:
         return None
     done_before = len(wanted) - len(missing)
@@ -145,8 +150,13 @@ def compute_ceiling(cfg: SimConfig, cases: Sequence[int], margin: float = 0.0, p
     return Ceiling(margin, [known[c] for c in wanted], len(missing), time.perf_counter() - start)
 
 
+def undecided(row: CaseCeiling, max_expansions: int) -> bool:
+    """Whether a larger budget could still decide this cached case: its search ran out below `max_expansions`."""
+    return row.exhausted and row.expansions < max_expansions
+
+
 def _read(path: Path) -> dict[int, CaseCeiling]:
-    """Cached cases of `path` (a torn last line from a kill is skipped)."""
+    """Cached cases of `path`, the last line of a case winning (a larger budget's); a torn last line is skipped."""
     known: dict[int, CaseCeiling] = {}
     if not path.is_file():
         return known
@@ -192,7 +202,7 @@ def cached_ceiling(cfg: SimConfig, cases: Sequence[int], margin: float = 0.0, ph
     if reactive_reason(cfg):
         return None
     folder = Path(cache) if cache is not None else default_cache()
-    known = _read(folder / f"{cache_key(cfg, phase, margin, DEFAULT_GRID, DEFAULT_EXPANSIONS)}.jsonl")
+    known = _read(folder / f"{cache_key(cfg, phase, margin, DEFAULT_GRID)}.jsonl")
     wanted = list(cases)
     if not wanted or any(c not in known for c in wanted):
         return None

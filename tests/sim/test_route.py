@@ -137,6 +137,34 @@ def test_the_progress_reward_pays_route_metres_and_is_off_by_default():
     assert extra[0] > 0.5 and extra[1] < -0.3 and extra[0] > extra[2]
 
 
+def test_a_step_into_a_wall_gains_no_progress_and_is_valued_at_its_penalty_alone():
+    """Past the wall the route distance is a shortcut through it: such a step must pay the collision
+    penalty and nothing more, whatever the network thinks of the place behind the wall."""
+    import dataclasses
+
+    from aemcarl.policies.base import planned_values
+    from aemcarl.sim.dynamics import Event
+    from aemcarl.sim.rewards import make_reward
+    from aemcarl.sim.simulator import lookahead
+    from aemcarl.sim.state import CrowdState
+
+    cfg = make_config("paper", human_num=1)
+    shaped_cfg = dataclasses.replace(cfg, reward=dataclasses.replace(cfg.reward, progress=0.5))
+    case = scene_case(case_seed("test", 0), cfg, "corridor", 1)._replace(
+        obstacles=BLOCK, robot=np.array([0.0, -0.35, 0.0, 3.0, RADIUS, 1.0]),
+        humans=np.array([[-3.0, -6.0, -3.0, -7.0, 0.3, 1.0]]))
+    state = CrowdState.from_cases([case])
+    moves = np.array([[[0.0, 1.0], [1.0, 0.0]]])  # into the wall (the goal straight behind it), along it
+    look = lookahead(state, moves, shaped_cfg, make_reward(shaped_cfg))
+    assert look.outcome.event[0, 0] == Event.COLLISION_OBSTACLE and look.wall_hit.tolist() == [[True, False]]
+    assert look.reward[0, 0] == cfg.reward.collision_penalty
+    values = np.array([[5.0, 0.5]])  # a network sure the far side of the wall is a fine place to be
+    q = planned_values(look.reward, values, 0.9, cfg.time_step, state.robot_v_pref, look.wall_hit)
+    assert q[0, 0] == cfg.reward.collision_penalty and q[0, 1] > q[0, 0]
+    unruled = planned_values(look.reward, values, 0.9, cfg.time_step, state.robot_v_pref)
+    assert np.array_equal(unruled[:, 1], q[:, 1]) and unruled[0, 0] > q[0, 0]  # the rule touches walls only
+
+
 def test_a_negative_progress_weight_is_refused():
     import pytest
 

@@ -72,9 +72,19 @@ def walls_from_segments(segments: np.ndarray | None, mask: np.ndarray | None = N
 
 
 def planned_values(reward: np.ndarray, next_values: np.ndarray, gamma: float, time_step: float,
-                   v_pref: np.ndarray) -> np.ndarray:
-    """(B, K) r(s, a) + gamma^(dt v_pref) V(s'_a): what every value planner maximises (torch or ONNX values)."""
-    return reward + (gamma ** (time_step * np.asarray(v_pref)))[:, None] * next_values
+                   v_pref: np.ndarray, wall_hit: np.ndarray | None = None) -> np.ndarray:
+    """(B, K) r(s, a) + gamma^(dt v_pref) V(s'_a): what every value planner maximises (torch or ONNX values).
+
+    A candidate into a static obstacle (`wall_hit`, the lookahead's `Lookahead.wall_hit`) is valued at its
+    reward alone: the episode ends there, and the network's value of a robot inside a wall is no evidence
+    (without this rule the planners chose a wall over a free move, the next state past the wall looking
+    clear). CrowdNav's rule, which adds V(s') to every candidate, a collision with a person included, is
+    kept for people: every CrowdNav result stays as it was (an open plane has no wall to hit).
+    """
+    future = (gamma ** (time_step * np.asarray(v_pref)))[:, None] * next_values
+    if wall_hit is not None:
+        future = np.where(wall_hit, 0.0, future)
+    return reward + future
 
 
 def velocity_to_action(velocity: np.ndarray, state: CrowdState, kinematics: str) -> np.ndarray:

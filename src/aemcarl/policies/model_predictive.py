@@ -20,6 +20,7 @@ import torch
 
 from aemcarl.errors import ConfigError
 from aemcarl.models.transform import from_robot_frame
+from aemcarl.policies.base import planned_values
 from aemcarl.policies.value_planner import ValuePolicy
 from aemcarl.sim.humans.base import HumanStep
 from aemcarl.sim.simulator import CrowdSim, Lookahead, lookahead
@@ -74,7 +75,8 @@ class ModelPredictivePolicy(ValuePolicy):
         look = look if look is not None else self.predicted_lookahead(state)
         values = self.candidate_values(look)
         discount = self.gamma ** (self.cfg.time_step * state.robot_v_pref)
-        return look, look.reward + discount[:, None] * values, values, discount
+        return look, planned_values(look.reward, values, self.gamma, self.cfg.time_step, state.robot_v_pref,
+                                    look.wall_hit), values, discount
 
     def _children(self, state: CrowdState, look: Lookahead, top: np.ndarray) -> CrowdState:
         """(B * w) states after each env's top actions, with the predicted humans."""
@@ -92,7 +94,8 @@ class ModelPredictivePolicy(ValuePolicy):
         top = self._top(q)
         rows = np.arange(len(q))[:, None]
         child_value = self.planned_value(self._children(state, look, top), values[rows, top].reshape(-1), depth - 1)
-        backed = look.reward[rows, top] + discount[:, None] * child_value.reshape(top.shape)
+        backed = look.reward[rows, top] + np.where(look.wall_hit[rows, top], 0.0,
+                                                   discount[:, None] * child_value.reshape(top.shape))
         return (value[:, None] / depth + (depth - 1) / depth * backed).max(axis=1)
 
     def q_values(self, state: CrowdState, look: Lookahead | None = None) -> np.ndarray:
@@ -108,7 +111,8 @@ class ModelPredictivePolicy(ValuePolicy):
         child = self._children(state, look, top)
         child_value = self.planned_value(child, values[rows, top].reshape(-1), self.depth).reshape(top.shape)
         planned = np.full_like(q, -np.inf)
-        planned[rows, top] = look.reward[rows, top] + discount[:, None] * child_value
+        planned[rows, top] = look.reward[rows, top] + np.where(look.wall_hit[rows, top], 0.0,
+                                                               discount[:, None] * child_value)
         return planned
 
     # ------------------------------------------------------------------ acting

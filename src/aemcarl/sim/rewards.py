@@ -64,7 +64,10 @@ class ProgressReward:
     """A reward plus `progress` per metre gained toward the goal along the route (`RewardConfig.progress`).
 
     Gain: the route distance (`sim.route.route_distances`) before the step minus after it, for every
-    candidate; a step away from the goal costs as much as the same step toward it earns.
+    candidate; a step away from the goal costs as much as the same step toward it earns. A step into a
+    static obstacle gains nothing: its end lies in or past the obstacle, where the route distance is a
+    shortcut through it (it paid such a step up to ~0.16 of the 0.25 collision penalty, and the trained
+    planners drove into walls for it).
     """
 
     def __init__(self, base: Reward, weight: float) -> None:
@@ -77,7 +80,8 @@ class ProgressReward:
         args = (state.robot_goal, state.robot_radius, state.obstacle_vertices, state.obstacle_next)
         before = route_distances(state.robot_pos[:, None], *args)
         after = route_distances(outcome.motion.pos, *args)
-        return self.base(state, outcome) + self.weight * (before - after)
+        gain = np.where(outcome.event == Event.COLLISION_OBSTACLE, 0.0, before - after)
+        return self.base(state, outcome) + self.weight * gain
 
 
 def make_reward(cfg: SimConfig) -> Reward:

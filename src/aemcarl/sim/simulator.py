@@ -15,7 +15,7 @@ import numpy as np
 from aemcarl.errors import ConfigError, ScenarioError, unknown_name
 from aemcarl.sim.actions import action_table
 from aemcarl.sim.config import RewardConfig, SimConfig
-from aemcarl.sim.dynamics import RobotMotion, StepOutcome, evaluate_step, human_overlaps
+from aemcarl.sim.dynamics import Event, RobotMotion, StepOutcome, evaluate_step, human_overlaps
 from aemcarl.sim.humans import HumanStep, TrackedHumanModel, make_human_model
 from aemcarl.sim.obstacles import vertex_count
 from aemcarl.sim.recordings import sample_replay_case
@@ -51,6 +51,11 @@ class Lookahead(NamedTuple):
     human_rows: np.ndarray  # (B, N, 5) humans' next observable states, `HUMAN_FIELDS` order
     obstacle_vertices: np.ndarray | None = None  # (B, V, 2) the static obstacles (`CrowdState`'s), unchanged
     obstacle_next: np.ndarray | None = None  # (B, V)
+
+    @property
+    def wall_hit(self) -> np.ndarray:
+        """(B, K) whether each candidate runs into a static obstacle (its episode ends: `planned_values`)."""
+        return self.outcome.event == Event.COLLISION_OBSTACLE
 
     def next_state(self, state: CrowdState, env: np.ndarray, candidate: np.ndarray, time_step: float) -> CrowdState:
         """(M,) states after candidate `candidate[m]` in env `env[m]` of `state`, the humans as looked ahead."""

@@ -66,8 +66,7 @@ class ProgressReward:
     Gain: the route distance (`sim.route.route_distances`) before the step minus after it, for every
     candidate; a step away from the goal costs as much as the same step toward it earns. A step into a
     static obstacle gains nothing: its end lies in or past the obstacle, where the route distance is a
-    shortcut through it (it paid such a step up to ~0.16 of the 0.25 collision penalty, and the trained
-    planners drove into walls for it).
+    shortcut through it (it paid such a step that shortcut, which can outweigh the collision penalty).
     """
 
     def __init__(self, base: Reward, weight: float) -> None:

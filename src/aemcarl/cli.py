@@ -598,7 +598,7 @@ def cmd_report(args: argparse.Namespace) -> int:
             raise ConfigError(f"--results {folder!r}: neither a folder `aemcarl benchmark` wrote (summary.json) nor "
                               "the .json of `aemcarl evaluate --out`")
     if args.page == "fault":
-        return _report_fault(args)
+        return _report_fault(args, command)
     from aemcarl.benchmark.ceiling_page import (
         CROWDNAV_SETTINGS,
         blame_section,
@@ -656,7 +656,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
-def _report_fault(args: argparse.Namespace) -> int:
+def _report_fault(args: argparse.Namespace, command: str) -> int:
     """`aemcarl report fault --results FOLDER...`: every given policy's at-fault table, a section of docs/ceiling.md."""
     from aemcarl.benchmark.ceiling_page import write_fault_section
 
@@ -668,7 +668,7 @@ def _report_fault(args: argparse.Namespace) -> int:
     if not args.results:
         raise ConfigError("report fault: --results takes the results folders (or `evaluate --out` .json files) "
                           "whose collisions it classifies, got none")
-    page = write_fault_section(Path(args.out or "docs/ceiling.md"), [Path(f) for f in args.results])
+    page = write_fault_section(Path(args.out or "docs/ceiling.md"), [Path(f) for f in args.results], command)
     print(f"wrote the at-fault section of {page}")
     return 0
 

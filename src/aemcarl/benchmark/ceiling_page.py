@@ -296,7 +296,8 @@ FAULT_END = "<!-- end fault table -->"
 FAULT_HEADING = "## Who closed the gap, every policy of the paper suite"
 
 
-def blame_section(blame: dict[tuple[str, str], dict], heading: str = BLAME_HEADING) -> str:
+def blame_section(blame: dict[tuple[str, str], dict], heading: str = BLAME_HEADING,
+                  source: str = "From the results the page was given (their episode counts below the table).") -> str:
     """Who closed the gap: each policy's collision rate, the robot's share of it, per setting."""
 
     def order(setting: str) -> tuple:
@@ -311,8 +312,7 @@ def blame_section(blame: dict[tuple[str, str], dict], heading: str = BLAME_HEADI
              "is never at fault, a head-on at equal speeds is; a wall is always the robot's; "
              "`aemcarl.evaluate.metrics.robot_at_fault`, tested on head-on, overtaking, standing and side-swipe "
              "encounters). Each cell: collision rate / robot at fault (both shares of all episodes), and in "
-             "brackets the robot's share of the collisions. From the results the page was given (their episode "
-             "counts below the table).", "",
+             f"brackets the robot's share of the collisions. {source}", "",
              "| method | " + " | ".join(settings) + " |", "|---" * (len(settings) + 1) + "|"]
     counts: dict[str, set[int]] = {}
     for policy in policies:
@@ -488,7 +488,7 @@ def kept_fault_section(page: Path) -> str:
     return FAULT_BEGIN + text.split(FAULT_BEGIN, 1)[1].split(FAULT_END, 1)[0] + FAULT_END + "\n"
 
 
-def write_fault_section(page: Path, results: list[Path]) -> Path:
+def write_fault_section(page: Path, results: list[Path], command: str = "aemcarl report fault") -> Path:
     """Write every given result's at-fault table into `page` between the fault markers (appended the first time).
 
     Shown apart from the ceiling page's own at-fault table: these folders hold every policy of a suite (e.g.
@@ -507,5 +507,8 @@ def write_fault_section(page: Path, results: list[Path]) -> Path:
         page.write_text(f"{text.rstrip()}\n\n{FAULT_BEGIN}\n{FAULT_END}\n")
     from aemcarl.io import rewrite_section
 
-    rewrite_section(page, FAULT_BEGIN, FAULT_END, blame_section(blame, FAULT_HEADING))
+    source = (f"From `{command}` (their episode counts below the table); `aemcarl benchmark --suite "
+              "benchmarks/fault/paper_invisible.toml --out results/fault_paper` plays every policy of the `paper` "
+              "suite on its invisible setting, the first 100 of its 500 test cases, each collision classified.")
+    rewrite_section(page, FAULT_BEGIN, FAULT_END, blame_section(blame, FAULT_HEADING, source))
     return page

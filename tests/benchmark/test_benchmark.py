@@ -40,11 +40,12 @@ def test_the_experiment_suites_in_benchmarks_load(path):
     assert suite.cells() and suite.cases >= 1
 
 
-def test_the_fault_pass_is_the_paper_suite_invisible():
-    fault = load_suite(str(Path(__file__).parents[2] / "benchmarks/fault/paper_invisible.toml"))
+def test_the_fault_pass_is_the_paper_suite_on_fewer_cases():
+    halves = [load_suite(str(Path(__file__).parents[2] / f"benchmarks/fault/paper_{v}.toml"))
+              for v in ("invisible", "visible")]
     paper = load_suite("paper")
-    assert fault.policy_names() == paper.policy_names() and fault.preset == paper.preset == "paper"
-    assert {c.visible for c in fault.cells()} == {False} and {c.humans for c in fault.cells()} == {5, 10, 15, 20}
+    assert all(h.policy_names() == paper.policy_names() and h.preset == "paper" and h.cases == 100 for h in halves)
+    assert {(c.humans, c.visible) for h in halves for c in h.cells()} == {(c.humans, c.visible) for c in paper.cells()}
 
 
 def test_paper_suite_is_the_paper_protocol():

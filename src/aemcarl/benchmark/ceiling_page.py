@@ -492,7 +492,7 @@ def write_fault_section(page: Path, results: list[Path], command: str = "aemcarl
     """Write every given result's at-fault table into `page` between the fault markers (appended the first time).
 
     Shown apart from the ceiling page's own at-fault table: these folders hold every policy of a suite (e.g.
-    `benchmarks/fault/paper_invisible.toml`, the paper suite's policies on 100 test cases), where that table
+    `benchmarks/fault/paper_invisible.toml`, the paper suite on 100 test cases), where that table
     holds the results the ceiling was measured against.
     """
     blame = collision_blame(results)  # a folder that is not a results folder fails here, before the page is touched
@@ -508,7 +508,8 @@ def write_fault_section(page: Path, results: list[Path], command: str = "aemcarl
     from aemcarl.io import rewrite_section
 
     source = (f"From `{command}` (their episode counts below the table); `aemcarl benchmark --suite "
-              "benchmarks/fault/paper_invisible.toml --out results/fault_paper` plays every policy of the `paper` "
-              "suite on its invisible setting, the first 100 of its 500 test cases, each collision classified.")
+              "benchmarks/fault/paper_invisible.toml --out results/fault_paper` (and `paper_visible.toml`, "
+              "`results/fault_paper_visible`) plays every policy of the `paper` suite, the first 100 of its 500 "
+              "test cases, each collision classified.")
     rewrite_section(page, FAULT_BEGIN, FAULT_END, blame_section(blame, FAULT_HEADING, source))
     return page

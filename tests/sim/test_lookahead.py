@@ -97,3 +97,19 @@ def test_assigning_a_state_drops_the_lookahead():
     again.state = saved.copy()
     for x, y in zip(sim.step(sim.actions[[12]]), again.step(again.actions[[12]]), strict=True):
         np.testing.assert_array_equal(x, y)
+
+
+def test_on_an_open_plane_no_candidate_hits_a_wall_so_every_planned_value_is_crowdnavs():
+    """The wall rule of `planned_values` leaves the CrowdNav protocol bit for bit: no wall, no change."""
+    from aemcarl.policies.base import planned_values
+
+    cfg = make_config("paper", human_num=10)
+    sim = CrowdSim(cfg, batch_size=2)
+    sim.reset([sample_episode(cfg, "test", k)[1] for k in (3, 4)])
+    values = np.random.default_rng(0).normal(size=(2, 81))
+    for _ in range(8):
+        look = sim.lookahead(sim.actions)
+        assert not look.wall_hit.any()
+        ruled = planned_values(look.reward, values, 0.9, cfg.time_step, sim.state.robot_v_pref, look.wall_hit)
+        assert np.array_equal(ruled, planned_values(look.reward, values, 0.9, cfg.time_step, sim.state.robot_v_pref))
+        sim.step(sim.actions[ruled.argmax(axis=1)])

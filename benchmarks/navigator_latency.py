@@ -12,7 +12,6 @@ walking at up to 1 m/s, a fresh draw per decision (seeded).
 from __future__ import annotations
 
 import argparse
-import json
 import time
 
 import numpy as np
@@ -23,6 +22,7 @@ from aemcarl.deploy.navigator import human_rows, robot_row
 from aemcarl.policies.base import state_from_observation
 from aemcarl.sim.simulator import lookahead
 from floor import floor_ms, flops, matmul_gflops
+from table import print_rows
 
 
 def scene(rng: np.random.Generator, people: int) -> tuple[RobotState, np.ndarray]:
@@ -88,15 +88,12 @@ def main() -> None:
                    "construct_s": built, "first_act_ms": first}
             row["p50_over_floor"] = row["p50_ms"] / row["floor_ms"] if row["floor_ms"] > 0 else float("nan")
             rows.append(row)
-    if args.json:
-        print(json.dumps(rows))
-        return
-    print(f"single-thread fp32 matmul: {gflops:.1f} GFLOP/s (this run)")
-    print("| policy | backend | people | p50 ms | p99 ms | MFLOP | floor ms | p50 / floor | first act() ms |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    for r in rows:
-        print(f"| {r['policy']} | {r['backend']} | {r['people']} | {r['p50_ms']:.2f} | {r['p99_ms']:.2f} | "
-              f"{r['mflop']:.0f} | {r['floor_ms']:.2f} | {r['p50_over_floor']:.1f} | {r['first_act_ms']:.1f} |")
+    if not args.json:
+        print(f"single-thread fp32 matmul: {gflops:.1f} GFLOP/s (this run)")
+    print_rows(rows, [("policy", "{policy}"), ("backend", "{backend}"), ("people", "{people}"),
+                      ("p50 ms", "{p50_ms:.2f}"), ("p99 ms", "{p99_ms:.2f}"), ("MFLOP", "{mflop:.0f}"),
+                      ("floor ms", "{floor_ms:.2f}"), ("p50 / floor", "{p50_over_floor:.1f}"),
+                      ("first act() ms", "{first_act_ms:.1f}")], args.json, align="---")
 
 
 if __name__ == "__main__":

@@ -14,7 +14,6 @@ planner takes another action than with the shipped session.
 from __future__ import annotations
 
 import argparse
-import json
 import tempfile
 import time
 from pathlib import Path
@@ -27,6 +26,7 @@ from aemcarl.deploy.navigator import _session, human_rows, load_value_policy, pr
 from aemcarl.policies.base import planned_values, state_from_observation
 from aemcarl.sim.simulator import lookahead
 from navigator_latency import scene
+from table import print_rows
 
 
 def quantized(model: bytes) -> bytes:
@@ -98,14 +98,10 @@ def main() -> None:
                                                                                      strict=True)),
              "other_action_share": float(np.mean(np.array(actions[name]) != np.array(actions["shipped"])))}
             for name, t in times.items()]
-    if args.json:
-        print(json.dumps(rows))
-        return
-    print("| variant | people | p50 ms | p99 ms | p50 / shipped | max value difference | other action |")
-    print("|---|---|---|---|---|---|---|")
-    for r in rows:
-        print(f"| {r['variant']} | {r['people']} | {r['p50_ms']:.2f} | {r['p99_ms']:.2f} | {r['p50_ratio']:.3f} | "
-              f"{r['max_value_difference']:.2g} | {r['other_action_share']:.1%} |")
+    print_rows(rows, [("variant", "{variant}"), ("people", "{people}"), ("p50 ms", "{p50_ms:.2f}"),
+                      ("p99 ms", "{p99_ms:.2f}"), ("p50 / shipped", "{p50_ratio:.3f}"),
+                      ("max value difference", "{max_value_difference:.2g}"),
+                      ("other action", "{other_action_share:.1%}")], args.json, align="---")
 
 
 if __name__ == "__main__":

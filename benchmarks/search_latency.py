@@ -12,13 +12,13 @@ the column `p99 / period` says by how much. The search's cost is the sweep of th
 from __future__ import annotations
 
 import argparse
-import json
 
 import numpy as np
 
 from aemcarl.evaluate.runner import run_episodes
 from aemcarl.policies.search import SearchPolicy
 from aemcarl.sim import make_config
+from table import print_rows
 
 
 def main() -> None:
@@ -38,15 +38,12 @@ def main() -> None:
         rows.append({"humans": n, "decisions": len(ms), "p50_ms": float(np.percentile(ms, 50)),
                      "p99_ms": float(np.percentile(ms, 99)), "max_ms": float(ms.max()),
                      "period_ms": cfg.time_step * 1e3, "p99_over_period": float(np.percentile(ms, 99)) / (
-                         cfg.time_step * 1e3), "successes": sum(r.outcome == "success" for r in records)})
-    if args.json:
-        print(json.dumps(rows, indent=1))
-        return
-    print("| humans | decisions | p50 ms | p99 ms | max ms | period ms | p99 / period | episodes reaching the goal |")
-    print("|---:|---:|---:|---:|---:|---:|---:|---:|")
-    for r in rows:
-        print(f"| {r['humans']} | {r['decisions']} | {r['p50_ms']:.1f} | {r['p99_ms']:.1f} | {r['max_ms']:.1f} | "
-              f"{r['period_ms']:.0f} | {r['p99_over_period']:.2f} | {r['successes']} of {args.episodes} |")
+                         cfg.time_step * 1e3), "successes": sum(r.outcome == "success" for r in records),
+                     "episodes": args.episodes})
+    print_rows(rows, [
+        ("humans", "{humans}"), ("decisions", "{decisions}"), ("p50 ms", "{p50_ms:.1f}"), ("p99 ms", "{p99_ms:.1f}"),
+        ("max ms", "{max_ms:.1f}"), ("period ms", "{period_ms:.0f}"), ("p99 / period", "{p99_over_period:.2f}"),
+        ("episodes reaching the goal", "{successes} of {episodes}")], args.json)
 
 
 if __name__ == "__main__":

@@ -11,7 +11,6 @@ smallest robot-wall gap, and the CPU seconds of each row.
 from __future__ import annotations
 
 import argparse
-import json
 import time
 
 import torch
@@ -20,6 +19,7 @@ from aemcarl.evaluate.metrics import summarize
 from aemcarl.evaluate.runner import run_episodes
 from aemcarl.policies.search import SearchConfig, SearchPolicy
 from aemcarl.sim.config import make_config
+from table import print_rows
 
 SETTINGS = (("doorway", 10), ("pillars", 10), ("corridor", 20))
 
@@ -46,14 +46,9 @@ def main() -> None:
         parser.error(f"--cases must be >= 1 and --margins >= 0 m, got {args.cases} and {args.margins}")
     torch.set_num_threads(1)
     rows = [measure(scene, humans, margin, args.cases) for scene, humans in SETTINGS for margin in args.margins]
-    if args.json:
-        print(json.dumps(rows, indent=2))
-        return
-    print("| scene | humans | wall margin (m) | success | collision | wall hits | smallest wall gap (m) | cpu s |")
-    print("|---|---:|---:|---:|---:|---:|---:|---:|")
-    for r in rows:
-        print(f"| {r['scene']} | {r['humans']} | {r['wall_margin']:.2f} | {r['success']:.2f} | {r['collision']:.2f} "
-              f"| {r['wall_hits']:.2f} | {r['wall_gap']:.3f} | {r['cpu_s']} |")
+    print_rows(rows, [("scene", "{scene}"), ("humans", "{humans}"), ("wall margin (m)", "{wall_margin:.2f}"),
+                      ("success", "{success:.2f}"), ("collision", "{collision:.2f}"), ("wall hits", "{wall_hits:.2f}"),
+                      ("smallest wall gap (m)", "{wall_gap:.3f}"), ("cpu s", "{cpu_s}")], args.json)
 
 
 if __name__ == "__main__":

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import copy
-import json
 import time
 
 import numpy as np
@@ -24,6 +23,7 @@ from aemcarl.sim.config import make_config
 from aemcarl.sim.driver import EpisodeDriver
 from aemcarl.sim.dynamics import Event
 from aemcarl.sim.scenarios import case_seed
+from table import print_rows
 
 FREE = (Event.NOTHING, Event.DANGER, Event.SUCCESS)
 
@@ -68,14 +68,10 @@ def main() -> None:
         parser.error(f"--cases and --humans must be >= 1, got {args.cases} and {args.humans}")
     torch.set_num_threads(1)
     rows = [wall_hits(name, args.scene, args.humans, args.cases) for name in args.policy]
-    if args.json:
-        print(json.dumps(rows, indent=2))
-        return
-    print("| policy | scene | humans | episodes | wall hits | avoidable (a free move left) | trapped | cpu s |")
-    print("|---|---|---:|---:|---:|---:|---:|---:|")
-    for r in rows:
-        print(f"| {r['policy']} | {r['scene']} | {r['humans']} | {r['episodes']} | {r['wall_hits']} | "
-              f"{r['avoidable']} | {r['trapped']} | {r['cpu_s']} |")
+    print_rows(rows, [("policy", "{policy}"), ("scene", "{scene}"), ("humans", "{humans}"),
+                      ("episodes", "{episodes}"), ("wall hits", "{wall_hits}"),
+                      ("avoidable (a free move left)", "{avoidable}"), ("trapped", "{trapped}"), ("cpu s", "{cpu_s}")],
+               args.json)
 
 
 if __name__ == "__main__":

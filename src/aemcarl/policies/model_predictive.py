@@ -70,13 +70,21 @@ class ModelPredictivePolicy(ValuePolicy):
     # ------------------------------------------------------------------ search
     @torch.no_grad()
     def _level(self, state: CrowdState, look: Lookahead | None = None
-               ) -> tuple[Lookahead, np.ndarray, np.ndarray, np.ndarray]:
-        """Lookahead, one-step Q (B, K), V(s'_a) (B, K) and the discount (B,) of every candidate."""
+               ) -> tuple[Lookahead, np.ndarray, np.ndarray]:
+        """Lookahead, one-step Q (B, K) and V(s'_a) (B, K) of every candidate."""
         look = look if look is not None else self.predicted_lookahead(state)
         values = self.candidate_values(look)
-        discount = self.gamma ** (self.cfg.time_step * state.robot_v_pref)
-        return look, planned_values(look.reward, values, self.gamma, self.cfg.time_step, state.robot_v_pref,
-                                    look.wall_hit), values, discount
+        return look, self._backed(state, look, values), values
+
+    def _backed(self, state: CrowdState, look: Lookahead, values: np.ndarray,
+                top: np.ndarray | None = None) -> np.ndarray:
+        """r(s, a) + discounted `values` of the candidates (all, or each env's `top` (B, w)), by `planned_values`."""
+        if top is None:
+            return planned_values(look.reward, values, self.gamma, self.cfg.time_step, state.robot_v_pref,
+                                  look.wall_hit)
+        rows = np.arange(len(top))[:, None]
+        return planned_values(look.reward[rows, top], values, self.gamma, self.cfg.time_step, state.robot_v_pref,
+                              look.wall_hit[rows, top])
 
     def _children(self, state: CrowdState, look: Lookahead, top: np.ndarray) -> CrowdState:
         """(B * w) states after each env's top actions, with the predicted humans."""
@@ -90,12 +98,11 @@ class ModelPredictivePolicy(ValuePolicy):
         """V^depth of each env of `state`, whose V(s) is `value` (B,)."""
         if depth == 1:
             return value
-        look, q, values, discount = self._level(state)
+        look, q, values = self._level(state)
         top = self._top(q)
         rows = np.arange(len(q))[:, None]
         child_value = self.planned_value(self._children(state, look, top), values[rows, top].reshape(-1), depth - 1)
-        backed = look.reward[rows, top] + np.where(look.wall_hit[rows, top], 0.0,
-                                                   discount[:, None] * child_value.reshape(top.shape))
+        backed = self._backed(state, look, child_value.reshape(top.shape), top)
         return (value[:, None] / depth + (depth - 1) / depth * backed).max(axis=1)
 
     def q_values(self, state: CrowdState, look: Lookahead | None = None) -> np.ndarray:
@@ -103,7 +110,7 @@ class ModelPredictivePolicy(ValuePolicy):
 
         `look` must be the predicted lookahead of `state` (default: computed here).
         """
-        look, q, values, discount = self._level(state, look)
+        look, q, values = self._level(state, look)
         if self.depth == 1:
             return q
         top = self._top(q)
@@ -111,8 +118,7 @@ class ModelPredictivePolicy(ValuePolicy):
         child = self._children(state, look, top)
         child_value = self.planned_value(child, values[rows, top].reshape(-1), self.depth).reshape(top.shape)
         planned = np.full_like(q, -np.inf)
-        planned[rows, top] = look.reward[rows, top] + np.where(look.wall_hit[rows, top], 0.0,
-                                                               discount[:, None] * child_value)
+        planned[rows, top] = self._backed(state, look, child_value, top)
         return planned
 
     # ------------------------------------------------------------------ acting

@@ -656,15 +656,22 @@ def cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _refuse_flags(args: argparse.Namespace, page: str, flags: tuple[str, ...], owner: str) -> None:
+    """A one-line error naming the given `flags` of `report PAGE` that belong to another page (`owner`)."""
+    given = [flag for flag in flags if getattr(args, flag[2:].replace("-", "_"))]
+    if given:
+        raise ConfigError(f"report {page}: {', '.join(given)} belong to {owner}")
+
+
+OTHER_PAGES_FLAGS = ("--teacher", "--teacher-runs", "--latency", "--runs", "--cached-only")
+"""The flags of `report ceiling` and `report reproduction`, refused by the section pages."""
+
+
 def _report_fault(args: argparse.Namespace, command: str) -> int:
     """`aemcarl report fault --results FOLDER...`: every given policy's at-fault table, a section of docs/ceiling.md."""
     from aemcarl.benchmark.ceiling_page import write_fault_section
 
-    others = [flag for flag, value in (("--teacher", args.teacher), ("--teacher-runs", args.teacher_runs),
-                                       ("--latency", args.latency), ("--runs", args.runs),
-                                       ("--cached-only", args.cached_only)) if value]
-    if others:
-        raise ConfigError(f"report fault: {', '.join(others)} belong to `report ceiling` / `report reproduction`")
+    _refuse_flags(args, "fault", OTHER_PAGES_FLAGS, "`report ceiling` / `report reproduction`")
     if not args.results:
         raise ConfigError("report fault: --results takes the results folders (or `evaluate --out` .json files) "
                           "whose collisions it classifies, got none")
@@ -677,10 +684,8 @@ def _report_obstacles(args: argparse.Namespace) -> int:
     """`aemcarl report obstacles --results FOLDER`: the obstacles suite's section of docs/results.md."""
     from aemcarl.benchmark.obstacles_page import scene_ceilings, scene_rows, write_obstacles_section
 
-    others = [flag for flag, value in (("--teacher", args.teacher), ("--teacher-runs", args.teacher_runs),
-                                       ("--latency", args.latency), ("--runs", args.runs)) if value]
-    if others:
-        raise ConfigError(f"report obstacles: {', '.join(others)} belong to `report ceiling` / `report reproduction`")
+    _refuse_flags(args, "obstacles", ("--teacher", "--teacher-runs", "--latency", "--runs"),
+                  "`report ceiling` / `report reproduction`")
     if len(args.results) != 1:
         raise ConfigError("report obstacles: --results takes one results folder of `aemcarl benchmark --suite "
                           f"obstacles`, got {' '.join(args.results) or 'none'}")
@@ -696,11 +701,7 @@ def _report_seeds(args: argparse.Namespace) -> int:
     """`aemcarl report seeds --results FOLDER`: the paired seeds section of docs/results.md."""
     from aemcarl.benchmark.seeds_page import write_seeds_section
 
-    others = [flag for flag, value in (("--teacher", args.teacher), ("--teacher-runs", args.teacher_runs),
-                                       ("--latency", args.latency), ("--runs", args.runs),
-                                       ("--cached-only", args.cached_only)) if value]
-    if others:
-        raise ConfigError(f"report seeds: {', '.join(others)} belong to `report ceiling` / `report reproduction`")
+    _refuse_flags(args, "seeds", OTHER_PAGES_FLAGS, "`report ceiling` / `report reproduction`")
     if len(args.results) != 1:
         raise ConfigError("report seeds: --results takes one results folder of `aemcarl benchmark --suite seeds`, "
                           f"got {' '.join(args.results) or 'none'}")
@@ -714,10 +715,8 @@ def _report_reproduction(args: argparse.Namespace, command: str) -> int:
     from aemcarl.benchmark.reproduction import reproduction_page
     from aemcarl.io import atomic_write
 
-    ceiling_only = [flag for flag, value in (("--teacher", args.teacher), ("--teacher-runs", args.teacher_runs),
-                                             ("--latency", args.latency), ("--cached-only", args.cached_only)) if value]
-    if ceiling_only:
-        raise ConfigError(f"report reproduction: {', '.join(ceiling_only)} belong to `report ceiling`")
+    _refuse_flags(args, "reproduction", ("--teacher", "--teacher-runs", "--latency", "--cached-only"),
+                  "`report ceiling`")
     if len(args.results) > 1 or (args.results and not (Path(args.results[0]) / "episodes.jsonl").is_file()):
         raise ConfigError("report reproduction: --results takes one results folder of `aemcarl benchmark` (the "
                           "reproduction suite; without it: the shipped checkpoints' recorded rates), got "

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from aemcarl.benchmark.compare import case_successes
+from aemcarl.benchmark.report import KEPT_SECTION
 from aemcarl.errors import ConfigError
 from aemcarl.evaluate.ceiling import compute_ceiling, progress_bar
 from aemcarl.plan.clairvoyant import DEFAULT_EXPANSIONS
@@ -481,11 +482,9 @@ def teacher_section(orca: Path, ceiling: Path, runs: list[Path], figure: Path | 
 
 
 def kept_fault_section(page: Path) -> str:
-    """The `report fault` section of an existing page, markers included ("" when it has none)."""
+    """The `report fault` section of an existing page, markers included ("" when it has none; `KEPT_SECTION`)."""
     text = Path(page).read_text() if Path(page).is_file() else ""
-    if FAULT_BEGIN not in text or FAULT_END not in text:
-        return ""
-    return FAULT_BEGIN + text.split(FAULT_BEGIN, 1)[1].split(FAULT_END, 1)[0] + FAULT_END + "\n"
+    return next((m.group(0) + "\n" for m in KEPT_SECTION.finditer(text) if m["name"] == "fault"), "")
 
 
 def write_fault_section(page: Path, results: list[Path], command: str = "aemcarl report fault") -> Path:

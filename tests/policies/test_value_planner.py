@@ -63,3 +63,24 @@ def test_act_on_a_plain_observation():
     action = policy.act(obs)
     assert action.shape == (2,)
     env.step(action)
+
+
+def test_candidates_valued_in_chunks_match_one_forward_and_keep_the_insight():
+    """The explorers' chunked forward (whole envs at a time) values every candidate as one forward does."""
+    cfg = make_config("paper", human_num=5)
+    sim = CrowdSim(cfg, batch_size=5)
+    sim.reset([sample_episode(cfg, "test", k)[1] for k in range(5)])
+    policy = build_value_policy("aemcarl", cfg)
+    policy.model.eval()  # no dropout: the two forwards see the same network
+    policy.record_attention = True
+    look = policy.look_ahead(sim)
+    whole = policy.candidate_values(look)
+    chosen = policy.choose(sim.state, look)
+    insight = policy.last_insight
+    policy.forward_rows = 2 * 81 + 5  # two envs a forward: chunks of 2, 2 and 1 envs
+    chunked = policy.candidate_values(look)
+    np.testing.assert_allclose(chunked, whole, rtol=1e-5, atol=1e-6)
+    assert (policy.choose(sim.state, look) == chosen).all()
+    assert set(policy.last_insight) == {"token_steps", "human_weights"} == set(insight)
+    np.testing.assert_array_equal(policy.last_insight["token_steps"], insight["token_steps"])
+    np.testing.assert_allclose(policy.last_insight["human_weights"], insight["human_weights"], rtol=1e-5, atol=1e-6)

@@ -128,6 +128,12 @@ class ValuePolicy:
         self.last_insight: dict[str, np.ndarray] = {}
         self.record_attention = False
         """Keep the network's attention over humans for the chosen actions (costs a little; for drawing)."""
+        self.forward_rows: int | None = None
+        """Rows per value forward over the candidates (whole envs at a time; None: all in one forward). The
+        training explorers set it: their 16 envs x 81 candidates run faster in chunks that stay in cache
+        (`benchmarks/seed_batching.py`). A row's value can then differ in its last bits (the kernel a matmul
+        picks depends on its size), so evaluation keeps one forward and its results stay as recorded."""
+        self._insight: dict[str, torch.Tensor] = {}
 
     # ------------------------------------------------------------------ rows
     def as_tensor(self, array: np.ndarray) -> torch.Tensor:
@@ -197,8 +203,14 @@ class ValuePolicy:
         """(B, K) V(s'_a) of every candidate's next state, in one forward."""
         rows, mask = self.next_rows(look)
         batch, k = rows.shape[:2]
-        values = self.model(rows.reshape(batch * k, *rows.shape[2:]), mask.reshape(batch * k, -1))
-        return values.reshape(batch, k).cpu().numpy()
+        rows, mask = rows.reshape(batch * k, *rows.shape[2:]), mask.reshape(batch * k, -1)
+        step = len(rows) if self.forward_rows is None else k * max(1, self.forward_rows // k)
+        values, insights = [], []
+        for start in range(0, len(rows), step):
+            values.append(self.model(rows[start : start + step], mask[start : start + step]))
+            insights.append(self.model.insight(self.record_attention))
+        self._insight = {key: torch.cat([part[key] for part in insights]) for key in insights[0]}
+        return torch.cat(values).reshape(batch, k).cpu().numpy()
 
     def q_values(self, state: CrowdState, look: Lookahead) -> np.ndarray:
         """(B, K) r(s, a) + gamma^(dt v_pref) V(s'_a), r being the lookahead's reward (`look_ahead`: the policy's)."""
@@ -219,8 +231,7 @@ class ValuePolicy:
         """Keep what the network saw for the chosen candidates: attention over humans, GRU steps per token."""
         flat = torch.as_tensor(np.arange(len(chosen)) * candidates + chosen)
         rows = len(chosen) * candidates  # a deeper forward (tree search) came last: its insight is not the root's
-        self.last_insight = {key: value[flat].cpu().numpy()
-                             for key, value in self.model.insight(self.record_attention).items()
+        self.last_insight = {key: value[flat].cpu().numpy() for key, value in self._insight.items()
                              if value.shape[0] == rows}
         if self.spec.obstacle_tokens:  # per person, as the contract says: the obstacle tokens come last
             tokens = self.spec.obstacle_tokens

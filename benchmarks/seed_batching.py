@@ -12,8 +12,8 @@ timed in alternation in one run (so a drift of the machine's speed hits both ali
   (SARL; AEMCARL's adaptive halting branches on its data), one vmapped step of S stacked copies
   (`torch.func.stack_module_state`), each on its own 100 rows;
 - `forward xS`: the exploration forward over S x num_envs x 81 candidates, against num_envs x 81;
-- `chunked forward`: the same num_envs x 81 candidates in forwards of 4 envs (324 rows, what the training
-  explorers do, `EXPLORE_FORWARD_ROWS`), against one forward: the other side of the same effect;
+- `chunked forward`: the same num_envs x 81 candidates in forwards of 4 envs (324 rows, as every value
+  planner does, `FORWARD_ROWS`), against one forward: the other side of the same effect;
 - `whole-run gain`: S / the larger of the two ratios, the throughput of S seeds in one process against S
   single runs when the learner and the explorer stay balanced (the simulation and lookahead, which are
   per episode, would not shrink at all). Target (the engine's): >= 2x for 3 seeds.
@@ -29,8 +29,8 @@ from torch import nn
 from torch.func import functional_call, grad, stack_module_state, vmap
 
 from aemcarl.policies.registry import build_value_policy
+from aemcarl.policies.value_planner import FORWARD_ROWS
 from aemcarl.sim import CrowdSim, make_config, sample_episode
-from aemcarl.train.explore import EXPLORE_FORWARD_ROWS
 from table import print_rows
 from train_step import _paired_ms
 
@@ -95,7 +95,7 @@ def measure(policy_name: str, humans: int, seeds: int, batch: int, num_envs: int
     model.eval()
     envs = num_envs * ACTIONS
     fwd_one, fwd_many = _paired_ms(lambda: forward(envs), lambda: forward(seeds * envs), max(repeats // 3, 5))
-    fwd_plain, fwd_chunked = _paired_ms(lambda: forward(envs), lambda: forward(envs, EXPLORE_FORWARD_ROWS),
+    fwd_plain, fwd_chunked = _paired_ms(lambda: forward(envs), lambda: forward(envs, FORWARD_ROWS),
                                         max(repeats // 3, 5))
     step_ratio = many_ms / one_ms
     forward_ratio = fwd_many / fwd_one

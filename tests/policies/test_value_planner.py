@@ -66,7 +66,7 @@ def test_act_on_a_plain_observation():
 
 
 def test_candidates_valued_in_chunks_match_one_forward_and_keep_the_insight():
-    """The explorers' chunked forward (whole envs at a time) values every candidate as one forward does."""
+    """The chunked forward (whole envs at a time) values every candidate as one forward does, to float rounding."""
     cfg = make_config("paper", human_num=5)
     sim = CrowdSim(cfg, batch_size=5)
     sim.reset([sample_episode(cfg, "test", k)[1] for k in range(5)])
@@ -74,6 +74,7 @@ def test_candidates_valued_in_chunks_match_one_forward_and_keep_the_insight():
     policy.model.eval()  # no dropout: the two forwards see the same network
     policy.record_attention = True
     look = policy.look_ahead(sim)
+    policy.forward_rows = None  # one forward over the 5 envs' 405 candidates
     whole = policy.candidate_values(look)
     chosen = policy.choose(sim.state, look)
     insight = policy.last_insight

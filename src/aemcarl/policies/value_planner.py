@@ -27,6 +27,8 @@ from aemcarl.sim.simulator import LOOKAHEAD_MODELS, CrowdSim, Lookahead, lookahe
 from aemcarl.sim.state import CrowdState
 
 FRAMES = ("robot", "world")
+FORWARD_ROWS = 4 * 81
+"""Candidate rows per value forward: 4 envs' 81 candidates (`ValuePolicy.forward_rows`)."""
 
 
 @dataclass(frozen=True)
@@ -128,11 +130,11 @@ class ValuePolicy:
         self.last_insight: dict[str, np.ndarray] = {}
         self.record_attention = False
         """Keep the network's attention over humans for the chosen actions (costs a little; for drawing)."""
-        self.forward_rows: int | None = None
-        """Rows per value forward over the candidates (whole envs at a time; None: all in one forward). The
-        training explorers set it: their 16 envs x 81 candidates run faster in chunks that stay in cache
-        (`benchmarks/seed_batching.py`). A row's value can then differ in its last bits (the kernel a matmul
-        picks depends on its size), so evaluation keeps one forward and its results stay as recorded."""
+        self.forward_rows: int | None = FORWARD_ROWS
+        """Candidate rows per value forward, whole envs at a time (None: all in one forward). A forward over many
+        envs' candidates (the explorers' 16, the benchmark's 32) costs more per row than one over 4 (its tensors
+        leave the cache: `benchmarks/seed_batching.py`), so larger batches are valued 4 envs at a time; a batch
+        of at most 4 envs (evaluation's default) is one forward, as before."""
         self._insight: dict[str, torch.Tensor] = {}
 
     # ------------------------------------------------------------------ rows

@@ -24,10 +24,6 @@ from aemcarl.sim.dynamics import OUTCOME_NAMES, Event
 from aemcarl.sim.simulator import CrowdSim
 from aemcarl.train.config import TrainConfig
 
-EXPLORE_FORWARD_ROWS = 4 * 81
-"""Candidate rows per value forward in exploration: 4 envs' 81 candidates, the size evaluation runs at. One
-forward over 16 envs' candidates costs 1.1-2.4x as much here (its tensors leave the cache)."""
-
 Actor = Callable[[CrowdSim, np.ndarray], np.ndarray]
 """(sim, episode index per env) -> (B, 2) actions."""
 
@@ -137,7 +133,6 @@ class Explorer:
         self.policy = build_value_policy(config.policy, self.sim_cfg, config.device, config.gamma,
                                          reward=self.sim_cfg.reward)
         self.policy.model.eval()  # decisions without dropout noise; only the learner trains
-        self.policy.forward_rows = EXPLORE_FORWARD_ROWS
 
     def play(self, index: int, items: list[tuple[int, int]], weights: dict[str, np.ndarray]) -> Round:
         """Play the episodes `items` = [(episode index, seed), ...] of round `index` with `weights`."""

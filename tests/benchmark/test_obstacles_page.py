@@ -54,6 +54,14 @@ def test_seed_mean_row_and_spread(tmp_path):
     assert table[("aemcarl_obstacles@0", "corridor", 10)].spread is None
 
 
+def test_one_seed_shipped_so_far_is_its_policy_row_without_a_spread(tmp_path):
+    folder = _folder(tmp_path, {"aemcarl_obstacles@0": {("corridor", 10): _outcomes(17)},
+                                "orca": {("corridor", 10): _outcomes(8)}})
+    table = cells(json.loads((folder / "summary.json").read_text())["cells"])
+    assert table[("aemcarl_obstacles", "corridor", 10)] == table[("aemcarl_obstacles@0", "corridor", 10)]
+    assert "success >= 0.95, corridor, 10 humans | 0.850 (0.15, 0.00) | short by 0.100" in obstacles_section(folder)
+
+
 def test_targets_judged_on_the_seed_mean(tmp_path):
     cell_outcomes = {(scene, n): _outcomes(19 if n == 10 else 17) for scene in SCENES for n in (10, 20)}
     folder = _folder(tmp_path, {"aemcarl_obstacles@0": cell_outcomes, "aemcarl_obstacles@1": cell_outcomes,

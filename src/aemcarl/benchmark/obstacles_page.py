@@ -76,10 +76,10 @@ def cells(rows: list[dict]) -> dict[tuple[str, str, int], Cell]:
         if base_name(r["policy"]) != r["policy"]:
             seeded.setdefault((base_name(r["policy"]), r["scenario"], r["humans"]), []).append(r)
     for key, group in seeded.items():
-        if len(group) > 1 and key not in out:
+        if key not in out:  # one seed so far: its own figures, no spread
             out[key] = Cell(*(float(np.mean([r[m] if m in r else 0.0 for r in group]))
                               for m in ("success_rate", "collision_rate", "collision_obstacle_rate")),
-                            spread=float(np.std([r["success_rate"] for r in group])),
+                            spread=float(np.std([r["success_rate"] for r in group])) if len(group) > 1 else None,
                             episodes=min((r.get("n_episodes", 0) for r in group), default=None), cases=cases)
     return out
 
@@ -211,8 +211,9 @@ def obstacles_section(folder: Path, ceilings: dict[tuple[str, int], float] | Non
              "cases for every policy: `aemcarl benchmark --suite obstacles --out results/obstacles`, then "
              "`aemcarl report obstacles --results results/obstacles`. A cell is success (collision, wall "
              "collisions), collisions counting the wall hits; a `NAME` row under its `NAME@SEED` rows is their "
-             "mean +- standard deviation over the seeds. The pre-obstacle checkpoints cannot see walls (their "
-             "lookahead still refuses a step into one); the ceiling row is the clairvoyant planner's verified "
+             "mean +- standard deviation over the seeds (while one seed is shipped, that seed). The pre-obstacle "
+             "checkpoints cannot see walls (their lookahead still refuses a step into one); the ceiling row is the "
+             "clairvoyant planner's verified "
              "achievable success on the same cases where it has been computed (a lower bound: a case whose search "
              "ran out of its budget counts as unsolved; `aemcarl ceiling --preset paper "
              f"--scenario SCENE --humans N --cases {cases}`).", ""]

@@ -738,9 +738,9 @@ def cmd_train(args: argparse.Namespace) -> int:
     from aemcarl.train.config import TRAIN_PRESETS
 
     if args.status is not None:
-        from aemcarl.train.status import run_status
+        from aemcarl.train.status import run_statuses
 
-        print("\n".join(run_status(Path(args.status)).lines()))
+        print("\n\n".join("\n".join(status.lines()) for status in run_statuses(Path(args.status))))
         return 0
     if args.policy is None:
         raise ConfigError("train: --policy is required (or --status RUN to see where a run stands)")
@@ -1224,7 +1224,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("train", help="train a learned policy (imitation + RL), resumable")
     p.add_argument("--status", default=None, metavar="RUN",
-                   help="print where the run in folder RUN stands (progress, ETA, last validations) and exit")
+                   help="print where the run in folder RUN stands (progress, ETA, last validations; each seed's "
+                        "for a --out folder of seeds) and exit")
     p.add_argument("--policy", required=False,
                    help="learned policy (cadrl, sarl, rgl_linear, aemcarl, ...; an unknown name lists all)")
     p.add_argument("--gru-steps", default=None, help="aemcarl: 1, 2, 3 or adaptive (default adaptive)")

@@ -64,3 +64,17 @@ def test_status_of_a_run_without_imitation_says_so(tmp_path):
         "rl": {"episodes": 100}}}))
     (tmp_path / "log.csv").write_text("time,phase,epoch,episode\n10.0,rl,,50\n")
     assert run_status(tmp_path).lines()[1] == "no imitation; RL episodes 50 / 100 (50.0%)"
+
+
+def test_status_of_a_folder_of_seeds_lists_each_seed(tmp_path):
+    from aemcarl.train.status import run_statuses
+
+    for seed, done in ((0, 100), (1, 50), (10, 0)):
+        run = tmp_path / f"seed{seed}"
+        run.mkdir()
+        (run / "config.json").write_text(json.dumps({"train": {
+            "policy": "aemcarl", "schedule": "default", "il": {"episodes": 0, "epochs": 50},
+            "rl": {"episodes": 100}}}))
+        (run / "log.csv").write_text(f"time,phase,epoch,episode\n10.0,rl,,{done}\n" if done else "")
+    assert [status.path.name for status in run_statuses(tmp_path)] == ["seed0", "seed1", "seed10"]
+    assert [status.rl_episodes[0] for status in run_statuses(tmp_path)] == [100, 50, 0]

@@ -1,8 +1,8 @@
 """Where a training run stands, read from its folder alone (config.json, log.csv): no torch, no checkpoint load.
 
-What `aemcarl train --status RUN` prints while a run trains in the background, or after it died:
-phase, imitation epochs and RL episodes done out of the schedule's, elapsed training time, an ETA
-from the RL rate so far, and the last validations.
+What `aemcarl train --status RUN` prints while a run trains in the background, or after it died (for the
+`--out` folder of several seeds, each seed's run): phase, imitation epochs and RL episodes done out of the
+schedule's, elapsed training time, an ETA from the RL rate so far, and the last validations.
 """
 
 from __future__ import annotations
@@ -42,6 +42,18 @@ class RunStatus:
             out.append(f"validation at episode {v['episode']}: success {float(v['success_rate']):.3f}, "
                        f"collision {float(v['collision_rate']):.3f}, return {float(v['discounted_return']):.3f}")
         return out
+
+
+def run_statuses(path: Path) -> list[RunStatus]:
+    """The run in folder `path`, or each seed's run (`seedN/`) of a `--out` folder; a one-line ConfigError if none."""
+    path = Path(path)
+    if (path / "config.json").is_file():
+        return [run_status(path)]
+    seeds = sorted((run for run in path.glob("seed*") if (run / "config.json").is_file()),
+                   key=lambda run: (len(run.name), run.name))
+    if not seeds:
+        raise ConfigError(f"--status {str(path)!r}: no training run there (no config.json, nor seedN/config.json)")
+    return [run_status(run) for run in seeds]
 
 
 def run_status(path: Path) -> RunStatus:

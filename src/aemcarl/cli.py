@@ -859,7 +859,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
 
     from aemcarl.benchmark import load_suite, play, write_report, write_results_page
     from aemcarl.benchmark.report import headline, summarize_cells
-    from aemcarl.benchmark.suite import added_policies, suite_settings
+    from aemcarl.benchmark.suite import changed_policies, suite_settings
 
     suite = load_suite(args.suite)
     playing = suite
@@ -879,11 +879,15 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     if stored.is_file():
         saved = json.loads(stored.read_text())
         if suite_settings(saved) != settings:
-            added = added_policies(saved, suite)
-            if added is None:
+            changed = changed_policies(saved, suite)
+            if changed is None:
                 raise ConfigError(f"results folder {str(out)!r} holds another suite ({saved.get('name')!r} with other "
                                   "settings): choose another --out")
-            print(f"{out}: the suite adds {', '.join(added)}; its episodes so far are kept")
+            added, dropped = changed
+            print(f"{out}: the suite" + (f" adds {', '.join(added)}" if added else "")
+                  + (" and" if added and dropped else "")
+                  + (f" drops {', '.join(dropped)} (their episodes stay in the folder, out of its tables)"
+                     if dropped else "") + "; its episodes so far are kept")
     out.mkdir(parents=True, exist_ok=True)
     save_json(suite.to_dict(), stored)
     _first_compile_notice()

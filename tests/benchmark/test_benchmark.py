@@ -180,13 +180,15 @@ def test_a_results_folder_of_another_suite_is_refused(tmp_path, capsys):
     assert "holds another suite" in capsys.readouterr().err
 
 
-def test_a_suite_with_added_policies_extends_its_folder(tmp_path, capsys):
-    """The old policies' episodes are kept and the new one's cells played; any other change is refused."""
+def test_a_suite_with_added_or_dropped_policies_goes_on_in_its_folder(tmp_path, capsys):
+    """The old policies' episodes are kept, a new one's cells played, a dropped one's left out of the tables; any
+    other change (another order, other cases, a name with other settings) is refused."""
     from aemcarl.cli import main
 
     def suite_file(name, policies, cases=4):
         path = tmp_path / f"{name}.toml"
-        path.write_text(f'name = "grow"\npreset = "paper"\ncases = {cases}\npolicies = {json.dumps(policies)}\n'
+        listed = policies if isinstance(policies, str) else json.dumps(policies)  # a string: TOML as written
+        path.write_text(f'name = "grow"\npreset = "paper"\ncases = {cases}\npolicies = {listed}\n'
                         'humans = [5]\nvisible = [false]\n')
         return str(path)
 
@@ -199,9 +201,15 @@ def test_a_suite_with_added_policies_extends_its_folder(tmp_path, capsys):
     rows = [json.loads(line) for line in (out / EPISODES_FILE).read_text().splitlines()]
     assert (out / EPISODES_FILE).read_text().startswith(first)  # nothing replayed
     assert sorted(row["policy"] for row in rows) == ["linear"] * 4 + ["orca"] * 4
-    for changed in (suite_file("swap", ["linear", "orca"]), suite_file("more", ["orca", "linear"], cases=5)):
+    for changed in (suite_file("swap", ["linear", "orca"]), suite_file("more", ["orca", "linear"], cases=5),
+                    suite_file("renamed", '["orca", {name = "linear", policy = "orca"}]')):
         assert main(["benchmark", "--suite", changed, *args]) == 2
         assert "holds another suite" in capsys.readouterr().err
+    kept = (out / EPISODES_FILE).read_text()
+    assert main(["benchmark", "--suite", suite_file("drop", ["linear"]), *args]) == 0  # orca dropped: nothing played
+    assert "drops orca (their episodes stay in the folder, out of its tables)" in capsys.readouterr().out
+    assert (out / EPISODES_FILE).read_text() == kept
+    assert [row["policy"] for row in json.loads((out / "summary.json").read_text())["cells"]] == ["linear"]
 
 
 def test_only_plays_the_named_policies_and_a_later_run_the_rest(tmp_path, capsys):

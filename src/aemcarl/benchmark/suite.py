@@ -266,19 +266,26 @@ def suite_settings(suite: Suite | dict) -> dict:
     return json.loads(json.dumps(data))
 
 
-def added_policies(saved: dict, suite: Suite) -> list[str] | None:
-    """The policies `suite` adds to a results folder of `saved` settings, or None if it cannot extend it.
+def changed_policies(saved: dict, suite: Suite) -> tuple[list[str], list[str]] | None:
+    """(added, dropped) policy names of `suite` against a results folder of `saved` settings; None if it cannot go on.
 
-    A folder is extended when the suite is the same but for more policies (the saved ones first, in
-    their order): the new policies' cells are played, the old episodes kept.
+    A folder goes on when the suite is the same but for policies added or dropped, the kept ones in their
+    order: an episode is keyed by its policy's name, so the kept policies' episodes stay valid, the added
+    ones' cells are played, and the dropped ones' episodes stay in the file, out of the tables. A name
+    dropped and added again with other settings (another lookahead, say) cannot go on.
     """
     old, new = suite_settings(saved), suite_settings(suite)
     if isinstance(old.get("policies"), str) or isinstance(new.get("policies"), str):
         return None
     before, after = old.pop("policies", []), new.pop("policies", [])
-    if old != new or after[: len(before)] != before:
+    if old != new or [value for value in before if value in after] != [value for value in after if value in before]:
         return None
-    return [PolicyEntry.from_value(value, "policies").name for value in after[len(before) :]]
+
+    def names(values: list) -> list[str]:
+        return [PolicyEntry.from_value(value, "policies").name for value in values]
+
+    added, dropped = names([v for v in after if v not in before]), names([v for v in before if v not in after])
+    return None if set(added) & set(dropped) else (added, dropped)
 
 
 def available_policies() -> tuple[str, ...]:

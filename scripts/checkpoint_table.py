@@ -94,8 +94,11 @@ def seeds_table() -> str:
                 if len(values) < len(manifests):
                     cells.append("-")
                     continue
+                if len(values) == 1:  # one seed shipped so far: no spread to show
+                    cells.append(f"{values[0]:.3f} (1 seed)")
+                    continue
                 mean = sum(values) / len(values)
-                std = (sum((v - mean) ** 2 for v in values) / (len(values) - 1)) ** 0.5 if len(values) > 1 else 0.0
+                std = (sum((v - mean) ** 2 for v in values) / (len(values) - 1)) ** 0.5
                 cells.append(f"{mean:.3f} +- {std:.3f} ({' / '.join(f'{v:.3f}' for v in values)})")
             command = manifests[0].get("command", "").replace(" --resume", "")  # resuming changes no run
             lines.append(f"| {folder.parent.name} | {seeds} | {metric.split('_')[0]} | " + " | ".join(cells)

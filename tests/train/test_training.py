@@ -208,3 +208,18 @@ def test_init_from_starts_with_the_given_weights(tmp_path):
         assert torch.equal(value, shipped[key])
     with pytest.raises(ConfigError, match="init_from 'nope.pt'"):
         Trainer(dataclasses.replace(config, init_from="nope.pt"), tmp_path / "other", show_progress=False)
+
+
+def test_a_run_killed_before_its_first_checkpoint_resumes_with_its_log_header(tmp_path):
+    """Resumed with nothing to resume from, the run starts its log over: header first, not rows alone."""
+    from aemcarl.train.status import LOG_FIELDS, run_status
+
+    run = tmp_path / "run"
+    Trainer(TINY, run, show_progress=False)._log({"phase": "val", "episode": 0, "success_rate": 0.5})
+    assert not (run / "checkpoint.pt").exists()  # killed here, before its first checkpoint
+    resumed = Trainer(TINY, run, resume=True, show_progress=False)
+    resumed._log({"phase": "val", "episode": 0, "success_rate": 0.5})
+    lines = (run / "log.csv").read_text().splitlines()
+    assert lines[0] == ",".join(LOG_FIELDS) and len(lines) == 2
+    (run / "log.csv").write_text("\n".join(lines[1:]) + "\n")  # a log written before the fix: no header
+    assert run_status(run).validations[0]["success_rate"] == "0.5"

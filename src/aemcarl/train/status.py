@@ -14,6 +14,10 @@ from pathlib import Path
 
 from aemcarl.errors import ConfigError
 
+LOG_FIELDS = ("time", "phase", "epoch", "episode", "epsilon", "loss", "success_rate", "collision_rate",
+              "timeout_rate", "discounted_return")
+"""Columns of a run's log.csv (train/ and val/ scalars in TensorBoard)."""
+
 
 @dataclass(frozen=True)
 class RunStatus:
@@ -44,6 +48,18 @@ class RunStatus:
         return out
 
 
+def _log_rows(log_file: Path) -> list[dict]:
+    """The rows of a log.csv, read with the standard columns where its header line is missing.
+
+    (A run killed before its first checkpoint used to resume into a log without one.)
+    """
+    with log_file.open() as handle:
+        first = handle.readline()
+        handle.seek(0)
+        header = None if first.startswith(LOG_FIELDS[0] + ",") else list(LOG_FIELDS)
+        return list(csv.DictReader(handle, fieldnames=header))
+
+
 def run_statuses(path: Path) -> list[RunStatus]:
     """The run in folder `path`, or each seed's run (`seedN/`) of a `--out` folder; a one-line ConfigError if none."""
     path = Path(path)
@@ -63,7 +79,7 @@ def run_status(path: Path) -> RunStatus:
     if not config_file.is_file():
         raise ConfigError(f"--status {str(path)!r}: no training run there (no config.json)")
     config = json.loads(config_file.read_text())["train"]
-    rows = list(csv.DictReader(log_file.open())) if log_file.is_file() else []
+    rows = _log_rows(log_file) if log_file.is_file() else []
     il = [r for r in rows if r["phase"] == "il"]
     rl = [r for r in rows if r["phase"] == "rl"]
     validations = [r for r in rows if r["phase"] == "val"]

@@ -47,10 +47,7 @@ from aemcarl.train.config import VALIDATION_SETS, TrainConfig
 from aemcarl.train.explore import PlayedEpisode, Round, explore, training_crowd, training_sim_config
 from aemcarl.train.explorers import explorer_pool, pool_kind
 from aemcarl.train.memory import ReplayMemory
-
-LOG_FIELDS = ("time", "phase", "epoch", "episode", "epsilon", "loss", "success_rate", "collision_rate",
-              "timeout_rate", "discounted_return")
-"""Columns of a run's log.csv (train/ and val/ scalars in TensorBoard)."""
+from aemcarl.train.status import LOG_FIELDS
 
 
 @dataclass
@@ -145,8 +142,14 @@ class RunDir:
             stale.unlink()
 
     def cut_log(self, size: int) -> None:
-        """Drop what a killed run logged after its last checkpoint (log.csv back to `size` bytes)."""
-        if self.log.exists() and self.log.stat().st_size > size:
+        """Drop what a killed run logged after its last checkpoint (log.csv back to `size` bytes).
+
+        A run killed before its first checkpoint starts its log over: the file goes, so the next row writes
+        the header again.
+        """
+        if size == 0:
+            self.log.unlink(missing_ok=True)
+        elif self.log.exists() and self.log.stat().st_size > size:
             with open(self.log, "r+b") as handle:
                 handle.truncate(size)
 

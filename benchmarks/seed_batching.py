@@ -34,9 +34,6 @@ from aemcarl.sim import CrowdSim, make_config, sample_episode
 from table import print_rows
 from train_step import _paired_ms
 
-ACTIONS = 81
-"""Candidates per env and step (5 speeds x 16 headings + stop)."""
-
 
 def _vmapped_step(policy_name: str, cfg, seeds: int, rows: torch.Tensor, mask: torch.Tensor):
     """One Adam step of `seeds` stacked copies of the network, each on its own rows; None if vmap cannot trace it."""
@@ -68,8 +65,8 @@ def measure(policy_name: str, humans: int, seeds: int, batch: int, num_envs: int
     """Cost ratios of S seeds' work done at once against one seed's, for one policy and crowd size."""
     cfg = make_config("paper", human_num=humans)
     policy = build_value_policy(policy_name, cfg)
-    model = policy.model
-    count = seeds * num_envs * ACTIONS
+    model, actions = policy.model, len(policy.actions)  # candidates per env and step
+    count = seeds * num_envs * actions
     sim = CrowdSim(cfg, batch_size=count)
     sim.reset([sample_episode(cfg, "train", case % 500)[1] for case in range(count)])
     rows, mask = policy.state_rows(sim.state)
@@ -82,10 +79,10 @@ def measure(policy_name: str, humans: int, seeds: int, batch: int, num_envs: int
         optimizer.step()
 
     def forward(size: int, chunk: int | None = None) -> None:
-        step = chunk or size
+        width = chunk or size
         with torch.no_grad():
-            for start in range(0, size, step):
-                end = min(start + step, size)
+            for start in range(0, size, width):
+                end = min(start + width, size)
                 model(rows[start:end], mask[start:end])
 
     model.train()
@@ -93,7 +90,7 @@ def measure(policy_name: str, humans: int, seeds: int, batch: int, num_envs: int
     vmapped = _vmapped_step(policy_name, cfg, seeds, rows[: seeds * batch], mask[: seeds * batch])
     vmap_ms = _paired_ms(lambda: step(batch), vmapped, repeats)[1] if vmapped is not None else None
     model.eval()
-    envs = num_envs * ACTIONS
+    envs = num_envs * actions
     fwd_one, fwd_many = _paired_ms(lambda: forward(envs), lambda: forward(seeds * envs), max(repeats // 3, 5))
     fwd_plain, fwd_chunked = _paired_ms(lambda: forward(envs), lambda: forward(envs, FORWARD_ROWS),
                                         max(repeats // 3, 5))

@@ -884,10 +884,10 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
                 raise ConfigError(f"results folder {str(out)!r} holds another suite ({saved.get('name')!r} with other "
                                   "settings): choose another --out")
             added, dropped = changed
-            print(f"{out}: the suite" + (f" adds {', '.join(added)}" if added else "")
-                  + (" and" if added and dropped else "")
-                  + (f" drops {', '.join(dropped)} (their episodes stay in the folder, out of its tables)"
-                     if dropped else "") + "; its episodes so far are kept")
+            parts = [f"adds {', '.join(added)}"] if added else []
+            if dropped:
+                parts.append(f"drops {', '.join(dropped)} (their episodes stay in the folder, out of its tables)")
+            print(f"{out}: the suite {' and '.join(parts)}; its episodes so far are kept")
     out.mkdir(parents=True, exist_ok=True)
     save_json(suite.to_dict(), stored)
     _first_compile_notice()

@@ -202,7 +202,7 @@ class ValuePolicy:
 
     @torch.no_grad()
     def candidate_values(self, look: Lookahead) -> np.ndarray:
-        """(B, K) V(s'_a) of every candidate's next state, in one forward."""
+        """(B, K) V(s'_a) of every candidate's next state, `forward_rows` rows (whole envs) a forward."""
         rows, mask = self.next_rows(look)
         batch, k = rows.shape[:2]
         rows, mask = rows.reshape(batch * k, *rows.shape[2:]), mask.reshape(batch * k, -1)

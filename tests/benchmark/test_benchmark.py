@@ -277,6 +277,30 @@ def test_episodes_of_other_weights_are_replayed(tmp_path):
     assert all(r["weights"] is None for r in log.rows.values() if r["policy"] == "orca")
 
 
+def test_episodes_among_walls_played_under_other_wall_rules_are_replayed_and_no_others(tmp_path):
+    """A change of the planners' wall rules replays a learned policy's episodes in scenes with walls only."""
+    from aemcarl.benchmark.execute import cell_fingerprint, weights_fingerprint
+    from aemcarl.policies.base import WALL_RULES
+
+    suite = suite_from_dict({**TINY, "cases": 2, "scenarios": ["circle_crossing", "corridor"]})
+    run(suite, tmp_path)
+    path = tmp_path / EPISODES_FILE
+    rows = [json.loads(line) for line in path.read_text().splitlines()]
+    sarl = weights_fingerprint("sarl")
+    assert {(r["scenario"], r["weights"]) for r in rows if r["policy"] == "sarl"} == {
+        ("circle_crossing", sarl), ("corridor", f"{sarl}+walls{WALL_RULES}")}
+    for row in rows:
+        if row["policy"] == "sarl":
+            row["weights"] = sarl  # as if played before the rules had a version: corridor stale, open plane not
+            row["outcome"] = "stale"
+    path.write_text("".join(json.dumps(r) + "\n" for r in rows))
+    log = run(suite, tmp_path)
+    after = {(r["scenario"], r["outcome"] == "stale") for r in log.rows.values() if r["policy"] == "sarl"}
+    assert after == {("circle_crossing", True), ("corridor", False)}
+    assert all(r["weights"] == cell_fingerprint(None, r["scenario"]) is None
+               for r in log.rows.values() if r["policy"] == "orca")
+
+
 def test_a_corrupt_record_is_skipped_with_a_warning_naming_its_line_then_replayed(tmp_path):
     from aemcarl.benchmark.execute import CorruptRecordWarning
 

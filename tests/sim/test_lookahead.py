@@ -110,6 +110,7 @@ def test_on_an_open_plane_no_candidate_hits_a_wall_so_every_planned_value_is_cro
     for _ in range(8):
         look = sim.lookahead(sim.actions)
         assert not look.wall_hit.any()
-        ruled = planned_values(look.reward, values, 0.9, cfg.time_step, sim.state.robot_v_pref, look.wall_hit)
+        ruled = planned_values(look.reward, values, 0.9, cfg.time_step, sim.state.robot_v_pref,
+                               look.outcome.event)
         assert np.array_equal(ruled, planned_values(look.reward, values, 0.9, cfg.time_step, sim.state.robot_v_pref))
         sim.step(sim.actions[ruled.argmax(axis=1)])

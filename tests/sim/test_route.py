@@ -159,10 +159,13 @@ def test_a_step_into_a_wall_gains_no_progress_and_is_valued_at_its_penalty_alone
     assert look.outcome.event[0, 0] == Event.COLLISION_OBSTACLE and look.wall_hit.tolist() == [[True, False]]
     assert look.reward[0, 0] == cfg.reward.collision_penalty
     values = np.array([[5.0, 0.5]])  # a network sure the far side of the wall is a fine place to be
-    q = planned_values(look.reward, values, 0.9, cfg.time_step, state.robot_v_pref, look.wall_hit)
-    assert q[0, 0] == cfg.reward.collision_penalty and q[0, 1] > q[0, 0]
+    q = planned_values(look.reward, values, 0.9, cfg.time_step, state.robot_v_pref, look.outcome.event)
+    assert q[0, 0] == -np.inf and np.isfinite(q[0, 1])  # the move along the wall is free: never the wall
     unruled = planned_values(look.reward, values, 0.9, cfg.time_step, state.robot_v_pref)
-    assert np.array_equal(unruled[:, 1], q[:, 1]) and unruled[0, 0] > q[0, 0]  # the rule touches walls only
+    assert np.array_equal(unruled[:, 1], q[:, 1]) and unruled[0, 0] > unruled[0, 1]  # the rule touches walls only
+    trapped = np.array([[Event.COLLISION_OBSTACLE, Event.COLLISION]])  # were the other move into a person
+    q = planned_values(look.reward, values, 0.9, cfg.time_step, state.robot_v_pref, trapped)
+    assert q[0, 0] == cfg.reward.collision_penalty  # no free move: the wall is worth its penalty alone
 
 
 def test_a_negative_progress_weight_is_refused():

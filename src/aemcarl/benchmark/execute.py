@@ -4,8 +4,8 @@ Every cell's cases are cut into tasks of `chunk` cases, each played by `run_epis
 envs at once. The driver is the only writer of `episodes.jsonl`: local workers stream each episode
 to it as soon as it ends (a kill loses only the episodes still running), Ray tasks hand theirs back
 when they finish. A rerun reads the file and plays only the (cell, case) pairs it lacks, and
-replays those that another version of a policy's shipped weights played (each record carries
-the fingerprint of the weights behind it). The same
+replays those that another version of a policy's shipped weights played, or that it played among
+walls under other wall rules (each record carries the fingerprint of what played it). The same
 tasks run the same functions on either backend, so the records, and the summaries, are identical.
 """
 
@@ -32,6 +32,8 @@ from aemcarl.benchmark.suite import Cell, PolicyEntry, Suite
 from aemcarl.errors import ConfigError, DependencyNotInstalled
 from aemcarl.evaluate.metrics import EpisodeRecord
 from aemcarl.evaluate.parallel import exit_with_parent, worker_pool
+from aemcarl.policies.base import WALL_RULES
+from aemcarl.sim.config import OBSTACLE_SCENES
 
 EPISODES_FILE = "episodes.jsonl"
 
@@ -64,6 +66,17 @@ def weights_fingerprint(policy: str | PolicyEntry) -> str | None:
     if not paths or not all(path.is_file() for path in paths):
         return None
     return hashlib.sha256(b"".join(path.read_bytes() for path in paths)).hexdigest()[:12]
+
+
+def cell_fingerprint(weights: str | None, scenario: str) -> str | None:
+    """What plays a cell's episodes: the weights and, in a scene with walls, the planners' wall rules.
+
+    A change of `WALL_RULES` replays a learned policy's episodes among walls and nothing else (the rules
+    are idle on an open plane); scripted policies (None) keep theirs.
+    """
+    if weights is None or scenario not in OBSTACLE_SCENES:
+        return weights
+    return f"{weights}+walls{WALL_RULES}"
 
 
 def episode_row(cell: Cell, record: EpisodeRecord, weights: str | None = None) -> dict:
@@ -169,9 +182,13 @@ class EpisodeLog:
         return key in self.rows
 
     def drop_stale(self, weights: dict[str, str | None]) -> int:
-        """Forget (and delete from the file) episodes played by other weights than `weights[policy]`."""
+        """Forget (and delete from the file) episodes `weights[policy]` would not play so now.
+
+        Other weights, or in a scene with walls other wall rules (`cell_fingerprint`).
+        """
         stale = [key for key, row in self.rows.items()
-                 if row["policy"] in weights and row.get("weights") != weights[row["policy"]]]
+                 if row["policy"] in weights
+                 and row.get("weights") != cell_fingerprint(weights[row["policy"]], row["scenario"])]
         if not stale:
             return 0
         for key in stale:
@@ -214,7 +231,8 @@ def plan_tasks(suite: Suite, log: EpisodeLog, chunk: int, batch: int) -> list[Ta
     for cell in suite.cells():
         todo = [case for case in suite.case_numbers() if (cell.key, case) not in log]
         for i in range(0, len(todo), chunk):
-            tasks.append(Task(cell, suite.preset, suite.phase, tuple(todo[i : i + chunk]), batch, weights[cell.policy]))
+            tasks.append(Task(cell, suite.preset, suite.phase, tuple(todo[i : i + chunk]), batch,
+                              cell_fingerprint(weights[cell.policy], cell.scenario)))
     return sorted(tasks, key=lambda t: -(t.cell.humans or 20) * len(t.cases))
 
 
@@ -282,7 +300,8 @@ def play(suite: Suite, out: Path, workers: int = 1, use_ray: bool = False, ray_a
     log = EpisodeLog(out / EPISODES_FILE)
     stale = log.drop_stale({entry.name: weights_fingerprint(entry) for entry in suite.policy_entries()})
     if stale and show_progress:
-        print(f"{stale} episodes were played by other weights than the shipped ones: replaying them", file=sys.stderr)
+        print(f"{stale} episodes were played by other weights than the shipped ones, or under other wall rules: "
+              "replaying them", file=sys.stderr)
     tasks = plan_tasks(suite, log, chunk, batch)
     total = sum(len(t.cases) for t in tasks)
     bar = _bar(total, suite.name, show_progress)

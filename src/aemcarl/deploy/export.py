@@ -203,11 +203,11 @@ def parity(policy: ValuePolicy, model: bytes, states: int = 1000, crowds: tuple[
                                                                                 policy.reward_fn)
             v_torch = policy.candidate_values(look)
             q_torch = planned_values(look.reward, v_torch, policy.gamma, cfg.time_step, state.robot_v_pref,
-                                     look.wall_hit)
+                                     look.outcome.event)
             for b in range(min(batch, goal - seen)):
                 values = planner.candidate_values(state, look, b).astype(np.float64)
                 q_onnx = planned_values(look.reward[b : b + 1], values[None], policy.gamma, cfg.time_step,
-                                        state.robot_v_pref[b : b + 1], look.wall_hit[b : b + 1])[0]
+                                        state.robot_v_pref[b : b + 1], look.outcome.event[b : b + 1])[0]
                 worst = max(worst, float(np.abs(values - v_torch[b]).max()))
                 same += int(q_onnx.argmax() == q_torch[b].argmax())
                 seen += 1

@@ -458,7 +458,7 @@ class OnnxPlanner:
         look = lookahead(state, actions, cfg, reward)  # the robot's candidates and reward; people: see values
         values = self.candidate_values(state, look)
         q = planned_values(look.reward, values[None].astype(np.float64), self.gamma, cfg.time_step,
-                           state.robot_v_pref, look.wall_hit)
+                           state.robot_v_pref, look.outcome.event)
         return int(q[0].argmax())
 
 

@@ -7,6 +7,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from aemcarl.errors import ConfigError
+from aemcarl.sim.dynamics import Event
 from aemcarl.sim.obstacles import pack, wall
 from aemcarl.sim.simulator import CrowdSim
 from aemcarl.sim.state import PADDING, CrowdState
@@ -71,20 +72,33 @@ def walls_from_segments(segments: np.ndarray | None, mask: np.ndarray | None = N
     return vertices[None], following[None]
 
 
+WALL_RULES = 2
+"""Version of `planned_values`' static-obstacle rules (1: a wall at its reward alone; 2: and never while a free
+move exists). The benchmark replays the episodes a learned policy played among walls under another version."""
+
+
 def planned_values(reward: np.ndarray, next_values: np.ndarray, gamma: float, time_step: float,
-                   v_pref: np.ndarray, wall_hit: np.ndarray | None = None) -> np.ndarray:
+                   v_pref: np.ndarray, event: np.ndarray | None = None) -> np.ndarray:
     """(B, K) r(s, a) + gamma^(dt v_pref) V(s'_a): what every value planner maximises (torch or ONNX values).
 
-    A candidate into a static obstacle (`wall_hit`, the lookahead's `Lookahead.wall_hit`) is valued at its
-    reward alone: the episode ends there, and the network's value of a robot inside a wall is no evidence
-    (without this rule the planners chose a wall over a free move, the next state past the wall looking
-    clear). CrowdNav's rule, which adds V(s') to every candidate, a collision with a person included, is
-    kept for people: every CrowdNav result stays as it was (an open plane has no wall to hit).
+    `event` (B, K) is what each candidate ends in (the lookahead's `outcome.event`). Two rules for static
+    obstacles, both idle on an open plane, so every CrowdNav result stays as it was:
+    - a candidate into a wall is valued at its reward alone: the episode ends there, and the network's value
+      of a robot inside a wall is no evidence (without this rule the planners chose a wall over a free move,
+      the next state past the wall looking clear);
+    - a candidate into a wall is never chosen while a free one (hitting neither a wall nor a person) exists
+      in its env: it is valued -inf. A network that values every free move below the wall's penalty would
+      otherwise drive into the wall; between a wall and a person (no free move), CrowdNav's values decide.
+    CrowdNav's rule, which adds V(s') to every candidate, a collision with a person included, is kept for
+    people.
     """
     future = (gamma ** (time_step * np.asarray(v_pref)))[:, None] * next_values
-    if wall_hit is not None:
-        future = np.where(wall_hit, 0.0, future)
-    return reward + future
+    if event is None:
+        return reward + future
+    wall_hit = event == Event.COLLISION_OBSTACLE
+    q = reward + np.where(wall_hit, 0.0, future)
+    free = ~wall_hit & (event != Event.COLLISION)
+    return np.where(wall_hit & free.any(axis=1, keepdims=True), -np.inf, q)
 
 
 def velocity_to_action(velocity: np.ndarray, state: CrowdState, kinematics: str) -> np.ndarray:

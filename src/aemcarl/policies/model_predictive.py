@@ -81,10 +81,10 @@ class ModelPredictivePolicy(ValuePolicy):
         """r(s, a) + discounted `values` of the candidates (all, or each env's `top` (B, w)), by `planned_values`."""
         if top is None:
             return planned_values(look.reward, values, self.gamma, self.cfg.time_step, state.robot_v_pref,
-                                  look.wall_hit)
+                                  look.outcome.event)
         rows = np.arange(len(top))[:, None]
         return planned_values(look.reward[rows, top], values, self.gamma, self.cfg.time_step, state.robot_v_pref,
-                              look.wall_hit[rows, top])
+                              look.outcome.event[rows, top])
 
     def _children(self, state: CrowdState, look: Lookahead, top: np.ndarray) -> CrowdState:
         """(B * w) states after each env's top actions, with the predicted humans."""

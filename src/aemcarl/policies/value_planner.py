@@ -217,7 +217,7 @@ class ValuePolicy:
     def q_values(self, state: CrowdState, look: Lookahead) -> np.ndarray:
         """(B, K) r(s, a) + gamma^(dt v_pref) V(s'_a), r being the lookahead's reward (`look_ahead`: the policy's)."""
         return planned_values(look.reward, self.candidate_values(look), self.gamma, self.cfg.time_step,
-                              state.robot_v_pref, look.wall_hit)
+                              state.robot_v_pref, look.outcome.event)
 
     def choose(self, state: CrowdState, look: Lookahead) -> np.ndarray:
         """(B,) greedy action indices, or uniform ones with probability `epsilon` (scalar or (B,))."""

@@ -20,8 +20,12 @@ from aemcarl.errors import ConfigError
 SCENES = ("corridor", "doorway")
 
 
-def _folder(tmp_path: Path, success: dict[str, dict[tuple[str, int], list[bool]]], walls: int = 0) -> Path:
-    """A results folder whose episodes give each policy these outcomes per (scene, humans); `walls` wall hits."""
+def _folder(tmp_path: Path, success: dict[str, dict[tuple[str, int], list[bool]]], walls: int = 0,
+            weights: dict[str, str] | None = None) -> Path:
+    """A results folder whose episodes give each policy these outcomes per (scene, humans); `walls` wall hits.
+
+    `weights`: the fingerprint each policy's episodes carry (None, a scripted policy's, where not given).
+    """
     rows, episodes = [], []
     for policy, by_cell in success.items():
         for (scene, humans), outcomes in by_cell.items():
@@ -33,7 +37,7 @@ def _folder(tmp_path: Path, success: dict[str, dict[tuple[str, int], list[bool]]
                          "collision_rate": 1 - rate,
                          "collision_obstacle_rate": hits / n})
             episodes += [{"cell": f"{policy}|{scene}|{humans}|invisible", "policy": policy, "scenario": scene,
-                          "humans": humans, "case": case,
+                          "humans": humans, "case": case, "weights": (weights or {}).get(policy),
                           "outcome": "success" if ok else "collision"} for case, ok in enumerate(outcomes)]
     (tmp_path / "summary.json").write_text(json.dumps({"cells": rows}))
     (tmp_path / "episodes.jsonl").write_text("\n".join(json.dumps(e) for e in episodes) + "\n")
@@ -112,6 +116,20 @@ def test_the_figure_draws_a_seeded_policy_once_at_its_mean_with_its_seeds_range(
     page.write_text("# Results\n")
     assert "](figures/obstacles/success_vs_humans.png)" in write_obstacles_section(page, folder).read_text()
     assert (tmp_path / "figures" / "obstacles" / "success_vs_humans.png").stat().st_size > 0
+
+
+def test_policies_played_under_older_wall_rules_are_named(tmp_path):
+    from aemcarl.policies.base import WALL_RULES
+
+    played = ("sarl_obstacles", "aemcarl", "orca")
+    folder = _folder(tmp_path, {name: {("corridor", 10): _outcomes(10)} for name in played},
+                     weights={"sarl_obstacles": "0123456789ab", "aemcarl": f"ba9876543210+walls{WALL_RULES}"})
+    text = obstacles_section(folder).replace(label("sarl_obstacles"), "SARL (obstacles)")
+    line = next(line for line in text.splitlines() if line.startswith("Played under older wall rules"))
+    assert line.endswith(": SARL (obstacles).")
+    (tmp_path / "fresh").mkdir()
+    fresh = _folder(tmp_path / "fresh", {"orca": {("corridor", 10): _outcomes(10)}})
+    assert "older wall rules" not in obstacles_section(fresh)
 
 
 def test_bad_folder_is_a_config_error(tmp_path):

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from aemcarl.benchmark.compare import case_successes, paired_success_difference
+from aemcarl.benchmark.execute import cell_fingerprint, episode_rows
 from aemcarl.benchmark.report import label
 from aemcarl.errors import ConfigError
 
@@ -132,6 +133,13 @@ def scene_outcomes(folder: Path) -> dict[tuple[str, str, int], dict[int, bool]]:
     return case_successes(folder, key=lambda row: (row["policy"], row["scenario"], row["humans"]))
 
 
+def older_wall_rules(folder: Path) -> list[str]:
+    """The learned policies with episodes among walls played under other wall rules than the planners' now."""
+    return sorted({row["policy"] for row in episode_rows(Path(folder)) if row["scenario"] in SCENES
+                   and row.get("weights") is not None
+                   and row["weights"] != cell_fingerprint(row["weights"].split("+")[0], row["scenario"])})
+
+
 def target_lines(table: dict[tuple[str, str, int], Cell], humans: list[int],
                  outcomes: dict[tuple[str, str, int], dict[int, bool]]) -> list[str]:
     """The targets, measured, for each obstacle-trained policy the suite played (paired with ORCA case by case)."""
@@ -217,6 +225,10 @@ def obstacles_section(folder: Path, ceilings: dict[tuple[str, int], float] | Non
              "achievable success on the same cases where it has been computed (a lower bound: a case whose search "
              "ran out of its budget counts as unsolved; `aemcarl ceiling --preset paper "
              f"--scenario SCENE --humans N --cases {cases}`).", ""]
+    older = [p for p in older_wall_rules(Path(folder)) if p in policies]
+    if older:
+        lines += [f"Played under older wall rules (before the planners refused a wall while a free move exists; "
+                  f"a rerun of the benchmark replays them): {', '.join(label(p) for p in older)}.", ""]
     for scene in SCENES:
         if not any(k[1] == scene for k in table):
             continue

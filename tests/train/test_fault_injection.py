@@ -1,5 +1,6 @@
 """Kill a training with SIGKILL at random points (during a checkpoint write too), resume it, and get the
-uninterrupted run, bit for bit: weights, target network, optimizer, replay memory, best checkpoint, log."""
+uninterrupted run, bit for bit: weights, target network, optimizer, replay memory (its journal), best checkpoint,
+log."""
 
 import csv
 import os
@@ -93,8 +94,11 @@ def _state(out: Path) -> dict:
     blob = torch.load(out / "checkpoint.pt", weights_only=False)
     best = torch.load(out / "best.pt", weights_only=True)
     rows = list(csv.DictReader(open(out / "log.csv")))
+    journal = (out / "memory.journal").read_bytes()  # every push, so the memory, bit for bit
+    assert len(journal) == blob["memory"]["journal_bytes"]
     return {"model": blob["model"], "target": blob["target"], "optimizer": blob["optimizer"]["state"],
-            "memory": blob["memory"], "best": best["state_dict"], "rl_done": blob["progress"]["rl_done"],
+            "memory": blob["memory"], "journal": journal, "best": best["state_dict"],
+            "rl_done": blob["progress"]["rl_done"],
             "validations": blob["progress"]["validations"], "log": [{k: v for k, v in r.items() if k != "time"}
                                                                     for r in rows]}
 

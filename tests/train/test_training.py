@@ -223,3 +223,56 @@ def test_a_run_killed_before_its_first_checkpoint_resumes_with_its_log_header(tm
     assert lines[0] == ",".join(LOG_FIELDS) and len(lines) == 2
     (run / "log.csv").write_text("\n".join(lines[1:]) + "\n")  # a log written before the fix: no header
     assert run_status(run).validations[0]["success_rate"] == "0.5"
+
+
+def test_checkpoints_hold_the_journal_length_not_the_memory_and_a_run_begun_without_a_journal_resumes(
+        tmp_path, monkeypatch):
+    """Each checkpoint is kept (small: the memory is in memory.journal) and resumes to the same end; an older
+    run's checkpoint, which holds its memory, resumes to the same run and keeps no journal."""
+    run = tmp_path / "run"
+    whole = Trainer(TINY, run, show_progress=False)
+    whole.fit()
+    blob = torch.load(run / "checkpoint.pt", weights_only=False)
+    assert set(blob["memory"]) == {"journal_bytes", "cursor", "size"}
+    assert (run / "memory.journal").stat().st_size == blob["memory"]["journal_bytes"]
+    kept = sorted(p.name for p in (run / "checkpoints").iterdir())
+    assert kept[:3] == ["il_epoch_001.pt", "il_epoch_002.pt", "rl_episode_000000.pt"]
+    assert kept[-1] == "rl_episode_000024.pt" and "rl_episode_000012.pt" in kept
+
+    import shutil
+
+    shutil.copy(run / "checkpoints" / "rl_episode_000012.pt", run / "checkpoint.pt")  # back to episode 12
+    again = Trainer(TINY, run, resume=True, show_progress=False)
+    again.fit()
+    assert all(torch.equal(a, b) for a, b in zip(again.model.state_dict().values(),
+                                                 whole.model.state_dict().values(), strict=True))
+
+    old = tmp_path / "old"  # the same run, killed at 12 episodes, as an older version wrote it
+    original = Trainer._save_checkpoint
+
+    def save_then_die(self):
+        original(self)
+        if self.progress.phase == "rl" and len(self.progress.rl_done) >= 12:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(Trainer, "_save_checkpoint", save_then_die)
+    with pytest.raises(KeyboardInterrupt):
+        Trainer(TINY, old, show_progress=False).fit()
+    monkeypatch.setattr(Trainer, "_save_checkpoint", original)
+    killed = torch.load(old / "checkpoint.pt", weights_only=False)
+    memory = ReplayMemory(TINY.rl.capacity, 2, whole.memory.rows.shape[2])
+    from aemcarl.train.memory import MemoryJournal
+
+    memory.journal = MemoryJournal(old / "memory.journal")
+    memory.load_state_dict(killed["memory"])
+    memory.journal = None
+    killed["memory"] = memory.state_dict()  # the tensors themselves
+    torch.save(killed, old / "checkpoint.pt")
+    for path in [old / "memory.journal", *(old / "checkpoints").iterdir()]:
+        path.unlink()
+    resumed = Trainer(TINY, old, resume=True, show_progress=False)
+    resumed.fit()
+    assert resumed.memory.journal is None and not (old / "memory.journal").exists()
+    assert all(torch.equal(a, b) for a, b in zip(resumed.model.state_dict().values(),
+                                                 whole.model.state_dict().values(), strict=True))
+    assert "rows" in torch.load(old / "checkpoint.pt", weights_only=False)["memory"]

@@ -1,9 +1,20 @@
-"""Replay memory of (robot-centric state rows, value target), a ring buffer of tensors."""
+"""Replay memory of (robot-centric state rows, value target), a ring buffer of tensors.
+
+A run's memory is also journaled (`MemoryJournal`): every push is appended to one file, and a checkpoint
+records the file's length instead of the memory itself. A checkpoint is then a few MB instead of the
+memory's ~100 MB (so the trainer keeps one every few hundred episodes), the journal only grows (a copy of
+the run folder to another machine sends what was added), and a resumed run rebuilds the memory by
+replaying the journal's pushes up to that length: the same tensors, bit for bit.
+"""
 
 from __future__ import annotations
 
+import os
+from collections.abc import Iterator
+from pathlib import Path
 from typing import NamedTuple
 
+import numpy as np
 import torch
 
 from aemcarl.errors import ConfigError
@@ -18,10 +29,77 @@ class Batch(NamedTuple):
     human_targets: torch.Tensor | None = None  # (B, N, 4)
 
 
-class ReplayMemory:
-    """Fixed capacity; the oldest transitions are overwritten first (CrowdNav's ReplayMemory)."""
+HEADER = np.dtype([("magic", "<u4"), ("count", "<u4"), ("humans", "<u4"), ("dim", "<u4"), ("targets", "<u4")])
+MAGIC = 0x4A4D4541  # "AEMJ"
 
-    def __init__(self, capacity: int, humans: int, dim: int, with_human_targets: bool = False) -> None:
+
+class MemoryJournal:
+    """Every push to a replay memory, appended to one file (a header, then the push's float32 / bool bytes)."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = Path(path)
+        self._handle = open(self.path, "ab")
+
+    def append(self, rows: torch.Tensor, mask: torch.Tensor, values: torch.Tensor,
+               human_targets: torch.Tensor | None) -> None:
+        """One push: rows (T, N, D) float32, mask (T, N) bool, values (T,), targets (T, N, 4) or None."""
+        count, humans, dim = rows.shape
+        header = np.array([(MAGIC, count, humans, dim, human_targets is not None)], dtype=HEADER)
+        parts = [header, rows.numpy(), mask.numpy(), values.numpy()]
+        if human_targets is not None:
+            parts.append(human_targets.numpy())
+        self._handle.write(b"".join(np.ascontiguousarray(part).tobytes() for part in parts))
+
+    def sync(self) -> int:
+        """Flush to disk; the journal's length in bytes (what a checkpoint records)."""
+        self._handle.flush()
+        os.fsync(self._handle.fileno())
+        return self._handle.tell()
+
+    def truncate(self, length: int) -> None:
+        """Forget what was appended after `length` bytes (a killed run's pushes after its checkpoint)."""
+        size = self.path.stat().st_size
+        if size < length:
+            raise ConfigError(f"replay journal {str(self.path)!r} holds {size} bytes, its checkpoint recorded "
+                              f"{length}: the run folder is incomplete (copy memory.journal with checkpoint.pt)")
+        self._handle.close()
+        os.truncate(self.path, length)
+        self._handle = open(self.path, "ab")
+
+    def pushes(self, length: int) -> Iterator[tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor | None]]:
+        """The pushes in the journal's first `length` bytes, in order."""
+        data = memoryview(self.path.read_bytes())[:length]
+        at = 0
+        while at < length:
+            header = np.frombuffer(data[at : at + HEADER.itemsize], dtype=HEADER)[0]
+            if header["magic"] != MAGIC:
+                raise ConfigError(f"replay journal {str(self.path)!r}: no record at byte {at} (a damaged file)")
+            count, humans, dim = int(header["count"]), int(header["humans"]), int(header["dim"])
+            at += HEADER.itemsize
+            shapes = [((count, humans, dim), np.float32), ((count, humans), np.bool_), ((count,), np.float32)]
+            if header["targets"]:
+                shapes.append(((count, humans, 4), np.float32))
+            arrays = []
+            for shape, dtype in shapes:
+                size = int(np.prod(shape)) * np.dtype(dtype).itemsize
+                arrays.append(torch.from_numpy(np.frombuffer(data[at : at + size], dtype=dtype).reshape(shape).copy()))
+                at += size
+            yield arrays[0], arrays[1], arrays[2], arrays[3] if header["targets"] else None
+
+    def close(self) -> None:
+        """Close the file (pushes after this fail)."""
+        self._handle.close()
+
+
+class ReplayMemory:
+    """Fixed capacity; the oldest transitions are overwritten first (CrowdNav's ReplayMemory).
+
+    With a `journal`, every push is also appended to it and `state_dict` is the journal's length.
+    """
+
+    def __init__(self, capacity: int, humans: int, dim: int, with_human_targets: bool = False,
+                 journal: MemoryJournal | None = None) -> None:
+        self.journal = journal
         self.capacity = capacity
         self.rows = torch.zeros(capacity, humans, dim)
         self.mask = torch.ones(capacity, humans, dtype=torch.bool)
@@ -40,7 +118,11 @@ class ReplayMemory:
         A state with more humans than the memory's slots (a replayed recording, a crowd range) widens
         every stored state with padding first.
         """
-        rows, mask, values = rows.cpu(), mask.cpu(), values.cpu()
+        rows, mask, values = rows.cpu().float(), mask.cpu().bool(), values.cpu().float()
+        if self.human_targets is not None and human_targets is not None:
+            human_targets = human_targets.cpu().float()
+        if self.journal is not None:
+            self.journal.append(rows, mask, values, human_targets if self.human_targets is not None else None)
         count, humans = rows.shape[0], rows.shape[1]
         if humans > self.rows.shape[1]:
             self._widen(humans)
@@ -54,7 +136,7 @@ class ReplayMemory:
             if human_targets is None:
                 raise ConfigError("this replay memory stores the humans' next states: push them with the rows")
             self.human_targets[index] = 0
-            self.human_targets[index, :humans] = human_targets.cpu()
+            self.human_targets[index, :humans] = human_targets
         self.cursor = int((self.cursor + count) % self.capacity)
         self.size = min(self.size + count, self.capacity)
 
@@ -74,7 +156,9 @@ class ReplayMemory:
         return Batch(self.rows[index], self.mask[index], self.values[index], targets)
 
     def state_dict(self) -> dict:
-        """Everything needed to resume."""
+        """Everything needed to resume: the journal's length, or (without a journal) the stored tensors."""
+        if self.journal is not None:
+            return {"journal_bytes": self.journal.sync(), "cursor": self.cursor, "size": self.size}
         n = self.size
         state = {"rows": self.rows[:n].clone(), "mask": self.mask[:n].clone(), "values": self.values[:n].clone(),
                  "cursor": self.cursor, "size": n}
@@ -83,7 +167,19 @@ class ReplayMemory:
         return state
 
     def load_state_dict(self, state: dict) -> None:
-        """Restore `state_dict`."""
+        """Restore `state_dict` (a journaled one by replaying the journal's pushes into this empty memory)."""
+        if "journal_bytes" in state:
+            if self.journal is None:
+                raise ConfigError("this checkpoint's replay memory is in a journal: open the memory with it")
+            self.journal.truncate(state["journal_bytes"])
+            journal, self.journal = self.journal, None  # replayed pushes are in the journal already
+            for rows, mask, values, targets in journal.pushes(state["journal_bytes"]):
+                self.push(rows, mask, values, targets)
+            self.journal = journal
+            if (self.cursor, self.size) != (state["cursor"], state["size"]):
+                raise ConfigError(f"replay journal {str(journal.path)!r} rebuilds {self.size} transitions at "
+                                  f"{self.cursor}, its checkpoint recorded {state['size']} at {state['cursor']}")
+            return
         n = state["size"]
         if state["rows"].shape[1] > self.rows.shape[1]:  # it had been widened before it was saved
             self._widen(state["rows"].shape[1])

@@ -46,7 +46,7 @@ from aemcarl.sim.state import CrowdState
 from aemcarl.train.config import VALIDATION_SETS, TrainConfig
 from aemcarl.train.explore import PlayedEpisode, Round, explore, training_crowd, training_sim_config
 from aemcarl.train.explorers import explorer_pool, pool_kind
-from aemcarl.train.memory import ReplayMemory
+from aemcarl.train.memory import MemoryJournal, ReplayMemory
 from aemcarl.train.status import LOG_FIELDS
 
 
@@ -113,6 +113,10 @@ class RunDir:
         self.path = Path(path)
         self.config_path = self.path / "config.json"
         self.checkpoint = self.path / "checkpoint.pt"
+        self.journal = self.path / "memory.journal"
+        """Every push to the replay memory (`MemoryJournal`): a checkpoint records its length, not the memory."""
+        self.history = self.path / "checkpoints"
+        """Every checkpoint the run wrote (`rl_episode_NNNNNN.pt`, `il_epoch_NNN.pt`), a few MB each."""
         self.best = self.path / "best.pt"
         self.log = self.path / "log.csv"
         self.curve = self.path / "curve.json"
@@ -193,7 +197,8 @@ class Trainer:
         dim = self.policy.state_rows(self._probe_state())[0].shape[-1]
         humans = self.sim_cfg.human_num if self.train_humans is None else self.train_humans
         self.predicts = self.model.predicts_humans  # MP-RGL: its predictor trains alongside
-        self.memory = ReplayMemory(config.rl.capacity, max(humans, 1), dim, with_human_targets=self.predicts)
+        self.memory = ReplayMemory(config.rl.capacity, max(humans, 1), dim, with_human_targets=self.predicts,
+                                   journal=MemoryJournal(self.run.journal))
         self.optimizer = self._optimizer(config.optim.name, config.optim.learning_rate)
         self.compiled = config.compile == "on" or (config.compile == "auto" and self.spec.compile_pays)
         # the loss (forward and, through AOTAutograd, backward) compiled once per shape; eager otherwise
@@ -215,6 +220,7 @@ class Trainer:
             self.run.cut_log(self.progress.log_bytes)
         else:
             self.run.cut_log(0)  # a run killed before its first checkpoint starts over
+            self.memory.journal.truncate(0)
             self.run.write_config(config, self.sim_cfg, command)
         started = json.loads(self.run.config_path.read_text())
         self.commit, self.command = started["commit"], started["command"]  # what the run started from
@@ -254,13 +260,19 @@ class Trainer:
         self.progress.seconds = self._elapsed()
         self.progress.timers = self.timers.as_dict()
         self.progress.log_bytes = self.run.log.stat().st_size if self.run.log.exists() else 0
-        save_torch({
+        blob = {
             "model": self.model.state_dict(), "target": self.target.state_dict(),
             "optimizer": self.optimizer.state_dict(), "memory": self.memory.state_dict(),
             "progress": self.progress.__dict__, "torch_rng": torch.get_rng_state(),
             "generator": self.generator.get_state(), "policy_rng": self.policy.rng.bit_generator.state,
             "versions": self.versions,
-        }, self.run.checkpoint)
+        }
+        save_torch(blob, self.run.checkpoint)
+        if self.memory.journal is not None:  # a few MB: every one is kept (a run begun without a journal: the last)
+            name = (f"il_epoch_{self.progress.il_epochs:03d}.pt" if self.progress.phase == "il"
+                    else f"rl_episode_{len(self.progress.rl_done):06d}.pt")
+            self.run.history.mkdir(exist_ok=True)
+            save_torch(blob, self.run.history / name)
 
     def _load_checkpoint(self) -> None:
         blob = torch.load(self.run.checkpoint, map_location="cpu", weights_only=False)
@@ -270,6 +282,11 @@ class Trainer:
             self._il_optimizer_state = blob["optimizer"]
         else:
             self.optimizer.load_state_dict(blob["optimizer"])
+        if "journal_bytes" not in blob["memory"]:  # a run begun before the journal: its memory is in here
+            self.memory.journal.close()
+            self.memory.journal = None
+            if self.run.journal.stat().st_size == 0:
+                self.run.journal.unlink()
         self.memory.load_state_dict(blob["memory"])
         self.progress = Progress(**blob["progress"])
         self.timers = Timers(**self.progress.timers) if self.progress.timers else Timers()

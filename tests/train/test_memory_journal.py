@@ -57,3 +57,16 @@ def test_a_journal_shorter_than_its_checkpoint_says_so(tmp_path):
         ReplayMemory(10, 2, 3, journal=MemoryJournal(path)).load_state_dict(state)
     with pytest.raises(ConfigError, match="open the memory with it"):
         ReplayMemory(10, 2, 3).load_state_dict(state)
+
+
+def test_a_damaged_journal_is_refused_naming_the_byte(tmp_path):
+    path = tmp_path / "memory.journal"
+    memory = ReplayMemory(10, 2, 3, journal=MemoryJournal(path))
+    _fill(memory, [(2, 2), (3, 1)], seed=0)
+    state = memory.state_dict()
+    memory.journal.close()
+    data = bytearray(path.read_bytes())
+    data[0] ^= 0xFF
+    path.write_bytes(bytes(data))
+    with pytest.raises(ConfigError, match="no record at byte 0"):
+        ReplayMemory(10, 2, 3, journal=MemoryJournal(path)).load_state_dict(state)

@@ -67,24 +67,22 @@ class MemoryJournal:
         self._handle = open(self.path, "ab")
 
     def pushes(self, length: int) -> Iterator[tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor | None]]:
-        """The pushes in the journal's first `length` bytes, in order."""
-        data = memoryview(self.path.read_bytes())[:length]
-        at = 0
-        while at < length:
-            header = np.frombuffer(data[at : at + HEADER.itemsize], dtype=HEADER)[0]
-            if header["magic"] != MAGIC:
-                raise ConfigError(f"replay journal {str(self.path)!r}: no record at byte {at} (a damaged file)")
-            count, humans, dim = int(header["count"]), int(header["humans"]), int(header["dim"])
-            at += HEADER.itemsize
-            shapes = [((count, humans, dim), np.float32), ((count, humans), np.bool_), ((count,), np.float32)]
-            if header["targets"]:
-                shapes.append(((count, humans, 4), np.float32))
-            arrays = []
-            for shape, dtype in shapes:
-                size = int(np.prod(shape)) * np.dtype(dtype).itemsize
-                arrays.append(torch.from_numpy(np.frombuffer(data[at : at + size], dtype=dtype).reshape(shape).copy()))
-                at += size
-            yield arrays[0], arrays[1], arrays[2], arrays[3] if header["targets"] else None
+        """The pushes in the journal's first `length` bytes, in order (read one at a time)."""
+        with open(self.path, "rb") as handle:
+            while handle.tell() < length:
+                at = handle.tell()
+                header = np.frombuffer(handle.read(HEADER.itemsize), dtype=HEADER)
+                if len(header) != 1 or header[0]["magic"] != MAGIC:
+                    raise ConfigError(f"replay journal {str(self.path)!r}: no record at byte {at} (a damaged file)")
+                count, humans, dim, targets = (int(header[0][key]) for key in ("count", "humans", "dim", "targets"))
+                shapes = [((count, humans, dim), np.float32), ((count, humans), np.bool_), ((count,), np.float32)]
+                if targets:
+                    shapes.append(((count, humans, 4), np.float32))
+                arrays = []
+                for shape, dtype in shapes:
+                    size = int(np.prod(shape)) * np.dtype(dtype).itemsize
+                    arrays.append(torch.from_numpy(np.frombuffer(handle.read(size), dtype=dtype).reshape(shape).copy()))
+                yield arrays[0], arrays[1], arrays[2], arrays[3] if targets else None
 
     def close(self) -> None:
         """Close the file (pushes after this fail)."""

@@ -121,12 +121,19 @@ def test_the_figure_draws_a_seeded_policy_once_at_its_mean_with_its_seeds_range(
 def test_policies_played_under_older_wall_rules_are_named(tmp_path):
     from aemcarl.policies.base import WALL_RULES
 
-    played = ("sarl_obstacles", "aemcarl", "orca")
+    played = ("sarl_obstacles", "aemcarl_obstacles@0", "orca")
     folder = _folder(tmp_path, {name: {("corridor", 10): _outcomes(10)} for name in played},
-                     weights={"sarl_obstacles": "0123456789ab", "aemcarl": f"ba9876543210+walls{WALL_RULES}"})
+                     weights={"sarl_obstacles": "0123456789ab",
+                              "aemcarl_obstacles@0": f"ba9876543210+walls{WALL_RULES}"})
     text = obstacles_section(folder).replace(label("sarl_obstacles"), "SARL (obstacles)")
     line = next(line for line in text.splitlines() if line.startswith("Played under older wall rules"))
     assert line.endswith(": SARL (obstacles).")
+    with open(folder / "episodes.jsonl", "a") as log:  # the default name, no longer played (its seeds are): not listed
+        log.write(json.dumps({"cell": "aemcarl_obstacles|corridor|10|invisible", "policy": "aemcarl_obstacles",
+                              "scenario": "corridor", "humans": 10, "case": 0, "outcome": "success",
+                              "weights": "0123456789ab"}) + "\n")
+    line = next(line for line in obstacles_section(folder).splitlines() if line.startswith("Played under older"))
+    assert line.endswith(f": {label('sarl_obstacles')}.")
     (tmp_path / "fresh").mkdir()
     fresh = _folder(tmp_path / "fresh", {"orca": {("corridor", 10): _outcomes(10)}})
     assert "older wall rules" not in obstacles_section(fresh)

@@ -236,7 +236,7 @@ def test_checkpoints_hold_the_journal_length_not_the_memory_and_a_run_begun_with
     assert set(blob["memory"]) == {"journal_bytes", "cursor", "size"}
     assert (run / "memory.journal").stat().st_size == blob["memory"]["journal_bytes"]
     kept = sorted(p.name for p in (run / "checkpoints").iterdir())
-    assert kept[:3] == ["il_epoch_001.pt", "il_epoch_002.pt", "rl_episode_000000.pt"]
+    assert kept[0] == "rl_episode_000000.pt"  # the end of imitation; its epochs' checkpoints are not kept
     assert kept[-1] == "rl_episode_000024.pt" and "rl_episode_000012.pt" in kept
 
     import shutil

@@ -116,7 +116,7 @@ class RunDir:
         self.journal = self.path / "memory.journal"
         """Every push to the replay memory (`MemoryJournal`): a checkpoint records its length, not the memory."""
         self.history = self.path / "checkpoints"
-        """Every checkpoint the run wrote (`rl_episode_NNNNNN.pt`, `il_epoch_NNN.pt`), a few MB each."""
+        """Every RL checkpoint the run wrote (`rl_episode_NNNNNN.pt`, 0: the end of imitation), a few MB each."""
         self.best = self.path / "best.pt"
         self.log = self.path / "log.csv"
         self.curve = self.path / "curve.json"
@@ -268,11 +268,9 @@ class Trainer:
             "versions": self.versions,
         }
         save_torch(blob, self.run.checkpoint)
-        if self.memory.journal is not None:  # a few MB: every one is kept (a run begun without a journal: the last)
-            name = (f"il_epoch_{self.progress.il_epochs:03d}.pt" if self.progress.phase == "il"
-                    else f"rl_episode_{len(self.progress.rl_done):06d}.pt")
-            self.run.history.mkdir(exist_ok=True)
-            save_torch(blob, self.run.history / name)
+        if self.memory.journal is not None and self.progress.phase != "il":  # a few MB: each RL one is kept
+            self.run.history.mkdir(exist_ok=True)  # (imitation's, one an epoch, are only kept as the latest)
+            save_torch(blob, self.run.history / f"rl_episode_{len(self.progress.rl_done):06d}.pt")
 
     def _load_checkpoint(self) -> None:
         blob = torch.load(self.run.checkpoint, map_location="cpu", weights_only=False)

@@ -390,6 +390,23 @@ def test_compare_pairs_the_cases_of_two_results_folders(tmp_path, capsys):
     assert all(by_case[(r["policy"], r["humans"])][r["case"]] == (r["outcome"] == "success") for r in logged)
 
 
+def test_paired_compare_counts_wall_hits_apart_in_scenes_with_walls_only():
+    from aemcarl.benchmark.compare import compare_paired
+
+    def rows(scene: str, walls: list[bool]) -> list[dict]:
+        return [{"cell": f"sarl|{scene}|10|invisible", "scenario": scene, "case": case, "steps": 10,
+                 "outcome": "collision" if wall else "success", "obstacle_collision": wall, "time": 9.0,
+                 "path_length": 9.0, "discounted_return": 0.5, "jerk": 1.0, "danger_steps": 0,
+                 "intrusion_steps": 0} for case, wall in enumerate(walls)]
+
+    before, after = [True] * 8 + [False] * 12, [False] * 20  # eight wall hits gone, case by case
+    wall = next(r for r in compare_paired(rows("corridor", before), rows("corridor", after))
+                if r["metric"] == "collision_obstacle_rate")
+    assert (wall["a"], wall["b"], wall["pairs"]) == (0.4, 0.0, 20) and wall["p"] == pytest.approx(2 * 0.5 ** 8)
+    assert "collision_obstacle_rate" not in {r["metric"] for r in compare_paired(rows("circle_crossing", before),
+                                                                               rows("circle_crossing", after))}
+
+
 def test_the_paired_readers_skip_a_half_written_line_and_never_rewrite_a_live_folder(tmp_path):
     """A report read beside a benchmark still appending: the half-written last line is left out with a
     warning, the file stays byte for byte (the writer's handle would otherwise point at a replaced file)."""

@@ -21,6 +21,7 @@ import numpy as np
 from aemcarl.benchmark.execute import episode_rows
 from aemcarl.errors import ConfigError
 from aemcarl.evaluate.metrics import Z95
+from aemcarl.sim.config import OBSTACLE_SCENES
 
 RATES = ("success_rate", "collision_rate", "timeout_rate")
 MEANS = ("nav_time", "discounted_return", "danger_frequency", "min_separation", "path_length", "intrusion_share",
@@ -155,6 +156,11 @@ def compare_paired(a: list[dict], b: list[dict], alpha: float = 0.05) -> list[di
             xb = np.array([r["outcome"] == outcome for r in pb])
             p = mcnemar_exact(int((xa & ~xb).sum()), int((~xa & xb).sum()))
             add(metric, float(xa.mean()), float(xb.mean()), p, "McNemar exact", len(cases))
+        if pa and pa[0]["scenario"] in OBSTACLE_SCENES:  # the wall hits among the collisions, paired the same way
+            xa = np.array([bool(r.get("obstacle_collision")) for r in pa])
+            xb = np.array([bool(r.get("obstacle_collision")) for r in pb])
+            p = mcnemar_exact(int((xa & ~xb).sum()), int((~xa & xb).sum()))
+            add("collision_obstacle_rate", float(xa.mean()), float(xb.mean()), p, "McNemar exact", len(cases))
         both = [i for i, (ra, rb) in enumerate(zip(pa, pb, strict=True))
                 if ra["outcome"] == "success" and rb["outcome"] == "success"]
         for metric, key, subset in (("nav_time", "time", both), ("path_length", "path_length", both),

@@ -23,6 +23,7 @@ def _run(tmp_path, name, **explorers):
     trainer = Trainer(TINY, tmp_path / name, show_progress=False, **explorers)
     summary = trainer.fit()
     blob = torch.load(tmp_path / name / "checkpoint.pt", weights_only=False)
+    blob["journal"] = (tmp_path / name / "memory.journal").read_bytes()  # every push to the replay memory
     log = [line.split(",")[1:] for line in (tmp_path / name / "log.csv").read_text().splitlines()]  # no time
     return blob, log, summary
 
@@ -31,8 +32,7 @@ def _same_run(a, b):
     (blob_a, log_a, _), (blob_b, log_b, _) = a, b
     for key in blob_a["model"]:
         assert torch.equal(blob_a["model"][key], blob_b["model"][key]), key
-    for key in ("rows", "mask", "values"):
-        assert torch.equal(blob_a["memory"][key], blob_b["memory"][key]), key
+    assert blob_a["memory"] == blob_b["memory"] and blob_a["journal"] == blob_b["journal"]  # the same memory
     assert blob_a["progress"]["rl_done"] == blob_b["progress"]["rl_done"] == list(range(24))
     assert log_a == log_b
 

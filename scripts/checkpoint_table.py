@@ -9,6 +9,7 @@ Usage: python scripts/checkpoint_table.py [--docs] [--readme]
 from __future__ import annotations
 
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -76,6 +77,18 @@ def commits(manifests: list[dict]) -> str:
                      for commit, seeds in by_commit.items())
 
 
+def seed_command(manifests: list[dict]) -> str:
+    """The command that trained the seeds: one, or `--seeds N` with N named when each seed was its own run."""
+    commands = list(dict.fromkeys(m.get("command", "").replace(" --resume", "") for m in manifests))  # resuming
+    if len(commands) == 1:  # changes no run
+        return f"`{commands[0]}`"
+    general = {re.sub(r"--seeds \S+", "--seeds N", command) for command in commands}
+    if len(general) == 1:
+        seeds = ", ".join(str(m.get("train", {}).get("seed", "?")) for m in manifests)
+        return f"`{general.pop()}` (N = {seeds}, a run each)"
+    return " / ".join(f"`{command}`" for command in commands)
+
+
 def seeds_table() -> str:
     """Per policy shipped as seeds: success and collision at each crowd, mean +- std (n - 1), then each seed."""
     lines = ["| policy | seeds | metric | " + " | ".join(f"{h} humans" for h in CROWDS) + " | trained by |",
@@ -100,9 +113,8 @@ def seeds_table() -> str:
                 mean = sum(values) / len(values)
                 std = (sum((v - mean) ** 2 for v in values) / (len(values) - 1)) ** 0.5
                 cells.append(f"{mean:.3f} +- {std:.3f} ({' / '.join(f'{v:.3f}' for v in values)})")
-            command = manifests[0].get("command", "").replace(" --resume", "")  # resuming changes no run
             lines.append(f"| {folder.parent.name} | {seeds} | {metric.split('_')[0]} | " + " | ".join(cells)
-                         + f" | `{command}` @ {commits(manifests)} |")
+                         + f" | {seed_command(manifests)} @ {commits(manifests)} |")
     return "\n".join(lines)
 
 

@@ -150,17 +150,15 @@ def compare_paired(a: list[dict], b: list[dict], alpha: float = 0.05) -> list[di
             out.append({"cell": cell, "metric": metric, "a": va, "b": vb, "difference": vb - va, "p": p,
                         "significant": bool(math.isfinite(p) and p < alpha), "test": test, "pairs": pairs})
 
-        for metric, outcome in (("success_rate", "success"), ("collision_rate", "collision"),
-                                ("timeout_rate", "timeout")):
-            xa = np.array([r["outcome"] == outcome for r in pa])
-            xb = np.array([r["outcome"] == outcome for r in pb])
+        events = {"success_rate": lambda r: r["outcome"] == "success",
+                  "collision_rate": lambda r: r["outcome"] == "collision",
+                  "timeout_rate": lambda r: r["outcome"] == "timeout"}
+        if pa and pa[0]["scenario"] in OBSTACLE_SCENES:  # the wall hits among the collisions
+            events["collision_obstacle_rate"] = lambda r: bool(r.get("obstacle_collision"))
+        for metric, happened in events.items():
+            xa, xb = np.array([happened(r) for r in pa]), np.array([happened(r) for r in pb])
             p = mcnemar_exact(int((xa & ~xb).sum()), int((~xa & xb).sum()))
             add(metric, float(xa.mean()), float(xb.mean()), p, "McNemar exact", len(cases))
-        if pa and pa[0]["scenario"] in OBSTACLE_SCENES:  # the wall hits among the collisions, paired the same way
-            xa = np.array([bool(r.get("obstacle_collision")) for r in pa])
-            xb = np.array([bool(r.get("obstacle_collision")) for r in pb])
-            p = mcnemar_exact(int((xa & ~xb).sum()), int((~xa & xb).sum()))
-            add("collision_obstacle_rate", float(xa.mean()), float(xb.mean()), p, "McNemar exact", len(cases))
         both = [i for i, (ra, rb) in enumerate(zip(pa, pb, strict=True))
                 if ra["outcome"] == "success" and rb["outcome"] == "success"]
         for metric, key, subset in (("nav_time", "time", both), ("path_length", "path_length", both),

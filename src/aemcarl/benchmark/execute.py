@@ -79,6 +79,12 @@ def cell_fingerprint(weights: str | None, scenario: str) -> str | None:
     return f"{weights}+walls{WALL_RULES}"
 
 
+def under_older_wall_rules(row: dict) -> bool:
+    """Whether a learned policy's episode record among walls was played under other wall rules than today's."""
+    weights = row.get("weights")
+    return weights is not None and weights != cell_fingerprint(weights.split("+")[0], row["scenario"])
+
+
 def episode_row(cell: Cell, record: EpisodeRecord, weights: str | None = None) -> dict:
     """One line of episodes.jsonl: the cell and the weights that played it, then the episode's record."""
     return {"cell": cell.key, "policy": cell.policy, "scenario": cell.scenario, "recording": cell.recording,

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from aemcarl.benchmark.compare import case_successes, paired_success_difference
-from aemcarl.benchmark.execute import cell_fingerprint, episode_rows
+from aemcarl.benchmark.execute import episode_rows, under_older_wall_rules
 from aemcarl.benchmark.report import label
 from aemcarl.errors import ConfigError
 
@@ -135,9 +135,8 @@ def scene_outcomes(folder: Path) -> dict[tuple[str, str, int], dict[int, bool]]:
 
 def older_wall_rules(folder: Path) -> list[str]:
     """The learned policies with episodes among walls played under other wall rules than the planners' now."""
-    return sorted({row["policy"] for row in episode_rows(Path(folder)) if row["scenario"] in SCENES
-                   and row.get("weights") is not None
-                   and row["weights"] != cell_fingerprint(row["weights"].split("+")[0], row["scenario"])})
+    return sorted({row["policy"] for row in episode_rows(Path(folder))
+                   if row["scenario"] in SCENES and under_older_wall_rules(row)})
 
 
 def target_lines(table: dict[tuple[str, str, int], Cell], humans: list[int],

@@ -117,10 +117,12 @@ class ReplayMemory:
         every stored state with padding first.
         """
         rows, mask, values = rows.cpu().float(), mask.cpu().bool(), values.cpu().float()
-        if self.human_targets is not None and human_targets is not None:
+        if self.human_targets is None:
+            human_targets = None  # a memory without the humans' next states does not keep them
+        elif human_targets is not None:
             human_targets = human_targets.cpu().float()
         if self.journal is not None:
-            self.journal.append(rows, mask, values, human_targets if self.human_targets is not None else None)
+            self.journal.append(rows, mask, values, human_targets)
         count, humans = rows.shape[0], rows.shape[1]
         if humans > self.rows.shape[1]:
             self._widen(humans)

@@ -20,6 +20,7 @@ import copy
 import csv
 import dataclasses
 import json
+import shutil
 import sys
 import time
 from dataclasses import dataclass, field
@@ -34,7 +35,7 @@ from aemcarl import __version__
 from aemcarl.errors import ConfigError
 from aemcarl.evaluate.metrics import summarize
 from aemcarl.evaluate.runner import run_episodes
-from aemcarl.io import git_commit, load_weights, machine, save_json, save_torch, save_weights
+from aemcarl.io import atomic_write, git_commit, load_weights, machine, save_json, save_torch, save_weights
 from aemcarl.policies.orca import OrcaPolicy
 from aemcarl.policies.registry import build_value_policy, learned_spec
 from aemcarl.policies.value_planner import ValuePolicy
@@ -260,17 +261,16 @@ class Trainer:
         self.progress.seconds = self._elapsed()
         self.progress.timers = self.timers.as_dict()
         self.progress.log_bytes = self.run.log.stat().st_size if self.run.log.exists() else 0
-        blob = {
+        save_torch({
             "model": self.model.state_dict(), "target": self.target.state_dict(),
             "optimizer": self.optimizer.state_dict(), "memory": self.memory.state_dict(),
             "progress": self.progress.__dict__, "torch_rng": torch.get_rng_state(),
             "generator": self.generator.get_state(), "policy_rng": self.policy.rng.bit_generator.state,
             "versions": self.versions,
-        }
-        save_torch(blob, self.run.checkpoint)
+        }, self.run.checkpoint)
         if self.memory.journal is not None and self.progress.phase != "il":  # a few MB: each RL one is kept
-            self.run.history.mkdir(exist_ok=True)  # (imitation's, one an epoch, are only kept as the latest)
-            save_torch(blob, self.run.history / f"rl_episode_{len(self.progress.rl_done):06d}.pt")
+            kept = self.run.history / f"rl_episode_{len(self.progress.rl_done):06d}.pt"  # (imitation's: the latest)
+            atomic_write(kept, lambda tmp: shutil.copyfile(self.run.checkpoint, tmp))
 
     def _load_checkpoint(self) -> None:
         blob = torch.load(self.run.checkpoint, map_location="cpu", weights_only=False)

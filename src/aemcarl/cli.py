@@ -942,21 +942,25 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def cmd_plot_curves(args: argparse.Namespace) -> int:
-    """Draw the runs' learning curves and print each method's last validation per part."""
-    from aemcarl.benchmark.curves import plot_curves, summarize_curves
+    """Draw the runs' learning curves and print each method's last validation and trend per part."""
+    from aemcarl.benchmark.curves import curve_trend, plot_curves, summarize_curves
 
     if Path(args.out).suffix.lower() != ".png":
         raise ConfigError(f"--out {args.out!r}: expected a .png file")
-    rows = summarize_curves(args.runs)
+    rows = [r for r in summarize_curves(args.runs) if r["gradient_steps"]]
+    for r in rows:
+        t = curve_trend(r)
+        r["trend"] = {"verdict": t.verdict, "slope_per_100k": t.slope, "margin": t.margin, "half_from": t.half_from}
     if args.json:
         print(json.dumps(rows))
     else:
-        print("| method | part | seeds | gradient steps | success (mean) | min | max |")
-        print("|---|---|---|---:|---:|---:|---:|")
+        print("| method | part | seeds | gradient steps | success (mean) | min | max | slope, last half | trend |")
+        print("|---|---|---|---:|---:|---:|---:|---|---|")
         for r in rows:
-            if r["gradient_steps"]:
-                print(f"| {r['method']} | {r['part']} | {','.join(map(str, r['seeds']))} | {r['gradient_steps'][-1]} | "
-                      f"{r['mean'][-1]:.3f} | {r['min'][-1]:.3f} | {r['max'][-1]:.3f} |")
+            t = r["trend"]
+            slope = "-" if t["slope_per_100k"] is None else f"{t['slope_per_100k']:+.3f} +- {t['margin']:.3f}"
+            print(f"| {r['method']} | {r['part']} | {','.join(map(str, r['seeds']))} | {r['gradient_steps'][-1]} | "
+                  f"{r['mean'][-1]:.3f} | {r['min'][-1]:.3f} | {r['max'][-1]:.3f} | {slope} | {t['verdict']} |")
     print(f"wrote {plot_curves(args.runs, args.out)}", file=sys.stderr if args.json else sys.stdout)
     return 0
 

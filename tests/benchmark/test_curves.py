@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from aemcarl.benchmark.curves import load_curve, summarize_curves
+from aemcarl.benchmark.curves import budget_decision, curve_trend, load_curve, summarize_curves
 from aemcarl.cli import main
 from aemcarl.errors import ConfigError
 
@@ -47,3 +47,34 @@ def test_a_shipped_manifest_is_a_curve():
 
     curve = load_curve(shipped_checkpoint("aemcarl@0").with_suffix(".json"))
     assert curve["policy"] == "aemcarl" and curve["seed"] == 0 and curve["validations"]
+
+
+def _row(successes, seeds=(0,), steps=10_000, planned=None, cases=50):
+    return {"method": "aemcarl (aemcarl_paper)", "part": "20h", "seeds": list(seeds),
+            "gradient_steps": [steps * i for i in range(len(successes))], "mean": list(successes),
+            "planned_steps": planned, "val_cases": cases}
+
+
+def test_a_curve_still_rising_at_its_end_asks_for_a_longer_budget():
+    rising = curve_trend(_row([0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7], planned=1_000_000))
+    assert rising.verdict == "rising" and rising.slope == pytest.approx(1.0) and rising.at_default == 0.4
+    assert rising.half_from == 30_000 and rising.steps == 60_000
+    decision = budget_decision([rising])
+    assert "still rising at 60,000" in decision and "of its 1,000,000" in decision and "goes on" in decision
+
+
+def test_a_plateau_within_validation_noise_is_flat_and_names_the_smaller_budget():
+    flat = curve_trend(_row([0.2, 0.5, 0.62, 0.6, 0.63, 0.59, 0.61]))
+    assert flat.verdict == "flat" and abs(flat.slope) < flat.margin
+    assert budget_decision([flat]).startswith("flat or falling over the last half at 60,000") and \
+        "30,000 steps buy" in budget_decision([flat])
+    # three seeds narrow the noise: the same small rise is then told apart from zero only if it is real
+    assert curve_trend(_row([0.5, 0.6, 0.6, 0.6, 0.6], seeds=(0, 1, 2))).margin < \
+        curve_trend(_row([0.5, 0.6, 0.6, 0.6, 0.6])).margin
+    assert curve_trend(_row([0.9, 0.8, 0.6, 0.4, 0.2])).verdict == "falling"
+
+
+def test_too_few_validations_give_no_verdict():
+    short = curve_trend(_row([0.2, 0.5, 0.6]))
+    assert short.verdict == "too few validations" and short.slope is None
+    assert budget_decision([short]).startswith("too few validations")

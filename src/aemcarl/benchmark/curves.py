@@ -8,7 +8,9 @@ one method: their mean is the line and their range the band.
 from __future__ import annotations
 
 import json
+import math
 from collections import defaultdict
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +18,10 @@ import numpy as np
 from aemcarl.errors import ConfigError
 
 CURVE_FILE = "curve.json"
+DEFAULT_BUDGET = 30_000
+"""Gradient steps of the default schedule (3,000 RL episodes x 10 batches), every shipped AEMCARL's budget."""
+TREND_PARTS = ("15h", "20h")
+"""The validation parts a budget decision reads: whether success in dense crowds still rises."""
 
 
 def load_curve(run: str | Path) -> dict:
@@ -34,8 +40,9 @@ def load_curve(run: str | Path) -> dict:
         train = data["train"]
         data = {"policy": data.get("policy", train["policy"]), "seed": train.get("seed"),
                 "schedule": train.get("schedule", "default"), "teacher": train["il"].get("teacher", "orca"),
-                "validation": train["rl"]["validation"],
-                "train_batches": train["rl"]["train_batches"], "validations": data.get("validations", [])}
+                "validation": train["rl"]["validation"], "train_batches": train["rl"]["train_batches"],
+                "episodes": train["rl"]["episodes"], "val_cases": train["rl"].get("val_cases"),
+                "validations": data.get("validations", [])}
     if not data.get("validations"):
         raise ConfigError(f"{str(file)!r}: no validations recorded yet")
     return data
@@ -72,10 +79,85 @@ def summarize_curves(runs: list[str | Path]) -> list[dict]:
             series = [dict(points[part]) for points in per_seed if part in points]
             steps = sorted(set.intersection(*(set(s) for s in series)))
             values = np.array([[s[k] for k in steps] for s in series]) if steps else np.zeros((len(series), 0))
+            planned = [c["episodes"] * c["train_batches"] for c in curves if c.get("episodes")]
             out.append({"method": method, "part": part, "seeds": [c.get("seed") for c in curves],
                         "gradient_steps": steps, "mean": values.mean(0).tolist(), "min": values.min(0).tolist(),
-                        "max": values.max(0).tolist()})
+                        "max": values.max(0).tolist(), "planned_steps": min(planned) if planned else None,
+                        "val_cases": min((c["val_cases"] for c in curves if c.get("val_cases")), default=None)})
     return out
+
+
+@dataclass(frozen=True)
+class Trend:
+    """Whether a curve still rises at its end: the least-squares slope over its last half of validations.
+
+    The slope's margin is two standard errors under validation noise alone (each point a success rate over
+    `val_cases` cases per seed, binomial); seed-to-seed spread is not in it. Fewer than 3 validations in the
+    last half give no verdict.
+    """
+
+    method: str
+    part: str
+    seeds: int
+    steps: int
+    """The last validation's gradient steps (shared by every seed)."""
+    planned: int | None
+    """The schedule's gradient steps (RL episodes x batches); more than `steps` while the run is still going."""
+    at_default: float | None
+    """Success at the default budget (the validation at 30,000 steps), if the curve has one."""
+    final: float
+    half_from: int
+    """Gradient steps where the last half begins."""
+    slope: float | None
+    """Success per 100,000 gradient steps over the last half."""
+    margin: float | None
+
+    @property
+    def verdict(self) -> str:
+        """The trend: rising or falling where the slope's interval excludes zero, else flat."""
+        if self.slope is None or self.margin is None:
+            return "too few validations"
+        if self.slope - self.margin > 0:
+            return "rising"
+        return "falling" if self.slope + self.margin < 0 else "flat"
+
+
+def curve_trend(row: dict, cases: int | None = None) -> Trend:
+    """The trend of one `summarize_curves` row (`cases`: validation cases per part, else the run's own)."""
+    steps, mean = np.array(row["gradient_steps"], dtype=float), np.array(row["mean"], dtype=float)
+    if steps.size == 0:
+        raise ConfigError(f"{row['method']} {row['part']}: no validation shared by its seeds")
+    cases = cases or row.get("val_cases") or 50
+    half = (steps.size - 1) // 2  # the last half, the middle validation included
+    x, y = steps[half:], mean[half:]
+    slope = margin = None
+    if x.size >= 3:
+        spread = float(((x - x.mean()) ** 2).sum())
+        p = min(max(float(y.mean()), 0.5 / cases), 1 - 0.5 / cases)
+        variance = p * (1 - p) / (cases * len(row["seeds"]))
+        slope = float(((x - x.mean()) * (y - y.mean())).sum() / spread) * 1e5
+        margin = 2 * math.sqrt(variance / spread) * 1e5
+    at_default = dict(zip(row["gradient_steps"], row["mean"], strict=True)).get(DEFAULT_BUDGET)
+    return Trend(row["method"], row["part"], len(row["seeds"]), int(steps[-1]), row.get("planned_steps"),
+                 at_default, float(mean[-1]), int(x[0]), slope, margin)
+
+
+def budget_decision(trends: list[Trend]) -> str:
+    """One sentence per method: still rising in dense crowds at its end (train longer), or flat (a smaller budget)."""
+    dense = [t for t in trends if t.part in TREND_PARTS] or trends
+    rising = [t for t in dense if t.verdict == "rising"]
+    judged = [t for t in dense if t.slope is not None]
+    if not judged:
+        return "too few validations in the last half of the run for a verdict"
+    steps, planned = dense[0].steps, dense[0].planned
+    where = f"at {steps:,} gradient steps" + (f" (the run is at {steps:,} of its {planned:,})" if planned
+                                                and steps < planned else "")
+    parts = ", ".join(t.part for t in (rising or judged))
+    if rising:
+        return (f"still rising {where} at {parts}: a longer budget pays"
+                + (", so the run goes on to its end" if planned and steps < planned else ""))
+    return (f"flat or falling over the last half {where} at {parts}: "
+            f"{dense[0].half_from:,} steps buy what the rest of the run did")
 
 
 def _part_order(label: str) -> tuple[int, str]:

@@ -197,15 +197,27 @@ def reproduction_page(results: Path | None, runs: list[Path], figure: Path | Non
         result, evidence = verdict(claim, data)
         lines += [f"**\"{claim.quote}.\"** Verdict: **{result}**.", ""] + [f"- {e}" for e in evidence] + [""]
     if runs:
-        from aemcarl.benchmark.curves import plot_curves, summarize_curves
+        from aemcarl.benchmark.curves import budget_decision, curve_trend, plot_curves, summarize_curves
 
         lines += ["## Learning curves", "", "Validation success (50 cases per crowd size) against gradient steps "
-                  "(`aemcarl plot-curves`); the shipped default budget is 30,000 steps, the paper's about 1,000,000.",
-                  "", "| method | part | seeds | gradient steps | success |", "|---|---|---|---:|---:|"]
+                  "(`aemcarl plot-curves`); the shipped default budget is 30,000 steps, the paper's about 1,000,000. "
+                  "The trend is the least-squares slope of success over the last half of a run's validations "
+                  "(seed mean), in success per 100,000 steps, +- two standard errors of validation noise alone: "
+                  "rising or falling where the interval excludes zero, else flat.", "",
+                  "| method | part | seeds | gradient steps | success at 30,000 | at the end | slope, last half | "
+                  "trend |", "|---|---|---|---:|---:|---:|---|---|"]
+        trends: dict[str, list] = {}
         for r in summarize_curves(runs):
-            if r["gradient_steps"]:
-                lines.append(f"| {r['method']} | {r['part']} | {','.join(map(str, r['seeds']))} | "
-                             f"{r['gradient_steps'][-1]} | {r['mean'][-1]:.3f} |")
+            if not r["gradient_steps"]:
+                continue
+            t = curve_trend(r)
+            trends.setdefault(t.method, []).append(t)
+            slope = "-" if t.slope is None else f"{t.slope:+.3f} +- {t.margin:.3f}"
+            default = "-" if t.at_default is None else f"{t.at_default:.3f}"
+            lines.append(f"| {r['method']} | {r['part']} | {','.join(map(str, r['seeds']))} | {t.steps} | "
+                         f"{default} | {t.final:.3f} | {slope} | {t.verdict} |")
+        lines += ["", "The decision each curve leads to (dense crowds: 15 and 20 humans):", ""]
+        lines += [f"- **{method}**: {budget_decision(group)}." for method, group in trends.items()]
         if figure is not None:
             plot_curves(runs, figure)
             lines += ["", f"![learning curves](figures/{figure.name})"]

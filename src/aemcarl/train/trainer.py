@@ -538,6 +538,7 @@ class Trainer:
         save_json({"policy": self.config.policy, "seed": self.config.seed, "schedule": self.config.schedule,
                    "teacher": self.config.il.teacher,
                    "validation": self.config.rl.validation, "train_batches": self.config.rl.train_batches,
+                   "episodes": self.config.rl.episodes, "val_cases": self.config.rl.val_cases,
                    "validations": self.progress.validations}, self.run.curve)
         save_weights(self.model, self.run.weights / f"episode_{episode:06d}.pt", self.manifest())
         score = (metrics["success_rate"], metrics["discounted_return"])

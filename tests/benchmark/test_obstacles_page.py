@@ -152,3 +152,14 @@ def test_a_cell_still_being_played_says_how_far_and_its_verdicts_are_so_far(tmp_
         label("sarl_obstacles"), "SARL (obstacles)")
     assert "short by 0.117 (the cell is still being played)" in text
     assert "| so far met |" in text and "| ORCA | 0.400 (0.60, 0.00) |" in text
+
+
+def test_the_suite_policies_not_played_yet_are_named(tmp_path):
+    folder = _folder(tmp_path, {"orca": {("corridor", 10): _outcomes(5)},
+                                "aemcarl_obstacles@0": {("corridor", 10): _outcomes(18)}})
+    assert "not played in this folder yet" not in obstacles_section(folder)  # no suite.json: nothing to compare
+    (folder / "suite.json").write_text(json.dumps({"policies": ["orca", "search_cv", "aemcarl_obstacles@0",
+                                                                "aemcarl_robust"]}))
+    text = obstacles_section(folder)
+    assert f"not played in this folder yet (`aemcarl benchmark --suite obstacles --only NAME` plays one): " \
+        f"{label('search_cv')}, {label('aemcarl_robust')}." in text

@@ -133,6 +133,12 @@ def scene_outcomes(folder: Path) -> dict[tuple[str, str, int], dict[int, bool]]:
     return case_successes(folder, key=lambda row: (row["policy"], row["scenario"], row["humans"]))
 
 
+def suite_policies(folder: Path) -> list[str]:
+    """The policies the folder's suite lists (its `suite.json`, written by the benchmark); none without one."""
+    path = Path(folder) / "suite.json"
+    return list(json.loads(path.read_text()).get("policies", [])) if path.is_file() else []
+
+
 def older_wall_rules(folder: Path) -> list[str]:
     """The learned policies with episodes among walls played under other wall rules than the planners' now."""
     return sorted({row["policy"] for row in episode_rows(Path(folder))
@@ -228,6 +234,10 @@ def obstacles_section(folder: Path, ceilings: dict[tuple[str, int], float] | Non
     if older:
         lines += [f"Played under older wall rules (before the planners refused a wall while a free move exists; "
                   f"a rerun of the benchmark replays them): {', '.join(label(p) for p in older)}.", ""]
+    unplayed = [p for p in suite_policies(Path(folder)) if p not in {r["policy"] for r in rows}]
+    if unplayed:
+        lines += [f"Listed by the suite but not played in this folder yet (`aemcarl benchmark --suite obstacles "
+                  f"--only NAME` plays one): {', '.join(label(p) for p in unplayed)}.", ""]
     for scene in SCENES:
         if not any(k[1] == scene for k in table):
             continue

@@ -948,19 +948,17 @@ def cmd_plot_curves(args: argparse.Namespace) -> int:
     if Path(args.out).suffix.lower() != ".png":
         raise ConfigError(f"--out {args.out!r}: expected a .png file")
     rows = [r for r in summarize_curves(args.runs) if r["gradient_steps"]]
-    for r in rows:
-        t = curve_trend(r)
+    trends = [curve_trend(r) for r in rows]
+    for r, t in zip(rows, trends, strict=True):
         r["trend"] = {"verdict": t.verdict, "slope_per_100k": t.slope, "margin": t.margin, "half_from": t.half_from}
     if args.json:
         print(json.dumps(rows))
     else:
         print("| method | part | seeds | gradient steps | success (mean) | min | max | slope, last half | trend |")
         print("|---|---|---|---:|---:|---:|---:|---|---|")
-        for r in rows:
-            t = r["trend"]
-            slope = "-" if t["slope_per_100k"] is None else f"{t['slope_per_100k']:+.3f} +- {t['margin']:.3f}"
+        for r, t in zip(rows, trends, strict=True):
             print(f"| {r['method']} | {r['part']} | {','.join(map(str, r['seeds']))} | {r['gradient_steps'][-1]} | "
-                  f"{r['mean'][-1]:.3f} | {r['min'][-1]:.3f} | {r['max'][-1]:.3f} | {slope} | {t['verdict']} |")
+                  f"{r['mean'][-1]:.3f} | {r['min'][-1]:.3f} | {r['max'][-1]:.3f} | {t.slope_text} | {t.verdict} |")
     print(f"wrote {plot_curves(args.runs, args.out)}", file=sys.stderr if args.json else sys.stdout)
     return 0
 

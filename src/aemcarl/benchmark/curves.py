@@ -19,7 +19,7 @@ from aemcarl.errors import ConfigError
 
 CURVE_FILE = "curve.json"
 DEFAULT_BUDGET = 30_000
-"""Gradient steps of the default schedule (3,000 RL episodes x 10 batches), every shipped AEMCARL's budget."""
+"""Gradient steps every shipped AEMCARL seed was trained for (`--episodes 3000 --train-batches 10`)."""
 TREND_PARTS = ("15h", "20h")
 """The validation parts a budget decision reads: whether success in dense crowds still rises."""
 
@@ -121,13 +121,18 @@ class Trend:
             return "rising"
         return "falling" if self.slope + self.margin < 0 else "flat"
 
+    @property
+    def slope_text(self) -> str:
+        """The slope +- its margin for a table cell ("-" without a verdict)."""
+        return "-" if self.slope is None or self.margin is None else f"{self.slope:+.3f} +- {self.margin:.3f}"
 
-def curve_trend(row: dict, cases: int | None = None) -> Trend:
-    """The trend of one `summarize_curves` row (`cases`: validation cases per part, else the run's own)."""
+
+def curve_trend(row: dict) -> Trend:
+    """The trend of one `summarize_curves` row, under the noise of its runs' validation cases per part."""
     steps, mean = np.array(row["gradient_steps"], dtype=float), np.array(row["mean"], dtype=float)
     if steps.size == 0:
         raise ConfigError(f"{row['method']} {row['part']}: no validation shared by its seeds")
-    cases = cases or row.get("val_cases") or 50
+    cases = row.get("val_cases") or 50  # a curve.json older than its val_cases: 50, what every such run used
     half = (steps.size - 1) // 2  # the last half, the middle validation included
     x, y = steps[half:], mean[half:]
     slope = margin = None

@@ -230,11 +230,12 @@ def obstacles_section(folder: Path, ceilings: dict[tuple[str, int], float] | Non
              "achievable success on the same cases where it has been computed (a lower bound: a case whose search "
              "ran out of its budget counts as unsolved; `aemcarl ceiling --preset paper "
              f"--scenario SCENE --humans N --cases {cases}`).", ""]
-    older = [p for p in older_wall_rules(Path(folder)) if p in {r["policy"] for r in rows}]  # the suite's now
+    played = {r["policy"] for r in rows}
+    older = [p for p in older_wall_rules(Path(folder)) if p in played]  # the suite's now
     if older:
         lines += [f"Played under older wall rules (before the planners refused a wall while a free move exists; "
                   f"a rerun of the benchmark replays them): {', '.join(label(p) for p in older)}.", ""]
-    unplayed = [p for p in suite_policies(Path(folder)) if p not in {r["policy"] for r in rows}]
+    unplayed = [p for p in suite_policies(Path(folder)) if p not in played]
     if unplayed:
         lines += [f"Listed by the suite but not played in this folder yet (`aemcarl benchmark --suite obstacles "
                   f"--only NAME` plays one): {', '.join(label(p) for p in unplayed)}.", ""]

@@ -212,10 +212,9 @@ def reproduction_page(results: Path | None, runs: list[Path], figure: Path | Non
                 continue
             t = curve_trend(r)
             trends.setdefault(t.method, []).append(t)
-            slope = "-" if t.slope is None else f"{t.slope:+.3f} +- {t.margin:.3f}"
             default = "-" if t.at_default is None else f"{t.at_default:.3f}"
             lines.append(f"| {r['method']} | {r['part']} | {','.join(map(str, r['seeds']))} | {t.steps} | "
-                         f"{default} | {t.final:.3f} | {slope} | {t.verdict} |")
+                         f"{default} | {t.final:.3f} | {t.slope_text} | {t.verdict} |")
         lines += ["", "The decision each curve leads to (dense crowds: 15 and 20 humans):", ""]
         lines += [f"- **{method}**: {budget_decision(group)}." for method, group in trends.items()]
         if figure is not None:

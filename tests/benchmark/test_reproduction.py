@@ -2,7 +2,7 @@
 
 import json
 
-from aemcarl.benchmark.reproduction import CLAIMS, Claim, reproduction_page, seed_mean_difference, verdict
+from aemcarl.benchmark.reproduction import CLAIMS, RESAMPLES, Claim, reproduction_page, seed_mean_difference, verdict
 from aemcarl.benchmark.suite import load_suite
 from aemcarl.cli import main
 
@@ -16,8 +16,9 @@ def test_a_claim_is_reproduced_only_with_three_seeds_and_a_significant_paired_wi
     claim = Claim("beats SARL", "aemcarl", ("sarl",), target=0.74, crowds=(20,))
     assert verdict(claim, strong)[0] == "reproduced"
     weak = {"aemcarl": {20: _seeds(0.5, 3)}, "sarl": {20: _seeds(0.8, 3)}}
-    result, evidence = verdict(claim, weak)
-    assert result == "not reproduced" and any("aemcarl - sarl at 20 humans: -0.300" in e for e in evidence)
+    result, findings, gaps = verdict(claim, weak)
+    assert result == "not reproduced" and not gaps
+    assert any(f.row == "aemcarl - sarl" and f.humans == 20 and f.cell.startswith("-0.300 (p ") for f in findings)
     assert verdict(claim, {"aemcarl": {20: _seeds(0.8, 1)}})[0] == "not testable here yet"
     assert verdict(claim, {"aemcarl": {20: _seeds(0.8, 3)}, "sarl": {20: _seeds(0.5, 1)}})[0] == "not testable here yet"
     diff, p = seed_mean_difference(_seeds(0.6, 3), _seeds(0.6, 3, shift=1))
@@ -43,3 +44,19 @@ def test_the_page_from_a_results_folder(tmp_path):
 def test_the_reproduction_suite_ships():
     suite = load_suite("reproduction")
     assert suite.cases == 500 and {"aemcarl@2", "aemcarl_gru3", "aemcarl_vanilla"} <= {p.name for p in suite.policies}
+
+
+def test_unsettled_comparisons_are_merged_over_crowd_sizes_and_subjects():
+    claim = Claim("beats the fixed depths", "aemcarl", ("gru1", "gru2"), crowds=(5, 20))
+    data = {"aemcarl": {h: _seeds(0.9, 3) for h in (5, 20)}, "gru1": {h: _seeds(0.7, 1) for h in (5, 20)},
+            "gru2": {5: _seeds(0.7, 1)}}
+    result, findings, gaps = verdict(claim, data)
+    assert result == "not testable here yet"
+    assert gaps == ["gru1 has 1 of 3 seeds at 5, 20 humans", "gru2 has 1 of 3 seeds at 5 humans",
+                    "gru2 not measured at 20 humans"]
+    assert findings[0].cell == f"+0.200 (p < {1 / RESAMPLES:g})"  # no resample reverses it
+    cells = {(f.row, f.humans) for f in findings}
+    assert cells == {("aemcarl - gru1", 5), ("aemcarl - gru2", 5), ("aemcarl - gru1", 20)}
+    page = reproduction_page(None, [], None, "aemcarl report reproduction")
+    assert "| aemcarl - aemcarl_gru1 |" in page
+    assert page.count("why: aemcarl_gru1, aemcarl_gru2, aemcarl_gru3 have") == 1

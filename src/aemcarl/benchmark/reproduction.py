@@ -118,46 +118,98 @@ def _rate_cell(seeds: list) -> str:
     return f"{np.mean(rates):.3f}{spread}{each}"
 
 
-def verdict(claim: Claim, data: dict[str, dict[int, list[dict[int, bool]]]]) -> tuple[str, list[str]]:
-    """(verdict, evidence lines) of a claim on the measured methods."""
+@dataclass(frozen=True)
+class Gap:
+    """Why one comparison at one crowd size is not settled: `what` is missing for `subject`."""
+
+    what: str
+    subject: str
+    humans: int
+
+
+def _gap_lines(gaps: list[Gap], method: str) -> list[str]:
+    """One line per kind of gap: its subjects and crowd sizes merged (a claim over 4 sizes, not 4 lines)."""
+    sizes: dict[tuple[str, str], list[int]] = defaultdict(list)
+    for gap in dict.fromkeys(gaps):
+        sizes[(gap.what, gap.subject)].append(gap.humans)
+    subjects: dict[tuple[str, tuple[int, ...]], list[str]] = defaultdict(list)
+    for (what, subject), humans in sizes.items():
+        subjects[(what, tuple(humans))].append(subject)
+    lines = []
+    for (what, humans), names in subjects.items():
+        where = f"at {', '.join(map(str, humans))} humans"
+        who = ", ".join(names)
+        if what == "unpaired":
+            lines.append(f"no per-case records (the reproduction suite's) for a paired test of {method} against "
+                         f"{who} {where}")
+        elif what == "unmeasured":
+            lines.append(f"{who} not measured {where}")
+        else:  # what: "n of 3 seeds"
+            lines.append(f"{who} {'has' if len(names) == 1 else 'have'} {what} {where}")
+    return lines
+
+
+@dataclass(frozen=True)
+class Finding:
+    """One measured cell of a claim: a row (the method against a target, or A - B) at one crowd size."""
+
+    row: str
+    humans: int
+    cell: str
+
+
+def verdict(claim: Claim, data: dict[str, dict[int, list[dict[int, bool]]]]) -> tuple[str, list[Finding], list[str]]:
+    """(verdict, the measured cells, why the rest is unsettled) of a claim on the measured methods."""
     mine = data.get(claim.method, {})
-    evidence, holds, fails, untested = [], True, False, []
+    findings, holds, fails, untested = [], True, False, []
     for humans in claim.crowds:
         seeds = mine.get(humans, [])
         if len(seeds) < SEEDS_WANTED:
-            untested.append(f"{claim.method} has {len(seeds)} of {SEEDS_WANTED} seeds at {humans} humans")
+            untested.append(Gap(f"{len(seeds)} of {SEEDS_WANTED} seeds", claim.method, humans))
             continue
         mean = float(np.mean(seed_rates(seeds)))
         if claim.target is not None:
-            evidence.append(f"{claim.method} at {humans} humans: {_rate_cell(seeds)} against the paper's "
-                            f"{claim.target:.2f}")
+            findings.append(Finding(f"{claim.method} (paper: {claim.target:.2f})", humans, _rate_cell(seeds)))
             holds &= mean >= claim.target
             fails |= mean < claim.target
         for other in claim.against:
             theirs = data.get(other, {}).get(humans, [])
             if not theirs:
-                untested.append(f"{other} not measured at {humans} humans")
+                untested.append(Gap("unmeasured", other, humans))
                 continue
             if len(theirs) < SEEDS_WANTED:
-                untested.append(f"{other} has {len(theirs)} of {SEEDS_WANTED} seeds at {humans} humans")
+                untested.append(Gap(f"{len(theirs)} of {SEEDS_WANTED} seeds", other, humans))
             paired = seed_mean_difference(seeds, theirs)
+            row = f"{claim.method} - {other}"
             if paired is None:
                 gap = mean - float(np.mean(seed_rates(theirs)))
-                evidence.append(f"{claim.method} - {other} at {humans} humans: {gap:+.3f} (recorded rates, "
-                                f"{len(theirs)} seed{'s' if len(theirs) > 1 else ''}; unpaired)")
-                untested.append(f"no per-case records of {claim.method} and {other} at {humans} humans "
-                                "(the reproduction suite's) for a paired test")
+                findings.append(Finding(row, humans, f"{gap:+.3f} (unpaired, {len(theirs)} seed"
+                                        f"{'s' if len(theirs) > 1 else ''})"))
+                untested.append(Gap("unpaired", other, humans))
                 continue
             diff, p = paired
-            evidence.append(f"{claim.method} - {other} at {humans} humans: {diff:+.3f} (paired, p = {p:.3g})")
+            shown = f"p = {p:.3g}" if p > 0 else f"p < {1 / RESAMPLES:g}"  # no resample reversed the sign
+            findings.append(Finding(row, humans, f"{diff:+.3f} ({shown})"))
             holds &= diff > 0 and p < ALPHA
             fails |= diff < 0 and p < ALPHA
-    untested = list(dict.fromkeys(untested))
+    gaps = _gap_lines(untested, claim.method)
     if fails:  # a target missed or a significant loss settles it, whatever is still unmeasured
-        return "not reproduced", evidence + [f"also: {why}" for why in untested]
-    if untested:
-        return "not testable here yet", evidence + [f"why: {why}" for why in untested]
-    return ("reproduced" if holds else "not shown (within the noise)"), evidence
+        return "not reproduced", findings, gaps
+    if gaps:
+        return "not testable here yet", findings, gaps
+    return ("reproduced" if holds else "not shown (within the noise)"), findings, []
+
+
+def _findings_table(claim: Claim, findings: list[Finding]) -> list[str]:
+    """The measured cells as a table: a row per comparison, a column per crowd size of the claim."""
+    if not findings:
+        return []
+    cells = {(f.row, f.humans): f.cell for f in findings}
+    rows = list(dict.fromkeys(f.row for f in findings))
+    return (["| | " + " | ".join(f"{h} humans" for h in claim.crowds) + " |",
+             "|---|" + "---|" * len(claim.crowds)]
+            + [f"| {row} | " + " | ".join(cells.get((row, h), "-") for h in claim.crowds) + " |" for row in rows]
+            + [""])
 
 
 def reproduction_page(results: Path | None, runs: list[Path], figure: Path | None, command: str) -> str:
@@ -192,10 +244,16 @@ def reproduction_page(results: Path | None, runs: list[Path], figure: Path | Non
         seeds = max(len(v) for v in crowds.values())
         lines.append(f"| {label(method)} | {seeds} | " + " | ".join(_rate_cell(crowds.get(h, [])) for h in CROWDS)
                      + " |")
-    lines += ["", "## The claims", ""]
+    lines += ["", "## The claims", "",
+              "Each claim's table: the method's success (seed mean +- std, each seed) beside the paper's figure, or "
+              "A - B, the difference of the two methods' seed means, with the paired bootstrap p over the cases "
+              f"they share (unpaired where only recorded rates exist). A claim of superiority holds where every "
+              f"difference is positive at p < {ALPHA}; it is not reproduced where a target is missed or a "
+              "difference is negative at that level.", ""]
     for claim in CLAIMS:
-        result, evidence = verdict(claim, data)
-        lines += [f"**\"{claim.quote}.\"** Verdict: **{result}**.", ""] + [f"- {e}" for e in evidence] + [""]
+        result, findings, gaps = verdict(claim, data)
+        lines += [f"**\"{claim.quote}.\"** Verdict: **{result}**.", ""] + _findings_table(claim, findings)
+        lines += [f"- {'also' if result == 'not reproduced' else 'why'}: {why}" for why in gaps] + [""] * bool(gaps)
     if runs:
         from aemcarl.benchmark.curves import budget_decision, curve_trend, plot_curves, summarize_curves
 

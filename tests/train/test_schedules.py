@@ -78,3 +78,24 @@ def test_status_of_a_folder_of_seeds_lists_each_seed(tmp_path):
         (run / "log.csv").write_text(f"time,phase,epoch,episode\n10.0,rl,,{done}\n" if done else "")
     assert [status.path.name for status in run_statuses(tmp_path)] == ["seed0", "seed1", "seed10"]
     assert [status.rl_episodes[0] for status in run_statuses(tmp_path)] == [100, 50, 0]
+
+
+def test_status_eta_follows_the_recent_pace_not_the_whole_run(tmp_path):
+    from aemcarl.train.status import ETA_WINDOW, run_status
+
+    (tmp_path / "config.json").write_text(json.dumps({"train": {
+        "policy": "aemcarl", "schedule": "aemcarl_paper", "il": {"episodes": 200, "epochs": 50},
+        "rl": {"episodes": 10000}}}))
+    rows, clock = ["time,phase,epoch,episode", "100.0,il,49,"], 100.0
+    for episode in range(50, 3001, 50):
+        clock += 50 * (10.0 if episode <= 1000 else 2.0)  # 10 s an episode at first, then 2 s
+        rows.append(f"{clock},rl,,{episode}")
+        if episode == 2500:  # a validation inside the window: its minute counts in the pace
+            clock += 60.0
+            rows.append(f"{clock},val,,{episode}")
+    (tmp_path / "log.csv").write_text("\n".join(rows) + "\n")
+    status = run_status(tmp_path)
+    assert status.rl_episodes == (3000, 10000) and ETA_WINDOW == 1000
+    assert status.eta_seconds == (2.0 * 1000 + 60.0) / 1000 * 7000
+    (tmp_path / "log.csv").write_text("time,phase,epoch,episode\n100.0,il,49,\n400.0,rl,,100\n")
+    assert run_status(tmp_path).eta_seconds == 3.0 * 9900  # fewer than the window: since the RL phase began

@@ -2,7 +2,7 @@
 
 What `aemcarl train --status RUN` prints while a run trains in the background, or after it died (for the
 `--out` folder of several seeds, each seed's run): phase, imitation epochs and RL episodes done out of the
-schedule's, elapsed training time, an ETA from the RL rate so far, and the last validations.
+schedule's, elapsed training time, an ETA from the recent RL rate, and the last validations.
 """
 
 from __future__ import annotations
@@ -60,6 +60,24 @@ def _log_rows(log_file: Path) -> list[dict]:
         return list(csv.DictReader(handle, fieldnames=header))
 
 
+ETA_WINDOW = 1000
+"""RL episodes the ETA's rate is measured over: the recent pace (a run resumed on another machine, or at another
+priority, runs at its new speed), validations included."""
+
+
+def _seconds_per_episode(rows: list[dict], rl_start: float) -> float:
+    """Training seconds per RL episode over the last `ETA_WINDOW` episodes logged (since the RL phase began if fewer).
+
+    `rows` are the RL and validation rows of log.csv in order; their `time` is training seconds, cumulative
+    over resumes.
+    """
+    points = [(int(float(r["episode"])), float(r["time"])) for r in rows if r["episode"] and r["time"]]
+    last_episode, last_time = points[-1]
+    recent = [(e, t) for e, t in points if e < last_episode and e >= last_episode - ETA_WINDOW]
+    first_episode, first_time = recent[0] if recent else (0, rl_start)
+    return (last_time - first_time) / max(last_episode - first_episode, 1)
+
+
 def run_statuses(path: Path) -> list[RunStatus]:
     """The run in folder `path`, or each seed's run (`seedN/`) of a `--out` folder; a one-line ConfigError if none."""
     path = Path(path)
@@ -88,8 +106,8 @@ def run_status(path: Path) -> RunStatus:
     seconds = float(rows[-1]["time"]) if rows else 0.0
     eta = None
     if episodes and total > episodes:
-        rl_start = float(il[-1]["time"]) if il else 0.0
-        eta = (seconds - rl_start) / episodes * (total - episodes)
+        paced = [r for r in rows if r["phase"] in ("rl", "val")]  # in log order
+        eta = _seconds_per_episode(paced, float(il[-1]["time"]) if il else 0.0) * (total - episodes)
     finished = episodes >= total and (path / "best.pt").is_file() and bool(validations)
     phase = "done" if finished else ("rl" if episodes or rl else "il" if rows else "starting")
     epochs = max((int(float(r["epoch"])) + 1 for r in il if r["epoch"]), default=0)

@@ -59,6 +59,7 @@ def test_a_curve_still_rising_at_its_end_asks_for_a_longer_budget():
     rising = curve_trend(_row([0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7], planned=1_000_000))
     assert rising.verdict == "rising" and rising.slope == pytest.approx(1.0) and rising.at_default == 0.4
     assert rising.half_from == 30_000 and rising.steps == 60_000
+    assert (rising.best, rising.best_steps) == (0.7, 60_000)
     decision = budget_decision([rising])
     assert "still rising at 60,000" in decision and "of its 1,000,000" in decision and "goes on" in decision
 
@@ -66,6 +67,7 @@ def test_a_curve_still_rising_at_its_end_asks_for_a_longer_budget():
 def test_a_plateau_within_validation_noise_is_flat_and_names_the_smaller_budget():
     flat = curve_trend(_row([0.2, 0.5, 0.62, 0.6, 0.63, 0.59, 0.61]))
     assert flat.verdict == "flat" and abs(flat.slope) < flat.margin
+    assert (flat.best, flat.best_steps) == (0.63, 40_000)  # the peak of a plateau is where its budget stops paying
     assert budget_decision([flat]).startswith("flat or falling over the last half at 60,000") and \
         "30,000 steps buy" in budget_decision([flat])
     # three seeds narrow the noise: the same small rise is then told apart from zero only if it is real

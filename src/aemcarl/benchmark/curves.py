@@ -106,6 +106,10 @@ class Trend:
     at_default: float | None
     """Success at the default budget (the validation at 30,000 steps), if the curve has one."""
     final: float
+    best: float
+    """The curve's highest seed-mean success."""
+    best_steps: int
+    """Gradient steps of its first validation at `best`: where a budget stops buying success."""
     half_from: int
     """Gradient steps where the last half begins."""
     slope: float | None
@@ -143,8 +147,9 @@ def curve_trend(row: dict) -> Trend:
         slope = float(((x - x.mean()) * (y - y.mean())).sum() / spread) * 1e5
         margin = 2 * math.sqrt(variance / spread) * 1e5
     at_default = dict(zip(row["gradient_steps"], row["mean"], strict=True)).get(DEFAULT_BUDGET)
+    peak = int(np.argmax(mean))
     return Trend(row["method"], row["part"], len(row["seeds"]), int(steps[-1]), row.get("planned_steps"),
-                 at_default, float(mean[-1]), int(x[0]), slope, margin)
+                 at_default, float(mean[-1]), float(mean[peak]), int(steps[peak]), int(x[0]), slope, margin)
 
 
 def budget_decision(trends: list[Trend]) -> str:

@@ -262,8 +262,8 @@ def reproduction_page(results: Path | None, runs: list[Path], figure: Path | Non
                   "The trend is the least-squares slope of success over the last half of a run's validations "
                   "(seed mean), in success per 100,000 steps, +- two standard errors of validation noise alone: "
                   "rising or falling where the interval excludes zero, else flat.", "",
-                  "| method | part | seeds | gradient steps | success at 30,000 | at the end | slope, last half | "
-                  "trend |", "|---|---|---|---:|---:|---:|---|---|"]
+                  "| method | part | seeds | gradient steps | success at 30,000 | best (at steps) | at the end | "
+                  "slope, last half | trend |", "|---|---|---|---:|---:|---:|---:|---|---|"]
         trends: dict[str, list] = {}
         for r in summarize_curves(runs):
             if not r["gradient_steps"]:
@@ -271,8 +271,9 @@ def reproduction_page(results: Path | None, runs: list[Path], figure: Path | Non
             t = curve_trend(r)
             trends.setdefault(t.method, []).append(t)
             default = "-" if t.at_default is None else f"{t.at_default:.3f}"
-            lines.append(f"| {r['method']} | {r['part']} | {','.join(map(str, r['seeds']))} | {t.steps} | "
-                         f"{default} | {t.final:.3f} | {t.slope_text} | {t.verdict} |")
+            best = f"{t.best:.3f} ({t.best_steps:,})"
+            lines.append(f"| {r['method']} | {r['part']} | {','.join(map(str, r['seeds']))} | {t.steps:,} | "
+                         f"{default} | {best} | {t.final:.3f} | {t.slope_text} | {t.verdict} |")
         lines += ["", "The decision each curve leads to (dense crowds: 15 and 20 humans):", ""]
         lines += [f"- **{method}**: {budget_decision(group)}." for method, group in trends.items()]
         if figure is not None:

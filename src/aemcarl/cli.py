@@ -722,11 +722,11 @@ def _report_reproduction(args: argparse.Namespace, command: str) -> int:
                           "reproduction suite; without it: the shipped checkpoints' recorded rates), got "
                           + " ".join(args.results))
     out = Path(args.out or "docs/reproduction.md")
-    figure = out.parent / "figures" / "learning_curves.png"
+    figures = out.parent / "figures"
     results = Path(args.results[0]) if args.results else None
-    page = reproduction_page(results, [Path(r) for r in args.runs], figure if args.runs else None, command)
+    page = reproduction_page(results, [Path(r) for r in args.runs], figures, command)
     atomic_write(out, lambda tmp: Path(tmp).write_text(page))
-    print(f"wrote {out}" + (f" and {figure}" if args.runs else ""))
+    print(f"wrote {out} and its figures in {figures}")
     return 0
 
 

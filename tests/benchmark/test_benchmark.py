@@ -495,3 +495,13 @@ def test_a_folder_whose_first_run_played_nothing_takes_the_corrected_suite(tmp_p
     suite.write_text(body.format("linear"))
     assert main(["benchmark", "--suite", str(suite), "--out", str(tmp_path / "r"), "--no-render",
                  "--no-progress"]) == 0
+
+
+def test_every_method_of_a_figure_is_told_apart_and_only_aemcarl_is_red():
+    from aemcarl.benchmark.report import AEMCARL_RED, line_style
+
+    policies = ["sarl", "lstm_rl", "rgl_linear", "aemcarl", *(f"method{i}" for i in range(10))]  # 14 methods
+    styles = [line_style(p, policies) for p in policies]
+    assert len({(str(s["color"]), s["marker"]) for s in styles}) == len(policies)
+    assert [p for p, s in zip(policies, styles, strict=True) if s["color"] == AEMCARL_RED] == ["aemcarl"]
+    assert max(styles, key=lambda s: s["zorder"]) is styles[policies.index("aemcarl")]  # drawn on top

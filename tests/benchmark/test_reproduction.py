@@ -2,13 +2,26 @@
 
 import json
 
-from aemcarl.benchmark.reproduction import CLAIMS, RESAMPLES, Claim, reproduction_page, seed_mean_difference, verdict
+from aemcarl.benchmark.reproduction import (
+    CLAIMS,
+    RESAMPLES,
+    Claim,
+    SeedResult,
+    reproduction_page,
+    seed_mean_difference,
+    verdict,
+)
 from aemcarl.benchmark.suite import load_suite
 from aemcarl.cli import main
 
 
-def _seeds(rate: float, count: int, cases: int = 200, shift: int = 0) -> list[dict[int, bool]]:
+def _successes(rate: float, count: int, cases: int = 200, shift: int = 0) -> list[dict[int, bool]]:
     return [{c: (c + 7 * s + shift) % 100 < 100 * rate for c in range(cases)} for s in range(count)]
+
+
+def _seeds(rate: float, count: int, cases: int = 200, shift: int = 0) -> list[SeedResult]:
+    return [SeedResult.from_cases({c: (ok, 0, 1) for c, ok in seed.items()})
+            for seed in _successes(rate, count, cases, shift)]
 
 
 def test_a_claim_is_reproduced_only_with_three_seeds_and_a_significant_paired_win():
@@ -21,21 +34,25 @@ def test_a_claim_is_reproduced_only_with_three_seeds_and_a_significant_paired_wi
     assert any(f.row == "aemcarl - sarl" and f.humans == 20 and f.cell.startswith("-0.300 (p ") for f in findings)
     assert verdict(claim, {"aemcarl": {20: _seeds(0.8, 1)}})[0] == "not testable here yet"
     assert verdict(claim, {"aemcarl": {20: _seeds(0.8, 3)}, "sarl": {20: _seeds(0.5, 1)}})[0] == "not testable here yet"
-    diff, p = seed_mean_difference(_seeds(0.6, 3), _seeds(0.6, 3, shift=1))
+    diff, p = seed_mean_difference(_successes(0.6, 3), _successes(0.6, 3, shift=1))  # {case: success} alone
     assert abs(diff) < 0.02 and p > 0.05
+    assert seed_mean_difference(_seeds(0.6, 3), _seeds(0.6, 3, shift=1)) == (diff, p)
 
 
 def test_the_page_from_a_results_folder(tmp_path):
     folder = tmp_path / "results"
     folder.mkdir()
     rows = [{"cell": f"{policy}|circle_crossing|{humans}|invisible", "policy": policy, "humans": humans, "case": c,
-             "outcome": "success" if ok else "collision"}
+             "outcome": "success" if ok else "collision", "steps": 50, "danger_steps": 0 if ok else 10}
             for policy, rate in (("aemcarl@0", 0.9), ("aemcarl@1", 0.8), ("aemcarl@2", 0.85), ("orca", 0.4))
-            for humans in (5, 20) for c, ok in _seeds(rate, 1, 100)[0].items()]
+            for humans in (5, 20) for c, ok in _successes(rate, 1, 100)[0].items()]
     (folder / "episodes.jsonl").write_text("\n".join(json.dumps(r) for r in rows) + "\n")
-    page = reproduction_page(folder, [], None, "aemcarl report reproduction")
+    page = reproduction_page(folder, [], tmp_path / "figures", "aemcarl report reproduction")
     assert "| ORCA | 0.43 / 0.57 / 10.93 | 0.400 |" in page
-    assert "0.850 +- 0.050 (0.900 / 0.800 / 0.850)" in page and page.count("Verdict:") == len(CLAIMS)
+    assert "0.850 +- 0.050 (0.900 / 0.800 / 0.850)" in page and page.count("Verdict:") == len(CLAIMS) + 1
+    assert "| ORCA | 1 | 0.120 | - | - | 0.120 |" in page  # its danger: 10 of 50 steps in each of its 60 failures
+    assert {p.name for p in (tmp_path / "figures").iterdir()} >= {"reproduction_crowds.png",
+                                                                  "reproduction_ablations.png"}
     assert main(["report", "reproduction", "--results", str(tmp_path), "--out", str(tmp_path / "r.md")]) == 2
     assert main(["report", "reproduction", "--out", str(tmp_path / "s.md")]) == 0  # the shipped recorded rates
     assert "aemcarl_gru1" in (tmp_path / "s.md").read_text() or "GRU" in (tmp_path / "s.md").read_text()
@@ -60,3 +77,19 @@ def test_unsettled_comparisons_are_merged_over_crowd_sizes_and_subjects():
     page = reproduction_page(None, [], None, "aemcarl report reproduction")
     assert "| aemcarl - aemcarl_gru1 |" in page
     assert page.count("why: aemcarl_gru1, aemcarl_gru2, aemcarl_gru3 have") == 1
+
+
+def _danger(rate: float, count: int, cases: int = 200, shift: int = 0) -> list:
+    """Seeds whose every case takes 100 steps, `rate` x 100 of them in danger, give or take a few per case."""
+    return [SeedResult.from_cases({c: (True, int(100 * rate) + (c + s + shift) % 5 - 2, 100) for c in range(cases)})
+            for s in range(count)]
+
+
+def test_a_danger_claim_holds_where_the_method_is_lower_and_is_pooled_over_steps():
+    claim = Claim("lowest danger", "aemcarl", ("sarl",), crowds=(20,), metric="danger_frequency")
+    assert verdict(claim, {"aemcarl": {20: _danger(0.1, 3)}, "sarl": {20: _danger(0.2, 3)}})[0] == "reproduced"
+    result, findings, _ = verdict(claim, {"aemcarl": {20: _danger(0.3, 3)}, "sarl": {20: _danger(0.2, 3)}})
+    assert result == "not reproduced" and findings[0].cell.startswith("+0.100")
+    # pooled, as the paper defines it: a long episode weighs more than a short one
+    seed = SeedResult.from_cases({0: (True, 10, 100), 1: (False, 9, 10)})
+    assert seed.rates["danger_frequency"] == 19 / 110 and seed.rates["success_rate"] == 0.5

@@ -311,7 +311,7 @@ def plot_versus_humans(rows: list[dict], metric: str, ylabel: str, path: Path) -
                 ci = np.array([r[f"{metric}_ci"] for r in mine], dtype=float)
                 # an interval may sit a rounding error off its estimate (all or no successes): clip at 0
                 yerr = np.clip([y - ci[:, 0], ci[:, 1] - y], 0.0, None)
-                ax.errorbar(x, y, yerr=yerr, capsize=3, label=label(policy), **_line_style(policy, policies))
+                ax.errorbar(x, y, yerr=yerr, capsize=3, label=label(policy), **line_style(policy, policies))
             ceiling = sorted({(r["humans"], r["ceiling"]) for r in group if "ceiling" in r and r["humans"]})
             if metric == "success_rate" and ceiling:
                 ax.plot(*zip(*ceiling, strict=True), color="black", linewidth=2.5, linestyle="--", marker="D",
@@ -338,19 +338,22 @@ def plot_versus_humans(rows: list[dict], metric: str, ylabel: str, path: Path) -
 
 PANELS_PER_ROW = 3
 """Settings side by side in a figure before it wraps (the obstacle suite's five scenes: two rows)."""
+AEMCARL_RED = "#d62728"
+"""AEMCARL's line colour, given to no other method."""
 MARKERS = ("o", "s", "^", "v", "D", "P", "X", "<", ">", "h", "*", "p", "d", "8")
 
 
-def _line_style(policy: str, policies: list[str]) -> dict:
+def line_style(policy: str, policies: list[str]) -> dict:
     """A distinct colour and marker per method (14 and more told apart); AEMCARL drawn on top, thicker, in red."""
     import matplotlib
 
     i = policies.index(policy)
-    palette = [*matplotlib.colormaps["tab10"].colors, *matplotlib.colormaps["Dark2"].colors]  # 18 distinct hues
+    palette = [c for c in (*matplotlib.colormaps["tab10"].colors, *matplotlib.colormaps["Dark2"].colors)
+               if matplotlib.colors.to_hex(c) != AEMCARL_RED]  # 17 distinct hues, AEMCARL's red not among them
     style = {"color": palette[i % len(palette)], "marker": MARKERS[i % len(MARKERS)], "linewidth": 1.2,
              "markersize": 5, "zorder": 2}
     if policy == "aemcarl":
-        style.update(color="#d62728", linewidth=3.0, markersize=8, zorder=10)
+        style.update(color=AEMCARL_RED, linewidth=3.0, markersize=8, zorder=10)
     return style
 
 

@@ -4,24 +4,26 @@ Each claim is quoted in one line, the paper's number beside ours (seed means, ev
 the same seeded cases), with a verdict: reproduced, not reproduced, or not testable here (and why).
 The measurements come from a results folder of `aemcarl benchmark` (the `reproduction` suite: every seed
 of AEMCARL, of SARL by the same command, of the ablations, and the paper's baselines, 500 test cases at
-5-20 humans) and from training runs' learning curves.
+5-20 humans), or without one from the shipped checkpoints' recorded test metrics (rates only, unpaired),
+and from training runs' learning curves.
 
-Statistics: a method is its seeds (`NAME@SEED`, or one bare `NAME`); its success at a crowd size is the
-mean over seeds, with their standard deviation; two methods are compared by the paired bootstrap over the
-cases of the difference of their seed means (10,000 resamples: a case's outcome is shared by every seed's
-row, so cases, not seed-case pairs, are resampled).
+Statistics: a method is its seeds (`NAME@SEED`, or one bare `NAME`); its success (or frequency in danger) at
+a crowd size is the mean over seeds, with their standard deviation; two methods are compared by the paired
+bootstrap over the cases of the difference of their seed means (10,000 resamples: a case's outcome is shared
+by every seed's row, so cases, not seed-case pairs, are resampled). The frequency in danger of a seed is
+pooled over its cases (steps closer than 0.2 m to a human over all steps), as the paper defines it.
 """
 
 from __future__ import annotations
 
 import json
 from collections import defaultdict
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from aemcarl.benchmark.compare import case_successes, method_of, paired_bootstrap
+from aemcarl.benchmark.compare import episode_rows, method_of, paired_bootstrap
 
 ALPHA = 0.05
 RESAMPLES = 10_000
@@ -35,43 +37,82 @@ PAPER_TABLE_II = {  # the paper's Table II: 5 humans, invisible robot, 500 rando
 """As printed in the paper (reported numbers, not measurements of this package)."""
 
 
+METRICS = {"success_rate": ("success", True), "danger_frequency": ("frequency in danger", False)}
+"""The metrics a claim may be about: (what the page calls it, whether higher is better)."""
+BASELINES = ("sarl_paper", "lstm_rl", "rgl_linear", "lm_sarl_linear", "mp_rgl_onestep", "mp_rgl_multistep")
+"""The baselines of the paper's success and danger figures, SARL trained by AEMCARL's own command."""
+ABLATIONS = ("aemcarl_gru1", "aemcarl_gru2", "aemcarl_gru3", "aemcarl_vanilla")
+
+
 @dataclass(frozen=True)
 class Claim:
-    """One claim of the paper: who must beat whom, or reach what, where."""
+    """One claim of the paper: who must beat whom on which metric, or reach what, where."""
 
     quote: str
     method: str
     against: tuple[str, ...] = ()
     target: float | None = None
     crowds: tuple[int, ...] = CROWDS
+    metric: str = "success_rate"
 
 
 CLAIMS = (
     Claim("AEMCARL keeps its success in dense crowds: about 0.74 at 20 humans (the paper's success figure), far "
-          "above every baseline", "aemcarl", ("sarl_paper", "rgl_linear", "lm_sarl_linear", "mp_rgl_multistep"),
-          target=0.74, crowds=(20,)),
+          "above every baseline", "aemcarl", BASELINES, target=0.74, crowds=(20,)),
+    Claim("AEMCARL achieves the lowest frequency in danger", "aemcarl", BASELINES, metric="danger_frequency"),
     Claim("The adaptive perception mechanism outperforms any fixed number of GRU steps", "aemcarl",
           ("aemcarl_gru1", "aemcarl_gru2", "aemcarl_gru3")),
     Claim("The adaptive (collision-probability) reward has the highest success against the vanilla reward",
           "aemcarl", ("aemcarl_vanilla",)),
 )
 
+CaseRecord = tuple[bool, int, int]
+"""One test case of one seed: (success, steps in danger, steps)."""
 
-def method_cases(folder: Path) -> dict[str, dict[int, list[dict[int, bool]]]]:
-    """The success of each case, per seed, per crowd size, per method (NAME@SEED grouped under NAME)."""
-    out: dict[str, dict[int, list[dict[int, bool]]]] = defaultdict(lambda: defaultdict(list))
-    for (policy, humans), cases in sorted(case_successes(folder).items()):
-        out[method_of(policy)][humans].append(cases)
+
+@dataclass(frozen=True)
+class SeedResult:
+    """One seed of a method at one crowd size: its rates, and its per-case records where a results folder has them."""
+
+    rates: dict[str, float]
+    cases: dict[int, CaseRecord] | None = None
+    gru_usage: dict[str, float] = field(default_factory=dict)
+    """Share of tokens halted after 1 / 2 / 3 GRU steps ("1", "2", "3"), for AEMCARL's variants."""
+
+    @classmethod
+    def from_cases(cls, cases: dict[int, CaseRecord]) -> SeedResult:
+        """A seed from its per-case records (its rates computed from them)."""
+        records = np.array(list(cases.values()), dtype=float).reshape(-1, 3)
+        return cls(_metric_values(records[:, None, :]), dict(cases))
+
+
+def _metric_values(records: np.ndarray) -> dict[str, float]:
+    """Each metric of the seeds of `records` (cases, seeds, 3), averaged over the seeds."""
+    success = records[:, :, 0].mean(0)
+    steps = records[:, :, 2].sum(0)
+    danger = np.divide(records[:, :, 1].sum(0), steps, out=np.zeros_like(steps), where=steps > 0)
+    return {"success_rate": float(success.mean()), "danger_frequency": float(danger.mean())}
+
+
+def method_cases(folder: Path) -> dict[str, dict[int, list[SeedResult]]]:
+    """Every seed's per-case records, per crowd size, per method (NAME@SEED grouped under NAME)."""
+    cells: dict[tuple[str, int], dict[int, CaseRecord]] = defaultdict(dict)
+    for row in episode_rows(Path(folder)):
+        cells[(row["policy"], row["humans"])][row["case"]] = (row["outcome"] == "success",
+                                                             int(row.get("danger_steps", 0)), int(row["steps"]))
+    out: dict[str, dict[int, list[SeedResult]]] = defaultdict(lambda: defaultdict(list))
+    for (policy, humans), cases in sorted(cells.items()):
+        out[method_of(policy)][humans].append(SeedResult.from_cases(cases))
     return out
 
 
-def seed_rates(seeds: list[dict[int, bool] | float]) -> list[float]:
-    """Each seed's success rate (a seed is its per-case successes, or only its recorded rate)."""
-    return [s if isinstance(s, float) else sum(s.values()) / len(s) for s in seeds if isinstance(s, float) or s]
+def seed_rates(seeds: list[SeedResult], metric: str = "success_rate") -> list[float]:
+    """Each seed's rate of `metric`."""
+    return [s.rates[metric] for s in seeds if metric in s.rates]
 
 
-def recorded_rates(checkpoints: Path | None = None) -> dict[str, dict[int, list[float]]]:
-    """Each shipped seed's recorded test success per crowd size and method (manifests' `test_metrics_by_humans`).
+def recorded_rates(checkpoints: Path | None = None) -> dict[str, dict[int, list[SeedResult]]]:
+    """Each shipped seed's recorded test metrics per crowd size and method (manifests' `test_metrics_by_humans`).
 
     What the page shows before the reproduction suite has been played: rates without per-case records,
     so no paired test.
@@ -79,38 +120,49 @@ def recorded_rates(checkpoints: Path | None = None) -> dict[str, dict[int, list[
     from importlib import resources
 
     root = Path(checkpoints) if checkpoints else Path(str(resources.files("aemcarl") / "checkpoints"))
-    out: dict[str, dict[int, list[float]]] = defaultdict(lambda: defaultdict(list))
-    wanted = {"aemcarl", "sarl_paper", "aemcarl_gru1", "aemcarl_gru2", "aemcarl_gru3", "aemcarl_vanilla",
-              *PAPER_TABLE_II}
-    for name in sorted(wanted):
+    out: dict[str, dict[int, list[SeedResult]]] = defaultdict(lambda: defaultdict(list))
+    for name in sorted({"aemcarl", *BASELINES, *ABLATIONS, *PAPER_TABLE_II}):
         seeds = sorted((root / name / "seeds").glob(f"{name}@*.json")) or [root / name / f"{name}.json"]
         for manifest in seeds:
             if not manifest.is_file():
                 continue
             recorded = json.loads(manifest.read_text()).get("test_metrics_by_humans") or {}
-            for humans, metrics in recorded.items():
-                out[name][int(humans)].append(float(metrics["success_rate"]))
+            for humans, metrics in sorted(recorded.items(), key=lambda item: int(item[0])):
+                rates = {m: float(metrics[m]) for m in METRICS if m in metrics}
+                out[name][int(humans)].append(SeedResult(rates, gru_usage=dict(metrics.get("gru_usage") or {})))
     return out
 
 
-def seed_mean_difference(a: list[dict[int, bool]], b: list[dict[int, bool]]) -> tuple[float, float] | None:
-    """Mean over seeds of A minus B on the cases all seeds share, and its paired bootstrap p (cases resampled).
+def seed_mean_difference(a: list, b: list, metric: str = "success_rate") -> tuple[float, float] | None:
+    """Mean over seeds of A's `metric` minus B's on the cases all seeds share, and its paired bootstrap p.
 
-    None without per-case records (recorded rates only) or without shared cases.
+    A seed is a `SeedResult` or its {case: success} alone (success only). None without per-case records
+    (recorded rates only) or without shared cases.
     """
-    if any(isinstance(s, float) for s in a + b):
+    cases = [_case_records(s) for s in a + b]
+    if not a or not b or any(c is None for c in cases):
         return None
-    common = sorted(set.intersection(*(set(s) for s in a + b))) if a and b else []
+    common = sorted(set.intersection(*(set(c) for c in cases)))
     if len(common) < 2:
         return None
-    mean_a = np.array([[np.mean([s[c] for s in a])] for c in common])
-    mean_b = np.array([[np.mean([s[c] for s in b])] for c in common])
-    p = paired_bootstrap(mean_b, mean_a, lambda rows: float(rows[:, 0].mean()), resamples=RESAMPLES)
-    return float((mean_a - mean_b).mean()), p
+    records = np.array([[c[case] for c in cases] for case in common], dtype=float)  # (cases, seeds, 3)
+    mine, theirs = records[:, : len(a)], records[:, len(a):]
+
+    def statistic(rows: np.ndarray) -> float:
+        return _metric_values(rows)[metric]
+
+    p = paired_bootstrap(theirs, mine, statistic, resamples=RESAMPLES)
+    return statistic(mine) - statistic(theirs), p
 
 
-def _rate_cell(seeds: list) -> str:
-    rates = seed_rates(seeds)
+def _case_records(seed) -> dict[int, CaseRecord] | None:
+    if isinstance(seed, SeedResult):
+        return seed.cases
+    return {case: (ok, 0, 1) for case, ok in seed.items()}  # successes alone
+
+
+def _rate_cell(seeds: list[SeedResult], metric: str = "success_rate") -> str:
+    rates = seed_rates(seeds, metric)
     if not rates:
         return "-"
     spread = f" +- {np.std(rates, ddof=1):.3f}" if len(rates) > 1 else ""
@@ -158,8 +210,9 @@ class Finding:
     cell: str
 
 
-def verdict(claim: Claim, data: dict[str, dict[int, list[dict[int, bool]]]]) -> tuple[str, list[Finding], list[str]]:
+def verdict(claim: Claim, data: dict[str, dict[int, list[SeedResult]]]) -> tuple[str, list[Finding], list[str]]:
     """(verdict, the measured cells, why the rest is unsettled) of a claim on the measured methods."""
+    higher_is_better = METRICS[claim.metric][1]
     mine = data.get(claim.method, {})
     findings, holds, fails, untested = [], True, False, []
     for humans in claim.crowds:
@@ -167,11 +220,13 @@ def verdict(claim: Claim, data: dict[str, dict[int, list[dict[int, bool]]]]) -> 
         if len(seeds) < SEEDS_WANTED:
             untested.append(Gap(f"{len(seeds)} of {SEEDS_WANTED} seeds", claim.method, humans))
             continue
-        mean = float(np.mean(seed_rates(seeds)))
+        mean = float(np.mean(seed_rates(seeds, claim.metric)))
         if claim.target is not None:
-            findings.append(Finding(f"{claim.method} (paper: {claim.target:.2f})", humans, _rate_cell(seeds)))
-            holds &= mean >= claim.target
-            fails |= mean < claim.target
+            findings.append(Finding(f"{claim.method} (paper: {claim.target:.2f})", humans,
+                                    _rate_cell(seeds, claim.metric)))
+            reached = mean >= claim.target if higher_is_better else mean <= claim.target
+            holds &= reached
+            fails |= not reached
         for other in claim.against:
             theirs = data.get(other, {}).get(humans, [])
             if not theirs:
@@ -179,10 +234,10 @@ def verdict(claim: Claim, data: dict[str, dict[int, list[dict[int, bool]]]]) -> 
                 continue
             if len(theirs) < SEEDS_WANTED:
                 untested.append(Gap(f"{len(theirs)} of {SEEDS_WANTED} seeds", other, humans))
-            paired = seed_mean_difference(seeds, theirs)
+            paired = seed_mean_difference(seeds, theirs, claim.metric)
             row = f"{claim.method} - {other}"
             if paired is None:
-                gap = mean - float(np.mean(seed_rates(theirs)))
+                gap = mean - float(np.mean(seed_rates(theirs, claim.metric)))
                 findings.append(Finding(row, humans, f"{gap:+.3f} (unpaired, {len(theirs)} seed"
                                         f"{'s' if len(theirs) > 1 else ''})"))
                 untested.append(Gap("unpaired", other, humans))
@@ -190,8 +245,10 @@ def verdict(claim: Claim, data: dict[str, dict[int, list[dict[int, bool]]]]) -> 
             diff, p = paired
             shown = f"p = {p:.3g}" if p > 0 else f"p < {1 / RESAMPLES:g}"  # no resample reversed the sign
             findings.append(Finding(row, humans, f"{diff:+.3f} ({shown})"))
-            holds &= diff > 0 and p < ALPHA
-            fails |= diff < 0 and p < ALPHA
+            better = diff > 0 if higher_is_better else diff < 0
+            worse = diff < 0 if higher_is_better else diff > 0
+            holds &= better and p < ALPHA
+            fails |= worse and p < ALPHA
     gaps = _gap_lines(untested, claim.method)
     if fails:  # a target missed or a significant loss settles it, whatever is still unmeasured
         return "not reproduced", findings, gaps
@@ -212,12 +269,100 @@ def _findings_table(claim: Claim, findings: list[Finding]) -> list[str]:
             + [""])
 
 
-def reproduction_page(results: Path | None, runs: list[Path], figure: Path | None, command: str) -> str:
-    """The Markdown page, from a results folder, or (None) from the shipped checkpoints' recorded rates."""
+def _crowd_tables(data: dict[str, dict[int, list[SeedResult]]]) -> list[str]:
+    """Success and frequency in danger of every measured method at each crowd size."""
     from aemcarl.benchmark.report import label
 
+    lines = []
+    for metric, (name, higher) in METRICS.items():
+        lines += [f"{name.capitalize()} ({'higher' if higher else 'lower'} is better):", "",
+                  "| method | seeds | " + " | ".join(f"{h} humans" for h in CROWDS) + " |",
+                  "|---|---:|" + "---|" * len(CROWDS)]
+        for method, crowds in data.items():
+            seeds = max(len(v) for v in crowds.values())
+            lines.append(f"| {label(method)} | {seeds} | "
+                         + " | ".join(_rate_cell(crowds.get(h, []), metric) for h in CROWDS) + " |")
+        lines.append("")
+    return lines
+
+
+def _ablation_table(data: dict[str, dict[int, list[SeedResult]]],
+                    usage: dict[str, dict[int, list[SeedResult]]]) -> list[str]:
+    """AEMCARL against its ablations: success, danger and the GRU steps its tokens took, per crowd size."""
+    from aemcarl.benchmark.report import label
+
+    lines = ["| variant | humans | seeds | success | frequency in danger | GRU steps 1 / 2 / 3 (share of tokens) |",
+             "|---|---:|---:|---|---|---|"]
+    for method in ("aemcarl", *ABLATIONS):
+        for humans in CROWDS:
+            seeds = data.get(method, {}).get(humans, [])
+            if not seeds:
+                continue
+            shares = [s.gru_usage for s in usage.get(method, {}).get(humans, []) if s.gru_usage]
+            steps = " / ".join(f"{np.mean([u.get(k, 0.0) for u in shares]):.2f}" for k in "123") if shares else "-"
+            lines.append(f"| {label(method)} | {humans} | {len(seeds)} | {_rate_cell(seeds)} | "
+                         f"{_rate_cell(seeds, 'danger_frequency')} | {steps} |")
+    return lines + [""]
+
+
+def plot_crowds(data: dict[str, dict[int, list[SeedResult]]], methods: tuple[str, ...], path: Path) -> Path:
+    """Success and frequency in danger against crowd size, a line per method (seed mean, +- std as bars)."""
+    import matplotlib.pyplot as plt
+
+    from aemcarl.benchmark.report import label, line_style
+    from aemcarl.envs.render import save_figure  # importing it selects the headless Agg backend
+
+    methods = tuple(m for m in methods if m in data)
+    fig, axes = plt.subplots(1, len(METRICS), figsize=(13, 4.4), dpi=100, squeeze=False)
+    try:
+        for ax, (metric, (name, _)) in zip(axes[0], METRICS.items(), strict=True):
+            for method in methods:
+                crowds = [h for h in CROWDS if seed_rates(data[method].get(h, []), metric)]
+                rates = [seed_rates(data[method][h], metric) for h in crowds]
+                spread = [np.std(r, ddof=1) if len(r) > 1 else 0.0 for r in rates]
+                ax.errorbar(crowds, [np.mean(r) for r in rates], yerr=spread, capsize=3, label=label(method),
+                            **line_style(method, methods))
+            ax.set_xlabel("number of humans")
+            ax.set_ylabel(name)
+            ax.set_xticks(CROWDS)
+            ax.grid(alpha=0.3)
+            if metric == "success_rate":
+                ax.set_ylim(-0.02, 1.02)
+        axes[0][-1].legend(fontsize=8, loc="center left", bbox_to_anchor=(1.02, 0.5))  # outside the data
+        save_figure(fig, path)
+    finally:
+        plt.close(fig)
+    return path
+
+
+def _gru_usage_rows(usage: dict[str, dict[int, list[SeedResult]]]) -> list[dict]:
+    """AEMCARL's and the vanilla reward's seed-mean GRU usage per crowd size, as `plot_gru_usage` reads them."""
+    rows = []
+    for method in ("aemcarl", "aemcarl_vanilla"):
+        for humans, seeds in sorted(usage.get(method, {}).items()):
+            shares = [s.gru_usage for s in seeds if s.gru_usage]
+            if shares:
+                rows.append({"policy": method, "humans": humans, "visible": False,
+                             "gru_usage": {k: float(np.mean([u.get(k, 0.0) for u in shares])) for k in "123"}})
+    return rows
+
+
+REWARD_STUDY = ("The success at 20 humans is basically proportional to the adaptive reward's look-ahead times "
+                "(dt_agent, dt_obstacle) and its scale beta (models trained 2,000 episodes)")
+"""The paper's reward-parameter study (its evaluation figure, panel a), which needs one training per value."""
+
+
+def reproduction_page(results: Path | None, runs: list[Path], figures: Path | None, command: str) -> str:
+    """The Markdown page, from a results folder, or (None) from the shipped checkpoints' recorded rates.
+
+    With `figures` (a folder), the page's pictures are drawn there: success and danger against crowd size,
+    the GRU usage, and the learning curves of `runs`.
+    """
+    from aemcarl.benchmark.report import label, plot_gru_usage
+
+    recorded = recorded_rates()
     if results is None:
-        data = recorded_rates()
+        data = recorded
         source = ("the shipped checkpoints' recorded test metrics (`test_metrics_by_humans`: `aemcarl evaluate "
                   "--cases 500 --record` per crowd size; rates only, so no paired test: `aemcarl benchmark --suite "
                   "reproduction` then `--results results/reproduction` gives them)")
@@ -237,27 +382,48 @@ def reproduction_page(results: Path | None, runs: list[Path], figure: Path | Non
     for name, (success, collision, seconds) in PAPER_TABLE_II.items():
         lines.append(f"| {label(name)} | {success:.2f} / {collision:.2f} / {seconds:.2f} | "
                      f"{_rate_cell(data.get(name, {}).get(5, []))} |")
-    lines += ["", "## Success against crowd size", "",
-              "| method | seeds | " + " | ".join(f"{h} humans" for h in CROWDS) + " |",
-              "|---|---:|" + "---|" * len(CROWDS)]
-    for method, crowds in data.items():
-        seeds = max(len(v) for v in crowds.values())
-        lines.append(f"| {label(method)} | {seeds} | " + " | ".join(_rate_cell(crowds.get(h, [])) for h in CROWDS)
-                     + " |")
-    lines += ["", "## The claims", "",
+    lines += ["", "## Success and frequency in danger against crowd size", "",
+              "The paper draws both for its baselines and AEMCARL (its evaluation figure, panels b and c) without "
+              "printing their values; its text gives AEMCARL at least 0.74 at 20 humans and the lowest frequency "
+              "in danger. Frequency in danger: the steps closer than 0.2 m to a human over all steps. Each cell: "
+              "the seed mean +- std over seeds (each seed).", ""]
+    lines += _crowd_tables(data)
+    if figures is not None:
+        plot_crowds(data, ("aemcarl", *BASELINES, "orca"), figures / "reproduction_crowds.png")
+        lines += ["![success and frequency in danger against crowd size](figures/reproduction_crowds.png)", ""]
+    lines += ["## The claims", "",
               "Each claim's table: the method's success (seed mean +- std, each seed) beside the paper's figure, or "
               "A - B, the difference of the two methods' seed means, with the paired bootstrap p over the cases "
               f"they share (unpaired where only recorded rates exist). A claim of superiority holds where every "
-              f"difference is positive at p < {ALPHA}; it is not reproduced where a target is missed or a "
-              "difference is negative at that level.", ""]
+              f"difference is in its favour (higher success, lower danger) at p < {ALPHA}; it is not reproduced "
+              "where a target is missed or a difference goes against it at that level.", ""]
     for claim in CLAIMS:
         result, findings, gaps = verdict(claim, data)
         lines += [f"**\"{claim.quote}.\"** Verdict: **{result}**.", ""] + _findings_table(claim, findings)
         lines += [f"- {'also' if result == 'not reproduced' else 'why'}: {why}" for why in gaps] + [""] * bool(gaps)
+    lines += [f"**\"{REWARD_STUDY}.\"** Verdict: **not testable here yet**.", "",
+              "- why: no models trained over the reward's parameters. The study is one AEMCARL training of 2,000 "
+              "episodes per value (`aemcarl train --policy aemcarl --preset paper --episodes 2000 --dt-agent T`, and "
+              "likewise `--dt-obstacle`, `--beta`, `--sigma-xy`, `--sigma-theta`), each tested on 100 cases at 20 "
+              "humans, a seed each as the paper did.", "",
+              "## The ablations: adaptive depth and the adaptive reward", "",
+              "AEMCARL (adaptive halting of its hierarchical GRU, the collision-probability reward) against the "
+              "same network with 1, 2 or 3 GRU steps for every token, and against the vanilla (CrowdNav) reward: "
+              "the same command, preset and schedule. The GRU steps are the shares of tokens that halted after 1, "
+              "2 or 3 steps in the recorded test episodes (`aemcarl evaluate --record`; the seed mean), the "
+              "paper's GRU-usage histogram.", ""]
+    lines += _ablation_table(data, recorded)
+    if figures is not None:
+        plot_crowds(data, ("aemcarl", *ABLATIONS), figures / "reproduction_ablations.png")
+        lines += ["![the ablations: success and frequency in danger against crowd size]"
+                  "(figures/reproduction_ablations.png)", ""]
+        if plot_gru_usage(_gru_usage_rows(recorded), figures / "reproduction_gru_usage.png"):
+            lines += ["![GRU steps per token against crowd size](figures/reproduction_gru_usage.png)", ""]
+    lines.pop()  # the blank line after the section's last block
     if runs:
         from aemcarl.benchmark.curves import budget_decision, curve_trend, plot_curves, summarize_curves
 
-        lines += ["## Learning curves", "", "Validation success (50 cases per crowd size) against gradient steps "
+        lines += ["", "## Learning curves", "", "Validation success (50 cases per crowd size) against gradient steps "
                   "(`aemcarl plot-curves`); the shipped default budget is 30,000 steps, the paper's about 1,000,000. "
                   "The trend is the least-squares slope of success over the last half of a run's validations "
                   "(seed mean), in success per 100,000 steps, +- two standard errors of validation noise alone: "
@@ -276,7 +442,7 @@ def reproduction_page(results: Path | None, runs: list[Path], figure: Path | Non
                          f"{default} | {best} | {t.final:.3f} | {t.slope_text} | {t.verdict} |")
         lines += ["", "The decision each curve leads to (dense crowds: 15 and 20 humans):", ""]
         lines += [f"- **{method}**: {budget_decision(group)}." for method, group in trends.items()]
-        if figure is not None:
-            plot_curves(runs, figure)
-            lines += ["", f"![learning curves](figures/{figure.name})"]
+        if figures is not None:
+            plot_curves(runs, figures / "learning_curves.png")
+            lines += ["", "![learning curves](figures/learning_curves.png)"]
     return "\n".join(lines) + "\n"

@@ -83,15 +83,19 @@ class SeedResult:
     def from_cases(cls, cases: dict[int, CaseRecord]) -> SeedResult:
         """A seed from its per-case records (its rates computed from them)."""
         records = np.array(list(cases.values()), dtype=float).reshape(-1, 3)
-        return cls(_metric_values(records[:, None, :]), dict(cases))
+        return cls({metric: _metric(records[:, None, :], metric) for metric in METRICS}, dict(cases))
 
 
-def _metric_values(records: np.ndarray) -> dict[str, float]:
-    """Each metric of the seeds of `records` (cases, seeds, 3), averaged over the seeds."""
-    success = records[:, :, 0].mean(0)
+def _metric(records: np.ndarray, metric: str) -> float:
+    """The seed mean of `metric` over per-case records.
+
+    Shape: records (cases, seeds, 3), a case's (success, steps in danger, steps) for each seed.
+    """
+    if metric == "success_rate":
+        return float(records[:, :, 0].mean())
     steps = records[:, :, 2].sum(0)
     danger = np.divide(records[:, :, 1].sum(0), steps, out=np.zeros_like(steps), where=steps > 0)
-    return {"success_rate": float(success.mean()), "danger_frequency": float(danger.mean())}
+    return float(danger.mean())  # pooled over each seed's steps, then the mean over seeds
 
 
 def method_cases(folder: Path) -> dict[str, dict[int, list[SeedResult]]]:
@@ -99,7 +103,7 @@ def method_cases(folder: Path) -> dict[str, dict[int, list[SeedResult]]]:
     cells: dict[tuple[str, int], dict[int, CaseRecord]] = defaultdict(dict)
     for row in episode_rows(Path(folder)):
         cells[(row["policy"], row["humans"])][row["case"]] = (row["outcome"] == "success",
-                                                             int(row.get("danger_steps", 0)), int(row["steps"]))
+                                                             int(row["danger_steps"]), int(row["steps"]))
     out: dict[str, dict[int, list[SeedResult]]] = defaultdict(lambda: defaultdict(list))
     for (policy, humans), cases in sorted(cells.items()):
         out[method_of(policy)][humans].append(SeedResult.from_cases(cases))
@@ -149,7 +153,7 @@ def seed_mean_difference(a: list, b: list, metric: str = "success_rate") -> tupl
     mine, theirs = records[:, : len(a)], records[:, len(a):]
 
     def statistic(rows: np.ndarray) -> float:
-        return _metric_values(rows)[metric]
+        return _metric(rows, metric)
 
     p = paired_bootstrap(theirs, mine, statistic, resamples=RESAMPLES)
     return statistic(mine) - statistic(theirs), p

@@ -286,8 +286,13 @@ def _check_recordable(args: argparse.Namespace, cfg: SimConfig) -> None:
                           f"own lookahead) by crowd size; got {', '.join(changed)}: write this one with --out")
 
 
-def _record_in_manifest(args: argparse.Namespace, cfg: SimConfig, policy: object, summary: dict) -> None:
-    """Write this evaluation into the checkpoint's manifest (test_metrics_by_humans; test_metrics at 5 humans)."""
+def _record_in_manifest(args: argparse.Namespace, cfg: SimConfig, policy: object, summary: dict,
+                        records: list) -> None:
+    """Write this evaluation into the checkpoint's manifest (test_metrics_by_humans; test_metrics at 5 humans).
+
+    With its per-case outcomes (`outcomes`), so two recorded evaluations on the same cases can be paired.
+    """
+    from aemcarl.evaluate.metrics import case_outcomes
     from aemcarl.policies.loading import ensemble_base, shipped_checkpoint
     from aemcarl.policies.registry import SCRIPTED
 
@@ -303,7 +308,7 @@ def _record_in_manifest(args: argparse.Namespace, cfg: SimConfig, policy: object
     entry = {k: v for k, v in summary.items() if not k.endswith("_ci")}
     entry.update({"cases": args.cases, "phase": args.phase,
                   "protocol": _describe(cfg, policy),
-                  "command": "aemcarl " + " ".join(sys.argv[1:])})
+                  "command": "aemcarl " + " ".join(sys.argv[1:]), "outcomes": case_outcomes(records)})
     with open(manifest_path.with_suffix(".lock"), "w") as lock:  # several evaluations may record at once
         fcntl.flock(lock, fcntl.LOCK_EX)
         manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else {"policy": args.policy}
@@ -341,7 +346,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     _first_compile_notice()
     records, summary, elapsed, workers = _play_cases(args, cfg, policy, args.policy)
     if args.record:
-        _record_in_manifest(args, cfg, policy, summary)
+        _record_in_manifest(args, cfg, policy, summary, records)
     result = {"policy": args.policy, "phase": args.phase, "protocol": _describe(cfg, policy),
               "checkpoint": manifest.get("commit") and {k: manifest.get(k) for k in ("command", "commit")}, **summary,
               "seconds": elapsed, "workers": workers, "episodes": [r.to_dict() for r in records]}
@@ -1083,7 +1088,9 @@ def build_parser() -> argparse.ArgumentParser:
             p.add_argument("--batch", type=positive_int, default=DEFAULT_BATCH,
                            help=f"episodes simulated together (default {DEFAULT_BATCH})")
             p.add_argument("--json", action="store_true", help="print one JSON object")
-            p.add_argument("--record", action="store_true", help="write the result into the checkpoint's manifest")
+            p.add_argument("--record", action="store_true",
+                           help="write the result into the checkpoint's manifest, with its per-case outcomes (for "
+                                "paired tests)")
             p.add_argument("--ceiling", action="store_true",
                            help="also the clairvoyant ceiling of these cases (non-reactive settings; cached in "
                                 "results/ceiling): achievable success, success / ceiling, solvable failures")

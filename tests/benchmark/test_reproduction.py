@@ -93,3 +93,24 @@ def test_a_danger_claim_holds_where_the_method_is_lower_and_is_pooled_over_steps
     # pooled, as the paper defines it: a long episode weighs more than a short one
     seed = SeedResult.from_cases({0: (True, 10, 100), 1: (False, 9, 10)})
     assert seed.rates["danger_frequency"] == 19 / 110 and seed.rates["success_rate"] == 0.5
+
+
+def test_a_recorded_evaluation_keeps_its_per_case_outcomes_and_pairs(tmp_path):
+    import shutil
+
+    from aemcarl.policies.loading import shipped_checkpoint
+
+    weights = tmp_path / "sarl.pt"
+    shutil.copy(shipped_checkpoint("sarl"), weights)
+    shutil.copy(shipped_checkpoint("sarl").with_suffix(".json"), weights.with_suffix(".json"))
+    assert main(["evaluate", "--policy", "sarl", "--checkpoint", str(weights), "--preset", "paper", "--humans", "10",
+                 "--cases", "6", "--workers", "1", "--no-progress", "--record"]) == 0
+    recorded = json.loads(weights.with_suffix(".json").read_text())["test_metrics_by_humans"]["10"]
+    outcomes = recorded["outcomes"]
+    assert outcomes["case"] == list(range(6)) and len(outcomes["success"]) == len(outcomes["steps"]) == 6
+    seed = SeedResult.from_recorded(recorded)  # the rates it computes are the ones recorded
+    assert seed.rates["success_rate"] == recorded["success_rate"]
+    assert abs(seed.rates["danger_frequency"] - recorded["danger_frequency"]) < 1e-12
+    assert seed_mean_difference([seed], [seed]) == (0.0, 1.0)  # paired: the same cases, no difference
+    rates_only = SeedResult.from_recorded({k: v for k, v in recorded.items() if k != "outcomes"})
+    assert rates_only.cases is None and seed_mean_difference([rates_only], [seed]) is None

@@ -4,8 +4,8 @@ Each claim is quoted in one line, the paper's number beside ours (seed means, ev
 the same seeded cases), with a verdict: reproduced, not reproduced, or not testable here (and why).
 The measurements come from a results folder of `aemcarl benchmark` (the `reproduction` suite: every seed
 of AEMCARL, of SARL by the same command, of the ablations, and the paper's baselines, 500 test cases at
-5-20 humans), or without one from the shipped checkpoints' recorded test metrics (rates only, unpaired),
-and from training runs' learning curves.
+5-20 humans), or without one from the shipped checkpoints' recorded test metrics (paired where they kept
+their per-case outcomes), and from training runs' learning curves.
 
 Statistics: a method is its seeds (`NAME@SEED`, or one bare `NAME`); its success (or frequency in danger) at
 a crowd size is the mean over seeds, with their standard deviation; two methods are compared by the paired
@@ -80,10 +80,22 @@ class SeedResult:
     """Share of tokens halted after 1 / 2 / 3 GRU steps ("1", "2", "3"), for AEMCARL's variants."""
 
     @classmethod
-    def from_cases(cls, cases: dict[int, CaseRecord]) -> SeedResult:
+    def from_cases(cls, cases: dict[int, CaseRecord], gru_usage: dict[str, float] | None = None) -> SeedResult:
         """A seed from its per-case records (its rates computed from them)."""
         records = np.array(list(cases.values()), dtype=float).reshape(-1, 3)
-        return cls({metric: _metric(records[:, None, :], metric) for metric in METRICS}, dict(cases))
+        return cls({metric: _metric(records[:, None, :], metric) for metric in METRICS}, dict(cases),
+                   dict(gru_usage or {}))
+
+    @classmethod
+    def from_recorded(cls, metrics: dict) -> SeedResult:
+        """A seed from a manifest's recorded evaluation: paired where it kept its per-case `outcomes`."""
+        usage = metrics.get("gru_usage") or {}
+        outcomes = metrics.get("outcomes")
+        if outcomes:
+            return cls.from_cases({case: (ok == "1", danger, steps) for case, ok, danger, steps in zip(
+                outcomes["case"], outcomes["success"], outcomes["danger_steps"], outcomes["steps"], strict=True)},
+                usage)
+        return cls({m: float(metrics[m]) for m in METRICS if m in metrics}, gru_usage=dict(usage))
 
 
 def _metric(records: np.ndarray, metric: str) -> float:
@@ -118,8 +130,8 @@ def seed_rates(seeds: list[SeedResult], metric: str = "success_rate") -> list[fl
 def recorded_rates(checkpoints: Path | None = None) -> dict[str, dict[int, list[SeedResult]]]:
     """Each shipped seed's recorded test metrics per crowd size and method (manifests' `test_metrics_by_humans`).
 
-    What the page shows before the reproduction suite has been played: rates without per-case records,
-    so no paired test.
+    What the page shows before the reproduction suite has been played: paired tests where the recorded
+    evaluations kept their per-case outcomes (`evaluate --record` does), rates alone where they did not.
     """
     from importlib import resources
 
@@ -132,8 +144,7 @@ def recorded_rates(checkpoints: Path | None = None) -> dict[str, dict[int, list[
                 continue
             recorded = json.loads(manifest.read_text()).get("test_metrics_by_humans") or {}
             for humans, metrics in sorted(recorded.items(), key=lambda item: int(item[0])):
-                rates = {m: float(metrics[m]) for m in METRICS if m in metrics}
-                out[name][int(humans)].append(SeedResult(rates, gru_usage=dict(metrics.get("gru_usage") or {})))
+                out[name][int(humans)].append(SeedResult.from_recorded(metrics))
     return out
 
 
@@ -196,8 +207,8 @@ def _gap_lines(gaps: list[Gap], method: str) -> list[str]:
         where = f"at {', '.join(map(str, humans))} humans"
         who = ", ".join(names)
         if what == "unpaired":
-            lines.append(f"no per-case records (the reproduction suite's) for a paired test of {method} against "
-                         f"{who} {where}")
+            lines.append(f"no per-case outcomes (the reproduction suite's, or a recording's) for a paired test of "
+                         f"{method} against {who} {where}")
         elif what == "unmeasured":
             lines.append(f"{who} not measured {where}")
         else:  # what: "n of 3 seeds"
@@ -368,8 +379,9 @@ def reproduction_page(results: Path | None, runs: list[Path], figures: Path | No
     if results is None:
         data = recorded
         source = ("the shipped checkpoints' recorded test metrics (`test_metrics_by_humans`: `aemcarl evaluate "
-                  "--cases 500 --record` per crowd size; rates only, so no paired test: `aemcarl benchmark --suite "
-                  "reproduction` then `--results results/reproduction` gives them)")
+                  "--cases 500 --record` per crowd size; paired where a recording kept its per-case outcomes, "
+                  "unpaired where it predates them; `aemcarl benchmark --suite reproduction` then `--results "
+                  "results/reproduction` pairs every cell)")
     else:
         data = method_cases(results)
         suite = json.loads((results / "suite.json").read_text()) if (results / "suite.json").is_file() else {}

@@ -241,3 +241,14 @@ def summarize(records: list[EpisodeRecord]) -> dict:
             total[: len(h)] += h
         summary["gru_usage"] = {str(k): float(total[k] / total.sum()) for k in range(1, width) if total.sum()}
     return summary
+
+
+def case_outcomes(records: list[EpisodeRecord]) -> dict:
+    """The per-case part of a recorded evaluation, compact enough for a manifest: what paired tests read.
+
+    `case`: the case numbers; `success`: one "1" or "0" per case; `danger_steps` and `steps`: per case.
+    """
+    ordered = sorted(records, key=lambda r: r.case)
+    return {"case": [r.case for r in ordered], "success": "".join("1" if r.outcome == "success" else "0"
+                                                                   for r in ordered),
+            "danger_steps": [r.danger_steps for r in ordered], "steps": [r.steps for r in ordered]}

@@ -604,6 +604,7 @@ def cmd_report(args: argparse.Namespace) -> int:
                               "the .json of `aemcarl evaluate --out`")
     if args.page == "fault":
         return _report_fault(args, command)
+    _refuse_flags(args, "ceiling", ("--runs", "--study"), "`report reproduction`")
     from aemcarl.benchmark.ceiling_page import (
         CROWDNAV_SETTINGS,
         blame_section,
@@ -668,7 +669,7 @@ def _refuse_flags(args: argparse.Namespace, page: str, flags: tuple[str, ...], o
         raise ConfigError(f"report {page}: {', '.join(given)} belong to {owner}")
 
 
-OTHER_PAGES_FLAGS = ("--teacher", "--teacher-runs", "--latency", "--runs", "--cached-only")
+OTHER_PAGES_FLAGS = ("--teacher", "--teacher-runs", "--latency", "--runs", "--cached-only", "--study")
 """The flags of `report ceiling` and `report reproduction`, refused by the section pages."""
 
 
@@ -689,7 +690,7 @@ def _report_obstacles(args: argparse.Namespace) -> int:
     """`aemcarl report obstacles --results FOLDER`: the obstacles suite's section of docs/results.md."""
     from aemcarl.benchmark.obstacles_page import scene_ceilings, scene_rows, write_obstacles_section
 
-    _refuse_flags(args, "obstacles", ("--teacher", "--teacher-runs", "--latency", "--runs"),
+    _refuse_flags(args, "obstacles", ("--teacher", "--teacher-runs", "--latency", "--runs", "--study"),
                   "`report ceiling` / `report reproduction`")
     if len(args.results) != 1:
         raise ConfigError("report obstacles: --results takes one results folder of `aemcarl benchmark --suite "
@@ -729,7 +730,7 @@ def _report_reproduction(args: argparse.Namespace, command: str) -> int:
     out = Path(args.out or "docs/reproduction.md")
     figures = out.parent / "figures"
     results = Path(args.results[0]) if args.results else None
-    page = reproduction_page(results, [Path(r) for r in args.runs], figures, command)
+    page = reproduction_page(results, [Path(r) for r in args.runs], figures, command, [Path(r) for r in args.study])
     atomic_write(out, lambda tmp: Path(tmp).write_text(page))
     print(f"wrote {out} and its figures in {figures}")
     return 0
@@ -1138,6 +1139,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="ceiling: add the teacher experiment from these two results folders (benchmarks/teacher/)")
     p.add_argument("--runs", nargs="*", default=[],
                    help="reproduction: training runs (or manifests) whose learning curves the page draws")
+    p.add_argument("--study", nargs="*", default=[],
+                   help="reproduction: the training runs of the reward-parameter study (each changes one parameter "
+                        "of the adaptive reward, evaluated at 20 humans with `evaluate --record`)")
     p.add_argument("--latency", default=None,
                    help="ceiling: search_cv's decision times, the JSON `python benchmarks/search_latency.py --json` "
                         "printed")

@@ -114,3 +114,47 @@ def test_a_recorded_evaluation_keeps_its_per_case_outcomes_and_pairs(tmp_path):
     assert seed_mean_difference([seed], [seed]) == (0.0, 1.0)  # paired: the same cases, no difference
     rates_only = SeedResult.from_recorded({k: v for k, v in recorded.items() if k != "outcomes"})
     assert rates_only.cases is None and seed_mean_difference([rates_only], [seed]) is None
+
+
+def _study_run(folder, reward: dict, success: float, seed: int = 0, policy: str = "aemcarl", cases: int = 100):
+    """A training run folder of the reward study, its best.json holding a recorded evaluation at 20 humans."""
+    folder.mkdir(parents=True)
+    overrides = {"reward": {"kind": "adaptive", **reward}} if reward else {}
+    (folder / "config.json").write_text(json.dumps({"train": {"policy": policy, "sim_overrides": overrides}}))
+    wins = _successes(success, 1, cases, shift=seed)[0]
+    outcomes = {"case": list(range(cases)), "success": "".join("1" if wins[c] else "0" for c in range(cases)),
+                "danger_steps": [0] * cases, "steps": [50] * cases}
+    (folder / "best.json").write_text(json.dumps({"test_metrics_by_humans": {"20": {
+        "success_rate": sum(wins.values()) / cases, "danger_frequency": 0.0, "outcomes": outcomes}}}))
+
+
+def test_the_reward_study_reads_one_parameter_per_run_and_pairs_the_extreme_values(tmp_path, capsys):
+    from aemcarl.benchmark.reproduction import study_points, study_verdict
+
+    for seed in range(3):
+        _study_run(tmp_path / f"default/seed{seed}", {}, 0.5, seed)
+        for parameter, low, high in (("dt_agent", 0.2, 0.8), ("dt_obstacle", 0.25, 1.0), ("beta", 1.0, 4.0)):
+            _study_run(tmp_path / f"{parameter}_low/seed{seed}", {parameter: low}, 0.3, seed)
+            _study_run(tmp_path / f"{parameter}_high/seed{seed}", {parameter: high}, 0.8, seed)
+    runs = sorted(p for p in tmp_path.iterdir())
+    points, missing = study_points(runs)
+    assert not missing and len(points[("beta", 2.0)]) == 3  # the default run is every parameter's default point
+    assert len(points[("sigma_xy", 2.0)]) == 3 and ("sigma_xy", 1.0) not in points
+    result, evidence = study_verdict(points, missing)
+    assert result == "reproduced" and any(e.startswith("beta 4 - 1: +0.500 (paired") for e in evidence)
+    page = reproduction_page(None, [], None, "aemcarl report reproduction", runs)
+    assert "| dt_agent | 0.8 | 3 | 0.800 +- 0.000 (0.800 / 0.800 / 0.800) |" in page
+    # one seed at a value: not testable; a run that changes two parameters is refused
+    (tmp_path / "one").mkdir()
+    _study_run(tmp_path / "one/seed0", {"beta": 8.0}, 0.9)
+    assert study_verdict(*study_points([*runs, tmp_path / "one"]))[0] == "not testable here yet"
+    _study_run(tmp_path / "two", {"beta": 3.0, "dt_agent": 0.3}, 0.5)
+    assert main(["report", "reproduction", "--study", str(tmp_path / "two"), "--out", str(tmp_path / "r.md")]) == 2
+    assert "at most one of dt_agent" in capsys.readouterr().err
+    assert main(["report", "ceiling", "--study", str(tmp_path / "two"), "--out", str(tmp_path / "c.md")]) == 2
+    assert "report ceiling: --study belong to `report reproduction`" in capsys.readouterr().err
+
+
+def test_the_page_without_a_study_names_the_runs_it_needs():
+    page = reproduction_page(None, [], None, "aemcarl report reproduction")
+    assert "basically proportional" in page and "--study RUN..." in page and "--dt-agent T" in page

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from aemcarl.benchmark.compare import episode_rows, method_of, paired_bootstrap
+from aemcarl.errors import ConfigError
 
 ALPHA = 0.05
 RESAMPLES = 10_000
@@ -365,13 +366,110 @@ def _gru_usage_rows(usage: dict[str, dict[int, list[SeedResult]]]) -> list[dict]
 REWARD_STUDY = ("The success at 20 humans is basically proportional to the adaptive reward's look-ahead times "
                 "(dt_agent, dt_obstacle) and its scale beta (models trained 2,000 episodes)")
 """The paper's reward-parameter study (its evaluation figure, panel a), which needs one training per value."""
+REWARD_PARAMETERS = ("dt_agent", "dt_obstacle", "beta", "sigma_xy", "sigma_theta")
+"""The adaptive reward's parameters the study varies (`aemcarl train --dt-agent ...`), the first three claimed
+proportional to success, the sigmas not monotonous."""
+PROPORTIONAL = REWARD_PARAMETERS[:3]
+STUDY_HUMANS = 20
 
 
-def reproduction_page(results: Path | None, runs: list[Path], figures: Path | None, command: str) -> str:
+def _study_runs(path: Path) -> list[Path]:
+    """The training run in `path`, or each seed's run (seedN/) of a `--out` folder."""
+    if (path / "config.json").is_file():
+        return [path]
+    seeds = sorted(run for run in path.glob("seed*") if (run / "config.json").is_file())
+    if not seeds:
+        raise ConfigError(f"--study {str(path)!r}: no training run there (no config.json, nor seedN/config.json)")
+    return seeds
+
+
+def study_points(paths: list[Path]) -> tuple[dict[tuple[str, float], list[SeedResult]], list[str]]:
+    """Each (parameter, value) of a reward study with its seeds' recorded evaluation at 20 humans, and what is missing.
+
+    A run changes one parameter of the adaptive reward from its default, or none: a run at the defaults is a
+    point of every parameter (at its default value). Its evaluation is `aemcarl evaluate --checkpoint
+    RUN/best.pt --preset paper --humans 20 --cases 100 --record`, kept in RUN/best.json.
+    """
+    from aemcarl.sim.config import RewardConfig
+
+    defaults = RewardConfig()
+    points: dict[tuple[str, float], list[SeedResult]] = defaultdict(list)
+    missing = []
+    for run in (r for path in paths for r in _study_runs(Path(path))):
+        train = json.loads((run / "config.json").read_text())["train"]
+        reward = train.get("sim_overrides", {}).get("reward", {})
+        changed = [k for k in REWARD_PARAMETERS if k in reward and reward[k] != getattr(defaults, k)]
+        if train["policy"] != "aemcarl" or reward.get("kind", "adaptive") != "adaptive" or len(changed) > 1:
+            raise ConfigError(f"--study {str(run)!r}: a study run is AEMCARL with its adaptive reward and at most one "
+                              f"of {', '.join(REWARD_PARAMETERS)} changed, got policy {train['policy']!r}, "
+                              f"reward {reward}")
+        manifest = run / "best.json"
+        recorded = (json.loads(manifest.read_text()).get("test_metrics_by_humans") or {}).get(str(STUDY_HUMANS)) \
+            if manifest.is_file() else None
+        if recorded is None:
+            missing.append(f"{run} has no evaluation at {STUDY_HUMANS} humans (`aemcarl evaluate --checkpoint "
+                           f"{run}/best.pt --preset paper --humans {STUDY_HUMANS} --cases 100 --record`)")
+            continue
+        seed = SeedResult.from_recorded(recorded)
+        for parameter in changed or REWARD_PARAMETERS:
+            points[(parameter, float(reward.get(parameter, getattr(defaults, parameter))))].append(seed)
+    return dict(points), missing
+
+
+def study_verdict(points: dict[tuple[str, float], list[SeedResult]], missing: list[str]) -> tuple[str, list[str]]:
+    """The claim's verdict: success at the largest value of each proportional parameter against its smallest."""
+    evidence, gaps, holds, fails = [], list(missing), True, False
+    for parameter in PROPORTIONAL:
+        values = sorted(v for p, v in points if p == parameter)
+        if len(values) < 2:
+            gaps.append(f"{parameter} has {len(values)} value{'s' if len(values) != 1 else ''} trained (2 or more)")
+            continue
+        low, high = points[(parameter, values[0])], points[(parameter, values[-1])]
+        if min(len(low), len(high)) < SEEDS_WANTED:
+            gaps.append(f"{parameter} {values[0]:g} and {values[-1]:g} have {len(low)} and {len(high)} of "
+                        f"{SEEDS_WANTED} seeds")
+        paired = seed_mean_difference(high, low)
+        if paired is None:
+            gaps.append(f"{parameter}: no shared per-case outcomes at {values[0]:g} and {values[-1]:g}")
+            continue
+        diff, p = paired
+        evidence.append(f"{parameter} {values[-1]:g} - {values[0]:g}: {diff:+.3f} (paired, p = {p:.3g})")
+        holds &= diff > 0 and p < ALPHA
+        fails |= diff < 0 and p < ALPHA
+    if fails:
+        return "not reproduced", evidence + [f"also: {g}" for g in gaps]
+    if gaps:
+        return "not testable here yet", evidence + [f"why: {g}" for g in gaps]
+    return ("reproduced" if holds else "not shown (within the noise)"), evidence
+
+
+def _study_section(paths: list[Path]) -> list[str]:
+    """The reward-parameter claim with its table: success at 20 humans per parameter value, seeds pooled."""
+    claim = f"**\"{REWARD_STUDY}.\"** Verdict: "
+    if not paths:
+        return [claim + "**not testable here yet**.", "",
+                "- why: no models trained over the reward's parameters (`--study RUN...`). The study is one AEMCARL "
+                "training of 2,000 episodes per value (`aemcarl train --policy aemcarl --preset paper --episodes "
+                "2000 --dt-agent T --test-cases 0`, likewise `--dt-obstacle`, `--beta`, `--sigma-xy`, "
+                "`--sigma-theta`; a run at the defaults is every parameter's default point), each evaluated on 100 "
+                f"test cases at {STUDY_HUMANS} humans (`aemcarl evaluate --checkpoint RUN/best.pt --preset paper "
+                f"--humans {STUDY_HUMANS} --cases 100 --record`)."]
+    points, missing = study_points(paths)
+    result, evidence = study_verdict(points, missing)
+    lines = [claim + f"**{result}**.", "", f"| parameter | value | seeds | success at {STUDY_HUMANS} humans |",
+             "|---|---:|---:|---|"]
+    order = sorted(points, key=lambda point: (REWARD_PARAMETERS.index(point[0]), point[1]))
+    lines += [f"| {parameter} | {value:g} | {len(points[(parameter, value)])} | "
+              f"{_rate_cell(points[(parameter, value)])} |" for parameter, value in order]
+    return lines + [""] + [f"- {e}" for e in evidence]
+
+
+def reproduction_page(results: Path | None, runs: list[Path], figures: Path | None, command: str,
+                      study: list[Path] = ()) -> str:
     """The Markdown page, from a results folder, or (None) from the shipped checkpoints' recorded rates.
 
     With `figures` (a folder), the page's pictures are drawn there: success and danger against crowd size,
-    the GRU usage, and the learning curves of `runs`.
+    the GRU usage, and the learning curves of `runs`. `study`: the training runs of the reward-parameter study.
     """
     from aemcarl.benchmark.report import label, plot_gru_usage
 
@@ -417,11 +515,7 @@ def reproduction_page(results: Path | None, runs: list[Path], figures: Path | No
         result, findings, gaps = verdict(claim, data)
         lines += [f"**\"{claim.quote}.\"** Verdict: **{result}**.", ""] + _findings_table(claim, findings)
         lines += [f"- {'also' if result == 'not reproduced' else 'why'}: {why}" for why in gaps] + [""] * bool(gaps)
-    lines += [f"**\"{REWARD_STUDY}.\"** Verdict: **not testable here yet**.", "",
-              "- why: no models trained over the reward's parameters. The study is one AEMCARL training of 2,000 "
-              "episodes per value (`aemcarl train --policy aemcarl --preset paper --episodes 2000 --dt-agent T`, and "
-              "likewise `--dt-obstacle`, `--beta`, `--sigma-xy`, `--sigma-theta`), each tested on 100 cases at 20 "
-              "humans, a seed each as the paper did.", "",
+    lines += _study_section(list(study)) + ["",
               "## The ablations: adaptive depth and the adaptive reward", "",
               "AEMCARL (adaptive halting of its hierarchical GRU, the collision-probability reward) against the "
               "same network with 1, 2 or 3 GRU steps for every token, and against the vanilla (CrowdNav) reward: "

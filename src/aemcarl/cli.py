@@ -578,7 +578,7 @@ def cmd_ceiling(args: argparse.Namespace) -> int:
     return 0
 
 
-REPORT_PAGES = ("ceiling", "reproduction", "obstacles", "fault", "seeds")
+REPORT_PAGES = ("ceiling", "reproduction", "obstacles", "fault", "seeds", "checkpoints")
 
 
 def cmd_report(args: argparse.Namespace) -> int:
@@ -598,6 +598,8 @@ def cmd_report(args: argparse.Namespace) -> int:
         return _report_obstacles(args)
     if args.page == "seeds":
         return _report_seeds(args)
+    if args.page == "checkpoints":
+        return _report_checkpoints(args)
     for folder in args.results:
         if not ((Path(folder) / "summary.json").is_file() or Path(folder).suffix == ".json" and Path(folder).is_file()):
             raise ConfigError(f"--results {folder!r}: neither a folder `aemcarl benchmark` wrote (summary.json) nor "
@@ -713,6 +715,18 @@ def _report_seeds(args: argparse.Namespace) -> int:
                           f"got {' '.join(args.results) or 'none'}")
     page = write_seeds_section(Path(args.out or "docs/results.md"), Path(args.results[0]))
     print(f"wrote the paired seeds section of {page}")
+    return 0
+
+
+def _report_checkpoints(args: argparse.Namespace) -> int:
+    """`aemcarl report checkpoints`: the manifests' tables in docs/checkpoints.md and the README's headline table."""
+    from aemcarl.benchmark.checkpoints_page import write_checkpoint_tables
+
+    _refuse_flags(args, "checkpoints", (*OTHER_PAGES_FLAGS, "--results"), "other pages")
+    page = Path(args.out or "docs/checkpoints.md")
+    readme = page.parent.parent / "README.md"  # the docs folder's project
+    written = write_checkpoint_tables(page, readme if readme.is_file() else None)
+    print("rewrote the tables of " + " and ".join(map(str, written)))
     return 0
 
 
@@ -1125,6 +1139,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "fault: who closed the gap, every policy of --results (a section of docs/ceiling.md); "
                    "obstacles: the obstacles suite's section of docs/results.md (--out: that page); "
                    "seeds: the seeds suite's paired section of docs/results.md; "
+                   "checkpoints: the shipped checkpoints' tables (docs/checkpoints.md, README.md); "
                                 "reproduction: the paper's claims with seeds (docs/reproduction.md)")
     p.add_argument("--out", default=None, help="the page to write (default docs/PAGE.md; obstacles, seeds: "
                                                   "docs/results.md; fault: docs/ceiling.md)")

@@ -1,38 +1,34 @@
-"""Print the Markdown tables of the shipped checkpoints' recorded test metrics.
+"""The shipped checkpoints' tables (`aemcarl report checkpoints`): every checkpoint, the seeds, the README's headline.
 
-Usage: python scripts/checkpoint_table.py [--docs] [--readme]
-  prints the full table (every checkpoint and crowd size), the seeds table (NAME@SEED: mean, standard
-  deviation and each seed) and the README's headline table; --docs rewrites the full one and the seeds
-  one in docs/checkpoints.md, --readme the headline and seeds ones in README.md.
+Every number comes from a manifest's recorded test metrics (`test_metrics_by_humans`, written by `aemcarl
+evaluate --policy P --preset PRESET --humans N --cases 500 --record`). The tables sit between their markers in
+docs/checkpoints.md and README.md.
 """
 
 from __future__ import annotations
 
 import json
 import re
-import sys
 from pathlib import Path
 
 from aemcarl.io import rewrite_section
 
-REPO = Path(__file__).resolve().parents[1]
-ROOT = REPO / "src" / "aemcarl" / "checkpoints"
-BEGIN, END = "<!-- checkpoint table: python scripts/checkpoint_table.py -->", "<!-- end checkpoint table -->"
-HEADLINE_BEGIN = "<!-- headline table: python scripts/checkpoint_table.py --readme -->"
-HEADLINE_END = "<!-- end headline table -->"
-SEEDS_BEGIN, SEEDS_END = "<!-- seeds table: python scripts/checkpoint_table.py -->", "<!-- end seeds table -->"
+BEGIN, END = "<!-- checkpoint table: aemcarl report checkpoints -->", "<!-- end checkpoint table -->"
+HEADLINE_BEGIN, HEADLINE_END = "<!-- headline table: aemcarl report checkpoints -->", "<!-- end headline table -->"
+SEEDS_BEGIN, SEEDS_END = "<!-- seeds table: aemcarl report checkpoints -->", "<!-- end seeds table -->"
+
 CROWDS = ("5", "10", "15", "20")
 HEADLINE = ("aemcarl", "aemcarl_robust", "aemcarl_linear", "aemcarl_mp", "sarl", "sarl_paper", "sarl_robust",
             "lm_sarl", "rgl_linear", "mp_rgl_multistep", "g_gcnrl", "aemcarl_vanilla")
 """The policies of the README's table (the rest are on docs/checkpoints.md)."""
 
 
-def table() -> str:
+def checkpoint_table(root: Path) -> str:
     """One row per checkpoint and crowd size, from the manifests' test_metrics_by_humans."""
     lines = ["| policy | preset | lookahead | humans | success | collision | timeout | nav time (s) | train min | "
              "kept by validation | trained by |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
-    for manifest_path in sorted(ROOT.glob("*/*.json")):
+    for manifest_path in sorted(root.glob("*/*.json")):
         m = json.loads(manifest_path.read_text())
         by_crowd = m.get("test_metrics_by_humans", {})
         for humans, t in sorted(by_crowd.items(), key=lambda kv: [int(x) for x in kv[0].split("-")]):
@@ -54,11 +50,11 @@ def validation_rule(manifest: dict) -> str:
     return f"{name}, episode {manifest.get('best_episode', '?')}"
 
 
-def headline() -> str:
+def headline_table(root: Path) -> str:
     """Success rate at 5 / 10 / 15 / 20 humans (500 test cases each) of the `HEADLINE` policies."""
     lines = ["| policy | trained under preset | lookahead | 5 | 10 | 15 | 20 humans |", "|---|---|---|---|---|---|---|"]
     for name in HEADLINE:
-        m = json.loads((ROOT / name / f"{name}.json").read_text())
+        m = json.loads((root / name / f"{name}.json").read_text())
         by = m.get("test_metrics_by_humans", {})
         cells = [f"{by[h]['success_rate']:.3f}" if h in by else "-" for h in ("5", "10", "15", "20")]
         preset = m.get("train", {}).get("sim_preset", "?")
@@ -89,11 +85,11 @@ def seed_command(manifests: list[dict]) -> str:
     return " / ".join(f"`{command}`" for command in commands)
 
 
-def seeds_table() -> str:
+def seeds_table(root: Path) -> str:
     """Per policy shipped as seeds: success and collision at each crowd, mean +- std (n - 1), then each seed."""
     lines = ["| policy | seeds | metric | " + " | ".join(f"{h} humans" for h in CROWDS) + " | trained by |",
              "|---|---|---|" + "---|" * len(CROWDS) + "---|"]
-    for folder in sorted(path for path in ROOT.glob("*/seeds") if path.is_dir()):
+    for folder in sorted(path for path in root.glob("*/seeds") if path.is_dir()):
         manifests = sorted((json.loads(p.read_text()) for p in folder.glob("*@*.json")),
                            key=lambda m: m.get("train", {}).get("seed", 0))
         if not manifests:
@@ -118,17 +114,19 @@ def seeds_table() -> str:
     return "\n".join(lines)
 
 
-def main() -> None:
-    """Print the tables, or put them between their markers (--docs, --readme)."""
-    flags = sys.argv[1:]
-    if not flags:
-        print(table(), seeds_table(), headline(), sep="\n\n")
-    if "--docs" in flags:
-        rewrite_section(REPO / "docs" / "checkpoints.md", BEGIN, END, table())
-        rewrite_section(REPO / "docs" / "checkpoints.md", SEEDS_BEGIN, SEEDS_END, seeds_table())
-    if "--readme" in flags:
-        rewrite_section(REPO / "README.md", HEADLINE_BEGIN, HEADLINE_END, headline())  # seeds: docs only
+def shipped_root() -> Path:
+    """The package's checkpoints folder."""
+    from importlib import resources
+
+    return Path(str(resources.files("aemcarl") / "checkpoints"))
 
 
-if __name__ == "__main__":
-    main()
+def write_checkpoint_tables(page: Path, readme: Path | None, root: Path | None = None) -> list[Path]:
+    """Rewrite the full and seeds tables of `page` and the headline table of `readme` (if given); the files written."""
+    root = root or shipped_root()
+    rewrite_section(page, BEGIN, END, checkpoint_table(root))
+    rewrite_section(page, SEEDS_BEGIN, SEEDS_END, seeds_table(root))
+    if readme is None:
+        return [page]
+    rewrite_section(readme, HEADLINE_BEGIN, HEADLINE_END, headline_table(root))
+    return [page, readme]

@@ -1,0 +1,36 @@
+"""The shipped checkpoints' tables: written from the manifests, and the committed pages hold what they say."""
+
+import shutil
+from pathlib import Path
+
+from aemcarl.benchmark.checkpoints_page import seed_command, write_checkpoint_tables
+from aemcarl.cli import main
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def test_the_committed_tables_are_the_manifests(tmp_path):
+    page, readme = tmp_path / "docs" / "checkpoints.md", tmp_path / "README.md"
+    page.parent.mkdir()
+    shutil.copy(REPO / "docs" / "checkpoints.md", page)
+    shutil.copy(REPO / "README.md", readme)
+    assert write_checkpoint_tables(page, readme) == [page, readme]
+    assert page.read_text() == (REPO / "docs" / "checkpoints.md").read_text()
+    assert readme.read_text() == (REPO / "README.md").read_text()
+
+
+def test_the_report_command_writes_both_and_refuses_other_pages_flags(tmp_path, capsys, monkeypatch):
+    (tmp_path / "docs").mkdir()
+    shutil.copy(REPO / "docs" / "checkpoints.md", tmp_path / "docs" / "checkpoints.md")
+    shutil.copy(REPO / "README.md", tmp_path / "README.md")
+    monkeypatch.chdir(tmp_path)
+    assert main(["report", "checkpoints"]) == 0
+    assert "docs/checkpoints.md and README.md" in capsys.readouterr().out
+    assert main(["report", "checkpoints", "--runs", "x"]) == 2
+    assert "report checkpoints: --runs belong to other pages" in capsys.readouterr().err
+
+
+def test_seeds_run_one_at_a_time_are_one_command_with_n():
+    manifests = [{"command": f"aemcarl train --policy sarl --seeds {s} --out runs/x", "train": {"seed": s}}
+                 for s in (0, 1)]
+    assert seed_command(manifests) == "`aemcarl train --policy sarl --seeds N --out runs/x` (N = 0, 1, a run each)"

@@ -1153,7 +1153,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--teacher", nargs=2, default=None, metavar=("ORCA_TAUGHT", "PLANNER_TAUGHT"),
                    help="ceiling: add the teacher experiment from these two results folders (benchmarks/teacher/)")
     p.add_argument("--runs", nargs="*", default=[],
-                   help="reproduction: training runs (or manifests) whose learning curves the page draws")
+                   help="reproduction: training runs (or manifests) whose learning curves the page draws beside "
+                        "the shipped AEMCARL and SARL seeds'")
     p.add_argument("--study", nargs="*", default=[],
                    help="reproduction: the training runs of the reward-parameter study (each changes one parameter "
                         "of the adaptive reward, evaluated at 20 humans with `evaluate --record`)")

@@ -464,15 +464,29 @@ def _study_section(paths: list[Path]) -> list[str]:
     return lines + [""] + [f"- {e}" for e in evidence]
 
 
+CURVE_METHODS = ("aemcarl", "sarl_paper")
+"""The shipped methods whose seeds' learning curves the page always draws (more with `--runs`)."""
+
+
+def shipped_curves(checkpoints: Path | None = None) -> list[Path]:
+    """The manifests of every shipped seed of `CURVE_METHODS`: their validations are their learning curves."""
+    from importlib import resources
+
+    root = Path(checkpoints) if checkpoints else Path(str(resources.files("aemcarl") / "checkpoints"))
+    return [m for name in CURVE_METHODS for m in sorted((root / name / "seeds").glob(f"{name}@*.json"))]
+
+
 def reproduction_page(results: Path | None, runs: list[Path], figures: Path | None, command: str,
                       study: list[Path] = ()) -> str:
     """The Markdown page, from a results folder, or (None) from the shipped checkpoints' recorded rates.
 
     With `figures` (a folder), the page's pictures are drawn there: success and danger against crowd size,
-    the GRU usage, and the learning curves of `runs`. `study`: the training runs of the reward-parameter study.
+    the GRU usage, and the learning curves of the shipped seeds and of `runs` (training runs, or manifests).
+    `study`: the training runs of the reward-parameter study.
     """
     from aemcarl.benchmark.report import label, plot_gru_usage
 
+    runs = list(dict.fromkeys(Path(r).resolve() for r in (*shipped_curves(), *runs)))
     recorded = recorded_rates()
     if results is None:
         data = recorded

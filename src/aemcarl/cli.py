@@ -578,7 +578,8 @@ def cmd_ceiling(args: argparse.Namespace) -> int:
     return 0
 
 
-REPORT_PAGES = ("ceiling", "reproduction", "obstacles", "fault", "seeds", "checkpoints")
+REPORT_PAGES = ("ceiling", "reproduction", "obstacles", "fault", "seeds", "checkpoints", "robust",
+                "robust-targets", "deployable")
 
 
 def cmd_report(args: argparse.Namespace) -> int:
@@ -600,6 +601,8 @@ def cmd_report(args: argparse.Namespace) -> int:
         return _report_seeds(args)
     if args.page == "checkpoints":
         return _report_checkpoints(args)
+    if args.page in ("robust", "robust-targets", "deployable"):
+        return _report_suite_section(args)
     for folder in args.results:
         if not ((Path(folder) / "summary.json").is_file() or Path(folder).suffix == ".json" and Path(folder).is_file()):
             raise ConfigError(f"--results {folder!r}: neither a folder `aemcarl benchmark` wrote (summary.json) nor "
@@ -715,6 +718,34 @@ def _report_seeds(args: argparse.Namespace) -> int:
                           f"got {' '.join(args.results) or 'none'}")
     page = write_seeds_section(Path(args.out or "docs/results.md"), Path(args.results[0]))
     print(f"wrote the paired seeds section of {page}")
+    return 0
+
+
+def _report_suite_section(args: argparse.Namespace) -> int:
+    """`report robust`, `report robust-targets`, `report deployable`: a suite's section between its markers."""
+    _refuse_flags(args, args.page, OTHER_PAGES_FLAGS, "`report ceiling` / `report reproduction`")
+    folders = [Path(f) for f in args.results]
+    if args.page == "robust":
+        from aemcarl.benchmark.robust_page import write_robust_section
+
+        folders = folders or [Path("results/robust"), Path("results/robust_mix")]
+        page = write_robust_section(Path(args.out or "docs/results.md"), folders)
+    elif args.page == "robust-targets":
+        from aemcarl.benchmark.robust_page import write_targets_section
+
+        if len(folders) > 1:
+            raise ConfigError("report robust-targets: --results takes one folder of the replays' `aemcarl evaluate "
+                              f"--out` results, got {' '.join(args.results)}")
+        replays = folders[0] if folders else Path("runs/replay")
+        page = write_targets_section(Path(args.out or "docs/results.md"), replays)
+    else:
+        from aemcarl.benchmark.deployable_page import default_page, suite_of, write_deployable_table
+
+        if len(folders) != 1:
+            raise ConfigError("report deployable: --results takes one results folder of `aemcarl benchmark --suite "
+                              f"deployable|deployable_robust|deployable_all`, got {' '.join(args.results) or 'none'}")
+        page = write_deployable_table(Path(args.out) if args.out else default_page(suite_of(folders[0])), folders[0])
+    print(f"wrote the {args.page} section of {page}")
     return 0
 
 
@@ -1140,6 +1171,8 @@ def build_parser() -> argparse.ArgumentParser:
                    "obstacles: the obstacles suite's section of docs/results.md (--out: that page); "
                    "seeds: the seeds suite's paired section of docs/results.md; "
                    "checkpoints: the shipped checkpoints' tables (docs/checkpoints.md, README.md); "
+                   "robust, robust-targets: the robust suites' sections of docs/results.md; "
+                   "deployable: a deployable suite's table (docs/guide/robot.md; deployable_all: docs/results.md); "
                                 "reproduction: the paper's claims with seeds (docs/reproduction.md)")
     p.add_argument("--out", default=None, help="the page to write (default docs/PAGE.md; obstacles, seeds: "
                                                   "docs/results.md; fault: docs/ceiling.md)")

@@ -1,22 +1,21 @@
-"""The deployable table: AEMCARL with the simulator's oracle against the lookaheads a robot can run.
+"""The deployable tables (`aemcarl report deployable`): the oracle's lookahead against what a robot can run.
 
-Usage: python scripts/deployable_table.py [RESULTS] [--suite deployable|deployable_robust|deployable_all] [--docs]
-  RESULTS: the folder of `aemcarl benchmark --suite SUITE --out RESULTS` (default results/SUITE).
-  Prints success per policy and crowd size (500 seeded test cases each), and exact McNemar tests on the
-  per-case successes of the pairs that matter (every policy plays the same cases, so the test is paired);
-  --docs rewrites the suite's section between its markers: of docs/guide/robot.md, or for
-  deployable_all of docs/results.md (whose regeneration by `aemcarl benchmark --results-page` keeps it).
+From the folder of `aemcarl benchmark --suite SUITE --out RESULTS` (SUITE: deployable, deployable_robust or
+deployable_all, read from the folder's suite.json): success per policy and crowd size (500 seeded test cases
+each), and exact McNemar tests on the per-case successes of the pairs that matter (every policy plays the same
+cases, so the test is paired). `deployable` and `deployable_robust` sit in docs/guide/robot.md, `deployable_all`
+in docs/results.md.
 """
 
 from __future__ import annotations
 
-import sys
+import json
 from pathlib import Path
 
 from aemcarl.benchmark.compare import case_successes, paired_success_difference
+from aemcarl.errors import ConfigError
 from aemcarl.io import rewrite_section
 
-REPO = Path(__file__).resolve().parents[1]
 LOOKAHEAD = {"aemcarl": "ground truth (oracle)", "aemcarl_cv": "constant velocity",
              "aemcarl_linear": "constant velocity", "aemcarl_mp": "learned", "rgl_linear": "constant velocity",
              "mp_rgl_onestep": "learned", "mp_rgl_multistep": "learned",
@@ -48,8 +47,8 @@ RESULTS_INTRO = """## Deployable: the oracle's lookahead against constant veloci
 The tables above plan as the papers do, with the simulator's true next states of the people (the
 oracle), which a robot does not have. Here every learned policy that plans with the oracle plays the
 same 500 invisible-robot cases planning with constant velocity instead (`aemcarl benchmark --suite
-deployable_all --out results/deployable_all --workers 2`, then `python scripts/deployable_table.py
-results/deployable_all --suite deployable_all --docs`); the p-values are exact McNemar tests on the
+deployable_all --out results/deployable_all --workers 2`, then `aemcarl report deployable --results
+results/deployable_all`); the p-values are exact McNemar tests on the
 per-case successes. The "-Linear" and MP-RGL rows above already plan with what a robot can run.
 AEMCARL's rows are the `deployable` suite's, in the [robot guide](guide/robot.md), with its deployable variants.
 
@@ -57,10 +56,9 @@ AEMCARL's rows are the `deployable` suite's, in the [robot guide](guide/robot.md
 
 
 def markers(suite: str) -> tuple[str, str]:
-    """The robot page's markers around `suite`'s table."""
-    script = "python scripts/deployable_table.py" + ("" if suite == "deployable" else f" --suite {suite}")
+    """The markers around `suite`'s table."""
     name = suite.replace("_", " ")
-    return f"<!-- {name} table: {script} --docs -->", f"<!-- end {name} table -->"
+    return f"<!-- {name} table: aemcarl report deployable --results results/{suite} -->", f"<!-- end {name} table -->"
 
 
 def table(folder: Path, suite: str = "deployable") -> str:
@@ -89,26 +87,24 @@ def table(folder: Path, suite: str = "deployable") -> str:
     return "\n".join(lines)
 
 
-def main() -> None:
-    """Print the table, or put it between the markers of the robot page (--docs)."""
-    argv = sys.argv[1:]
-    suite = "deployable"
-    if "--suite" in argv:
-        at = argv.index("--suite")
-        suite = argv[at + 1] if at + 1 < len(argv) else ""
-        del argv[at : at + 2]
-        if suite not in SUITES:
-            sys.exit(f"--suite {suite!r}: expected one of {', '.join(SUITES)}")
-    args = [a for a in argv if not a.startswith("--")]
-    body = table(Path(args[0]) if args else REPO / "results" / suite, suite)
-    if "--docs" in argv:
-        if suite == "deployable_all":
-            rewrite_section(REPO / "docs" / "results.md", *markers(suite), RESULTS_INTRO + body)
-        else:
-            rewrite_section(REPO / "docs" / "guide" / "robot.md", *markers(suite), body)
-    else:
-        print(body)
+def suite_of(folder: Path) -> str:
+    """The deployable suite a results folder played (its suite.json); a one-line error for any other folder."""
+    suite_file = folder / "suite.json"
+    name = json.loads(suite_file.read_text()).get("name") if suite_file.is_file() else None
+    if name not in SUITES:
+        raise ConfigError(f"report deployable: {str(folder)!r} is not a results folder of `aemcarl benchmark --suite "
+                          f"{' | '.join(SUITES)}` (its suite: {name!r})")
+    return name
 
 
-if __name__ == "__main__":
-    main()
+def default_page(suite: str) -> Path:
+    """Where `suite`'s table lives in the docs."""
+    return Path("docs/results.md") if suite == "deployable_all" else Path("docs/guide/robot.md")
+
+
+def write_deployable_table(page: Path, folder: Path) -> Path:
+    """Rewrite the table of the suite `folder` played between its markers in `page`."""
+    suite = suite_of(folder)
+    body = table(folder, suite)
+    rewrite_section(page, *markers(suite), (RESULTS_INTRO + body) if suite == "deployable_all" else body)
+    return page

@@ -43,6 +43,8 @@ METRICS = {"success_rate": ("success", True), "danger_frequency": ("frequency in
 BASELINES = ("sarl_paper", "lstm_rl", "rgl_linear", "lm_sarl_linear", "mp_rgl_onestep", "mp_rgl_multistep")
 """The baselines of the paper's success and danger figures, SARL trained by AEMCARL's own command."""
 ABLATIONS = ("aemcarl_gru1", "aemcarl_gru2", "aemcarl_gru3", "aemcarl_vanilla")
+FULL_BUDGET = ("aemcarl_full", "sarl_full")
+"""AEMCARL and SARL trained at the paper's budget (`--schedule aemcarl_paper`), shipped as they finish."""
 
 
 @dataclass(frozen=True)
@@ -138,7 +140,7 @@ def recorded_rates(checkpoints: Path | None = None) -> dict[str, dict[int, list[
 
     root = Path(checkpoints) if checkpoints else Path(str(resources.files("aemcarl") / "checkpoints"))
     out: dict[str, dict[int, list[SeedResult]]] = defaultdict(lambda: defaultdict(list))
-    for name in sorted({"aemcarl", *BASELINES, *ABLATIONS, *PAPER_TABLE_II}):
+    for name in sorted({"aemcarl", *BASELINES, *ABLATIONS, *PAPER_TABLE_II, *FULL_BUDGET}):
         seeds = sorted((root / name / "seeds").glob(f"{name}@*.json")) or [root / name / f"{name}.json"]
         for manifest in seeds:
             if not manifest.is_file():

@@ -48,6 +48,9 @@ LEARNED: dict[str, LearnedPolicySpec] = {
     "sarl": LearnedPolicySpec("sarl", SARL),
     # SARL trained by AEMCARL's own command (paper preset, same schedule, validation and seeds): the fair pair.
     "sarl_paper": LearnedPolicySpec("sarl_paper", SARL),
+    # AEMCARL and SARL at the paper's budget (`--schedule aemcarl_paper`: 1,000,000 gradient steps).
+    "sarl_full": LearnedPolicySpec("sarl_full", SARL),
+    "aemcarl_full": LearnedPolicySpec("aemcarl_full", AEMCARLValue, reward="adaptive", compile_pays=True),
     "lm_sarl": LearnedPolicySpec(
         "lm_sarl", lambda: SARL(input_dim=JOINT_DIM + LOCAL_MAP_DIM), FeatureSpec(local_map=True)
     ),

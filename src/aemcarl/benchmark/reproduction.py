@@ -466,7 +466,7 @@ def _study_section(paths: list[Path]) -> list[str]:
     return lines + [""] + [f"- {e}" for e in evidence]
 
 
-CURVE_METHODS = ("aemcarl", "sarl_paper")
+CURVE_METHODS = ("aemcarl", "sarl_paper", *FULL_BUDGET)
 """The shipped methods whose seeds' learning curves the page always draws (more with `--runs`)."""
 
 

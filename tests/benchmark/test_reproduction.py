@@ -107,7 +107,7 @@ def test_a_recorded_evaluation_keeps_its_per_case_outcomes_and_pairs(tmp_path):
                  "--cases", "6", "--workers", "1", "--no-progress", "--record"]) == 0
     recorded = json.loads(weights.with_suffix(".json").read_text())["test_metrics_by_humans"]["10"]
     outcomes = recorded["outcomes"]
-    assert outcomes["case"] == list(range(6)) and len(outcomes["success"]) == len(outcomes["steps"]) == 6
+    assert outcomes["case"] == "0,1,2,3,4,5" and len(outcomes["success"]) == len(outcomes["steps"].split(",")) == 6
     seed = SeedResult.from_recorded(recorded)  # the rates it computes are the ones recorded
     assert seed.rates["success_rate"] == recorded["success_rate"]
     assert abs(seed.rates["danger_frequency"] - recorded["danger_frequency"]) < 1e-12
@@ -122,8 +122,9 @@ def _study_run(folder, reward: dict, success: float, seed: int = 0, policy: str 
     overrides = {"reward": {"kind": "adaptive", **reward}} if reward else {}
     (folder / "config.json").write_text(json.dumps({"train": {"policy": policy, "sim_overrides": overrides}}))
     wins = _successes(success, 1, cases, shift=seed)[0]
-    outcomes = {"case": list(range(cases)), "success": "".join("1" if wins[c] else "0" for c in range(cases)),
-                "danger_steps": [0] * cases, "steps": [50] * cases}
+    outcomes = {"case": ",".join(map(str, range(cases))),
+                "success": "".join("1" if wins[c] else "0" for c in range(cases)),
+                "danger_steps": ",".join(["0"] * cases), "steps": ",".join(["50"] * cases)}
     (folder / "best.json").write_text(json.dumps({"test_metrics_by_humans": {"20": {
         "success_rate": sum(wins.values()) / cases, "danger_frequency": 0.0, "outcomes": outcomes}}}))
 
@@ -158,3 +159,11 @@ def test_the_reward_study_reads_one_parameter_per_run_and_pairs_the_extreme_valu
 def test_the_page_without_a_study_names_the_runs_it_needs():
     page = reproduction_page(None, [], None, "aemcarl report reproduction")
     assert "basically proportional" in page and "--study RUN..." in page and "--dt-agent T" in page
+
+
+def test_case_outcomes_read_back_in_both_their_forms():
+    from aemcarl.evaluate.metrics import read_case_outcomes
+
+    compact = {"case": "3,4", "success": "10", "danger_steps": "2,0", "steps": "40,61"}
+    lists = {"case": [3, 4], "success": "10", "danger_steps": [2, 0], "steps": [40, 61]}
+    assert read_case_outcomes(compact) == read_case_outcomes(lists) == {3: (True, 2, 40), 4: (False, 0, 61)}

@@ -20,6 +20,8 @@ from aemcarl.errors import ConfigError
 CURVE_FILE = "curve.json"
 DEFAULT_BUDGET = 30_000
 """Gradient steps every shipped AEMCARL seed was trained for (`--episodes 3000 --train-batches 10`)."""
+SYMLOG_BELOW = 10_000
+"""Gradient steps below which a plot of runs of very different lengths stays linear (log above)."""
 TREND_PARTS = ("15h", "20h")
 """The validation parts a budget decision reads: whether success in dense crowds still rises."""
 
@@ -186,6 +188,8 @@ def plot_curves(runs: list[str | Path], out: str | Path) -> Path:
     parts = sorted({r["part"] for r in rows}, key=_part_order)
     methods = sorted({r["method"] for r in rows})
     fig, axes = plt.subplots(1, len(parts), figsize=(4.2 * len(parts), 3.6), squeeze=False, sharey=True)
+    ends = [r["gradient_steps"][-1] for r in rows if r["gradient_steps"]]
+    wide = bool(ends) and max(ends) > 10 * min(ends)
     colours = matplotlib.colormaps["tab10"]
     for ax, part in zip(axes[0], parts, strict=True):
         for i, method in enumerate(methods):
@@ -198,6 +202,8 @@ def plot_curves(runs: list[str | Path], out: str | Path) -> Path:
                         ax.fill_between(x, r["min"], r["max"], color=colours(i % 10), alpha=0.2)
         ax.set_title(part if part != "all" else "validation")
         ax.set_xlabel("gradient steps")
+        if wide:  # a 30,000-step run beside a 1,000,000-step one: both readable
+            ax.set_xscale("symlog", linthresh=SYMLOG_BELOW)
         ax.set_ylim(0, 1.02)
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel("validation success")

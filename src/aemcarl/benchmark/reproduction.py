@@ -95,9 +95,9 @@ class SeedResult:
         usage = metrics.get("gru_usage") or {}
         outcomes = metrics.get("outcomes")
         if outcomes:
-            return cls.from_cases({case: (ok == "1", danger, steps) for case, ok, danger, steps in zip(
-                outcomes["case"], outcomes["success"], outcomes["danger_steps"], outcomes["steps"], strict=True)},
-                usage)
+            from aemcarl.evaluate.metrics import read_case_outcomes
+
+            return cls.from_cases(read_case_outcomes(outcomes), usage)
         return cls({m: float(metrics[m]) for m in METRICS if m in metrics}, gru_usage=dict(usage))
 
 

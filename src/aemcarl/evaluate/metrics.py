@@ -246,9 +246,20 @@ def summarize(records: list[EpisodeRecord]) -> dict:
 def case_outcomes(records: list[EpisodeRecord]) -> dict:
     """The per-case part of a recorded evaluation, compact enough for a manifest: what paired tests read.
 
-    `case`: the case numbers; `success`: one "1" or "0" per case; `danger_steps` and `steps`: per case.
+    One string per field, a value per case in case order: `case` and `danger_steps`, `steps` comma-separated,
+    `success` one "1" or "0" per case (about 5 kB for 500 cases; `read_case_outcomes` reads it back).
     """
     ordered = sorted(records, key=lambda r: r.case)
-    return {"case": [r.case for r in ordered], "success": "".join("1" if r.outcome == "success" else "0"
-                                                                   for r in ordered),
-            "danger_steps": [r.danger_steps for r in ordered], "steps": [r.steps for r in ordered]}
+    return {"case": ",".join(str(r.case) for r in ordered),
+            "success": "".join("1" if r.outcome == "success" else "0" for r in ordered),
+            "danger_steps": ",".join(str(r.danger_steps) for r in ordered),
+            "steps": ",".join(str(r.steps) for r in ordered)}
+
+
+def read_case_outcomes(outcomes: dict) -> dict[int, tuple[bool, int, int]]:
+    """{case: (success, steps in danger, steps)} of `case_outcomes` (also of its first form, lists of ints)."""
+    def ints(value: str | list) -> list[int]:
+        return [int(v) for v in value.split(",")] if isinstance(value, str) else [int(v) for v in value]
+
+    cases, danger, steps = ints(outcomes["case"]), ints(outcomes["danger_steps"]), ints(outcomes["steps"])
+    return {case: (ok == "1", d, n) for case, ok, d, n in zip(cases, outcomes["success"], danger, steps, strict=True)}

@@ -155,6 +155,8 @@ CASES = [
     (["benchmark", "--chunk", "0"], "--chunk: must be an integer >= 1"),
     (["benchmark", "--batch", "-4"], "--batch: must be an integer >= 1"),
     (["compare", F("nowhere_a"), F("nowhere_b")], "is not a benchmark results folder"),
+    (["report", "checkpoints", "--out", F("missing.md")], "no such page"),
+    (["report", "deployable", "--results", F("a_run")], "is not a results folder of `aemcarl benchmark"),
     (["compare", "a", "b", "--alpha", "0"], "--alpha: must be a number in (0, 1)"),
     (["compare", "a", "b", "--alpha", "nan"], "--alpha: must be a finite number"),
 ]

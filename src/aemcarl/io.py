@@ -59,6 +59,8 @@ def save_json(obj: object, path: Path) -> None:
 def rewrite_section(path: Path, begin: str, end: str, body: str) -> None:
     """Replace the text between the marker lines `begin` and `end` of a text file (generated tables in docs)."""
     path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{str(path)!r}: no such page (a section is rewritten in place, between its markers)")
     text = path.read_text()
     if begin not in text or end not in text:
         raise ConfigError(f"{str(path)!r} lacks the markers {begin!r} ... {end!r}")

@@ -99,3 +99,18 @@ def test_status_eta_follows_the_recent_pace_not_the_whole_run(tmp_path):
     assert status.eta_seconds == (2.0 * 1000 + 60.0) / 1000 * 7000
     (tmp_path / "log.csv").write_text("time,phase,epoch,episode\n100.0,il,49,\n400.0,rl,,100\n")
     assert run_status(tmp_path).eta_seconds == 3.0 * 9900  # fewer than the window: since the RL phase began
+
+
+def test_status_shows_each_validation_part_from_the_curve(tmp_path):
+    from aemcarl.train.status import run_status
+
+    (tmp_path / "config.json").write_text(json.dumps({"train": {
+        "policy": "aemcarl", "schedule": "aemcarl_paper", "il": {"episodes": 200, "epochs": 50},
+        "rl": {"episodes": 10000}}}))
+    (tmp_path / "log.csv").write_text("time,phase,epoch,episode,epsilon,loss,success_rate,collision_rate,timeout_rate,"
+                                      "discounted_return\n5.0,val,,500,,,0.53,0.34,0.13,0.08\n")
+    parts = {"5h": {"success_rate": 0.86}, "10h": {"success_rate": 0.6}, "15h": {"success_rate": 0.4},
+             "20h": {"success_rate": 0.26}}
+    (tmp_path / "curve.json").write_text(json.dumps({"validations": [{"episode": 500, "parts": parts}]}))
+    assert run_status(tmp_path).lines()[-1] == ("validation at episode 500: success 0.530 (5h 0.86, 10h 0.60, "
+                                                 "15h 0.40, 20h 0.26), collision 0.340, return 0.080")

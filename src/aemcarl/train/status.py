@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import csv
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from aemcarl.errors import ConfigError
@@ -32,6 +32,8 @@ class RunStatus:
     seconds: float
     eta_seconds: float | None
     validations: list[dict]
+    parts: dict[int, dict[str, float]] = field(default_factory=dict)
+    """Success per validation part (e.g. 5h ... 20h) at each validated episode, from the run's curve.json."""
 
     def lines(self, last: int = 3) -> list[str]:
         """Human-readable lines: progress, time, the last `last` validations."""
@@ -43,7 +45,9 @@ class RunStatus:
                if of_episodes else imitation,
                f"trained {self.seconds / 3600:.2f} h; ETA {eta}"]
         for v in self.validations[-last:]:
-            out.append(f"validation at episode {v['episode']}: success {float(v['success_rate']):.3f}, "
+            parts = self.parts.get(int(float(v["episode"])), {})
+            each = f" ({', '.join(f'{k} {rate:.2f}' for k, rate in parts.items())})" if len(parts) > 1 else ""
+            out.append(f"validation at episode {v['episode']}: success {float(v['success_rate']):.3f}{each}, "
                        f"collision {float(v['collision_rate']):.3f}, return {float(v['discounted_return']):.3f}")
         return out
 
@@ -113,4 +117,12 @@ def run_status(path: Path) -> RunStatus:
     epochs = max((int(float(r["epoch"])) + 1 for r in il if r["epoch"]), default=0)
     planned = int(config["il"]["epochs"]) if int(config["il"]["episodes"]) else 0  # no demonstrations: no imitation
     return RunStatus(path, config["policy"], config.get("schedule", "default"), phase,
-                     (epochs, planned), (episodes, total), seconds, eta, validations)
+                     (epochs, planned), (episodes, total), seconds, eta, validations, _curve_parts(path / "curve.json"))
+
+
+def _curve_parts(curve_file: Path) -> dict[int, dict[str, float]]:
+    """{episode: {part: success}} of a run's curve.json (empty without one, or for a run older than it)."""
+    if not curve_file.is_file():
+        return {}
+    return {int(v["episode"]): {part: float(m["success_rate"]) for part, m in (v.get("parts") or {}).items()}
+            for v in json.loads(curve_file.read_text()).get("validations", [])}

@@ -123,9 +123,9 @@ PAPER_PROTOCOL = {"time_step": 0.2, "time_limit": 20.0, "outcome_order": "collis
 
 def _recorded(protocol: dict) -> dict[int, dict[str, float]]:
     """{humans: {checkpoint: success}} the shipped manifests recorded on 500 test cases of `protocol`."""
-    from importlib import resources
+    from aemcarl.policies.loading import shipped_root
 
-    root = Path(str(resources.files("aemcarl") / "checkpoints"))
+    root = shipped_root()
     found: dict[int, dict[str, float]] = {}
     for manifest in sorted(root.glob("*/*.json")):
         data = json.loads(manifest.read_text())

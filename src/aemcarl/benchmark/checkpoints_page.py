@@ -12,6 +12,7 @@ import re
 from pathlib import Path
 
 from aemcarl.io import rewrite_section
+from aemcarl.policies.loading import shipped_root
 
 BEGIN, END = "<!-- checkpoint table: aemcarl report checkpoints -->", "<!-- end checkpoint table -->"
 HEADLINE_BEGIN, HEADLINE_END = "<!-- headline table: aemcarl report checkpoints -->", "<!-- end headline table -->"
@@ -112,13 +113,6 @@ def seeds_table(root: Path) -> str:
             lines.append(f"| {folder.parent.name} | {seeds} | {metric.split('_')[0]} | " + " | ".join(cells)
                          + f" | {seed_command(manifests)} @ {commits(manifests)} |")
     return "\n".join(lines)
-
-
-def shipped_root() -> Path:
-    """The package's checkpoints folder."""
-    from importlib import resources
-
-    return Path(str(resources.files("aemcarl") / "checkpoints"))
 
 
 def write_checkpoint_tables(page: Path, readme: Path | None, root: Path | None = None) -> list[Path]:

@@ -136,9 +136,9 @@ def recorded_rates(checkpoints: Path | None = None) -> dict[str, dict[int, list[
     What the page shows before the reproduction suite has been played: paired tests where the recorded
     evaluations kept their per-case outcomes (`evaluate --record` does), rates alone where they did not.
     """
-    from importlib import resources
+    from aemcarl.policies.loading import shipped_root
 
-    root = Path(checkpoints) if checkpoints else Path(str(resources.files("aemcarl") / "checkpoints"))
+    root = Path(checkpoints) if checkpoints else shipped_root()
     out: dict[str, dict[int, list[SeedResult]]] = defaultdict(lambda: defaultdict(list))
     for name in sorted({"aemcarl", *BASELINES, *ABLATIONS, *PAPER_TABLE_II, *FULL_BUDGET}):
         seeds = sorted((root / name / "seeds").glob(f"{name}@*.json")) or [root / name / f"{name}.json"]
@@ -472,9 +472,9 @@ CURVE_METHODS = ("aemcarl", "sarl_paper", *FULL_BUDGET)
 
 def shipped_curves(checkpoints: Path | None = None) -> list[Path]:
     """The manifests of every shipped seed of `CURVE_METHODS`: their validations are their learning curves."""
-    from importlib import resources
+    from aemcarl.policies.loading import shipped_root
 
-    root = Path(checkpoints) if checkpoints else Path(str(resources.files("aemcarl") / "checkpoints"))
+    root = Path(checkpoints) if checkpoints else shipped_root()
     return [m for name in CURVE_METHODS for m in sorted((root / name / "seeds").glob(f"{name}@*.json"))]
 
 

@@ -41,12 +41,17 @@ def base_policy(name: str) -> str:
     return ensemble_base(name) or split_seed(name)[0]
 
 
+def shipped_root() -> Path:
+    """The package's checkpoints folder: NAME/NAME.pt and NAME/seeds/NAME@SEED.pt, each with its manifest."""
+    return Path(str(resources.files("aemcarl") / "checkpoints"))
+
+
 def shipped_checkpoint(name: str) -> Path:
     """Where the package keeps the pretrained weights of `name`: NAME (the seed validation chose) or NAME@SEED."""
     if ensemble_base(name):
         raise ConfigError(f"policy {name!r} plays every shipped seed: its weights are `checkpoint_files`")
     base, seed = split_seed(name)
-    folder = Path(str(resources.files("aemcarl") / "checkpoints" / base))
+    folder = shipped_root() / base
     return folder / f"{base}.pt" if seed is None else folder / "seeds" / f"{base}@{seed}.pt"
 
 

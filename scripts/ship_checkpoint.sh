@@ -3,6 +3,7 @@
 #   scripts/ship_checkpoint.sh RUN_DIR POLICY PRESET [HUMANS...]     e.g. runs/sarl sarl crowdnav 5
 # A POLICY of the form NAME@SEED ships one training seed (checkpoints/NAME/seeds/NAME@SEED.pt). A POLICY
 # other than the one trained (e.g. sarl_robust from a sarl run) must be a registry name of the same network.
+# WORKERS=N plays the evaluations on N processes (default: one per core; results do not depend on it).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 run=$1 name=$2 preset=$3
@@ -33,6 +34,6 @@ PY
 mkdir -p runs/shipped
 for humans in "${@:-5}"; do
   .venv/bin/aemcarl evaluate --policy "$name" --preset "$preset" --humans "$humans" --phase test --cases 500 --record \
-    --out "runs/shipped/$name-${humans}h.json"
+    ${WORKERS:+--workers "$WORKERS"} --out "runs/shipped/$name-${humans}h.json"
 done
 rm -f "$dest"/*.lock

@@ -909,6 +909,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     import shlex
 
     from aemcarl.benchmark import load_suite, play, write_report, write_results_page
+    from aemcarl.benchmark.execute import SUITE_FILE, played_suite
     from aemcarl.benchmark.report import headline, summarize_cells
     from aemcarl.benchmark.suite import changed_policies, suite_settings
 
@@ -922,13 +923,13 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
                               f"(its policies: {', '.join(names)})")
         playing = dataclasses.replace(suite, policies=tuple(suite.entry(name) for name in dict.fromkeys(args.only)))
     out = Path(args.out or f"results/{suite.name}")
-    stored = out / "suite.json"
+    stored = out / SUITE_FILE
     settings = suite_settings(suite)
     episodes = out / "episodes.jsonl"
     if stored.is_file() and not (episodes.is_file() and episodes.stat().st_size):
         stored.unlink()  # a folder whose first run failed before its first episode holds nothing to keep
     if stored.is_file():
-        saved = json.loads(stored.read_text())
+        saved = played_suite(out)
         if suite_settings(saved) != settings:
             changed = changed_policies(saved, suite)
             if changed is None:

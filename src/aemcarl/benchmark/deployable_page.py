@@ -9,10 +9,10 @@ in docs/results.md.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 from aemcarl.benchmark.compare import case_successes, paired_success_difference
+from aemcarl.benchmark.execute import played_suite
 from aemcarl.errors import ConfigError
 from aemcarl.io import rewrite_section
 
@@ -89,8 +89,7 @@ def table(folder: Path, suite: str = "deployable") -> str:
 
 def suite_of(folder: Path) -> str:
     """The deployable suite a results folder played (its suite.json); a one-line error for any other folder."""
-    suite_file = folder / "suite.json"
-    name = json.loads(suite_file.read_text()).get("name") if suite_file.is_file() else None
+    name = played_suite(folder).get("name")
     if name not in SUITES:
         raise ConfigError(f"report deployable: {str(folder)!r} is not a results folder of `aemcarl benchmark --suite "
                           f"{' | '.join(SUITES)}` (its suite: {name!r})")

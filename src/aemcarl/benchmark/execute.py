@@ -36,6 +36,7 @@ from aemcarl.policies.base import WALL_RULES
 from aemcarl.sim.config import OBSTACLE_SCENES
 
 EPISODES_FILE = "episodes.jsonl"
+SUITE_FILE = "suite.json"
 
 
 @dataclass(frozen=True)
@@ -164,6 +165,12 @@ def episode_rows(folder: Path) -> list[dict]:
     if not file.is_file():
         raise ConfigError(f"{str(folder)!r} holds no benchmark results (no {EPISODES_FILE})")
     return whole_records(file)[0]
+
+
+def played_suite(folder: Path) -> dict:
+    """The suite a results folder was played with, as the benchmark stored it ({} for a folder without one)."""
+    file = Path(folder) / SUITE_FILE
+    return json.loads(file.read_text()) if file.is_file() else {}
 
 
 class EpisodeLog:

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from aemcarl.benchmark.compare import case_successes, paired_success_difference
-from aemcarl.benchmark.execute import episode_rows, under_older_wall_rules
+from aemcarl.benchmark.execute import episode_rows, played_suite, under_older_wall_rules
 from aemcarl.benchmark.report import label
 from aemcarl.errors import ConfigError
 
@@ -135,8 +135,7 @@ def scene_outcomes(folder: Path) -> dict[tuple[str, str, int], dict[int, bool]]:
 
 def suite_policies(folder: Path) -> list[str]:
     """The policies the folder's suite lists (its `suite.json`, written by the benchmark); none without one."""
-    path = Path(folder) / "suite.json"
-    return list(json.loads(path.read_text()).get("policies", [])) if path.is_file() else []
+    return list(played_suite(Path(folder)).get("policies", []))
 
 
 def older_wall_rules(folder: Path) -> list[str]:

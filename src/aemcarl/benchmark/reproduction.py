@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from aemcarl.benchmark.compare import episode_rows, method_of, paired_bootstrap
+from aemcarl.benchmark.execute import played_suite
 from aemcarl.errors import ConfigError
 
 ALPHA = 0.05
@@ -498,7 +499,7 @@ def reproduction_page(results: Path | None, runs: list[Path], figures: Path | No
                   "results/reproduction` pairs every cell)")
     else:
         data = method_cases(results)
-        suite = json.loads((results / "suite.json").read_text()) if (results / "suite.json").is_file() else {}
+        suite = played_suite(results)
         source = f"`{results}` ({suite.get('description', 'a results folder')})"
     lines = ["# The paper's claims, answered with seeds", "",
              f"Written by `{command}` from {source} and "

@@ -11,13 +11,13 @@ method and with their mean: what planning with all seeds buys over one.
 from __future__ import annotations
 
 import itertools
-import json
 from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
 
 from aemcarl.benchmark.compare import case_successes, method_of, paired_success_difference
+from aemcarl.benchmark.execute import played_suite
 from aemcarl.benchmark.reproduction import RESAMPLES, seed_mean_difference
 from aemcarl.errors import ConfigError
 
@@ -49,7 +49,7 @@ def methods(policies: list[str]) -> dict[str, list[str]]:
 
 def suite_order(folder: Path, played: set[str]) -> list[str]:
     """The played policies in the suite's order (its suite.json), any others after them."""
-    listed = json.loads((folder / "suite.json").read_text())["policies"] if (folder / "suite.json").is_file() else []
+    listed = played_suite(folder).get("policies", [])
     names = [p if isinstance(p, str) else p["name"] for p in listed]
     return [p for p in names if p in played] + sorted(played - set(names))
 
@@ -76,7 +76,7 @@ def seeds_table(folder: Path) -> str:
     """
     data = case_successes(folder)
     groups = methods(suite_order(folder, {policy for policy, _ in data}))
-    suite = json.loads((folder / "suite.json").read_text()) if (folder / "suite.json").is_file() else {}
+    suite = played_suite(folder)
     cases = suite.get("cases")
     every = [policy for members in groups.values() for policy in members]
     played = sorted({humans for _, humans in data} | set(suite.get("humans", [])))

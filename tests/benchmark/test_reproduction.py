@@ -167,3 +167,19 @@ def test_case_outcomes_read_back_in_both_their_forms():
     compact = {"case": "3,4", "success": "10", "danger_steps": "2,0", "steps": "40,61"}
     lists = {"case": [3, 4], "success": "10", "danger_steps": [2, 0], "steps": [40, 61]}
     assert read_case_outcomes(compact) == read_case_outcomes(lists) == {3: (True, 2, 40), 4: (False, 0, 61)}
+
+
+def test_the_paper_budget_is_paired_against_the_same_budget_and_the_default_one():
+    from aemcarl.benchmark.reproduction import budget_table
+
+    data = {"aemcarl_full": {20: _seeds(0.8, 1)}, "sarl_full": {20: _seeds(0.5, 1)},
+            "aemcarl": {20: _seeds(0.8, 3, shift=3)}}
+    table = budget_table(data)
+    assert table[0] == "| success: A - B | 5 humans | 10 humans | 15 humans | 20 humans |"
+    success = table[: table.index("")]  # the success table; the frequency in danger's follows
+    assert table[len(success) + 1].startswith("| frequency in danger: A - B |")
+    rows = {line.split(" | ")[0]: line for line in success if line.startswith(("| aemcarl_full", "| sarl_full"))}
+    assert rows["| aemcarl_full - sarl_full"].endswith("| - | - | - | +0.300 (p < 0.0001) |")
+    assert "| aemcarl_full - aemcarl | - | - | - | +0.000 (p = " in rows["| aemcarl_full - aemcarl"]
+    assert "| sarl_full" not in rows  # sarl_paper unmeasured: no row
+    assert budget_table({"aemcarl": {20: _seeds(0.8, 3)}}) == []

@@ -46,6 +46,8 @@ BASELINES = ("sarl_paper", "lstm_rl", "rgl_linear", "lm_sarl_linear", "mp_rgl_on
 ABLATIONS = ("aemcarl_gru1", "aemcarl_gru2", "aemcarl_gru3", "aemcarl_vanilla")
 FULL_BUDGET = ("aemcarl_full", "sarl_full")
 """AEMCARL and SARL trained at the paper's budget (`--schedule aemcarl_paper`), shipped as they finish."""
+BUDGET_PAIRS = (("aemcarl_full", "sarl_full"), ("aemcarl_full", "aemcarl"), ("sarl_full", "sarl_paper"))
+"""What the paper's budget is measured against: each other (the same budget), and each method's default budget."""
 
 
 @dataclass(frozen=True)
@@ -324,6 +326,33 @@ def _ablation_table(data: dict[str, dict[int, list[SeedResult]]],
     return lines + [""]
 
 
+def budget_table(data: dict[str, dict[int, list[SeedResult]]]) -> list[str]:
+    """The paper's budget against SARL at the same budget and against the default budget: paired, per crowd size.
+
+    A row per pair of `BUDGET_PAIRS` with both methods measured; a cell is A - B (seed means) with its paired
+    bootstrap p, for success and for the frequency in danger.
+    """
+    lines = []
+    for metric, (name, _) in METRICS.items():
+        rows = []
+        for a, b in BUDGET_PAIRS:
+            cells = []
+            for humans in CROWDS:
+                mine, theirs = data.get(a, {}).get(humans, []), data.get(b, {}).get(humans, [])
+                paired = seed_mean_difference(mine, theirs, metric) if mine and theirs else None
+                if paired is None:
+                    cells.append("-")
+                    continue
+                diff, p = paired
+                cells.append(f"{diff:+.3f} ({f'p = {p:.3g}' if p > 0 else f'p < {1 / RESAMPLES:g}'})")
+            if any(cell != "-" for cell in cells):
+                rows.append(f"| {a} - {b} | " + " | ".join(cells) + " |")
+        if rows:
+            lines += [f"| {name}: A - B | " + " | ".join(f"{h} humans" for h in CROWDS) + " |",
+                      "|---|" + "---|" * len(CROWDS), *rows, ""]
+    return lines
+
+
 def plot_crowds(data: dict[str, dict[int, list[SeedResult]]], methods: tuple[str, ...], path: Path) -> Path:
     """Success and frequency in danger against crowd size, a line per method (seed mean, +- std as bars)."""
     import matplotlib.pyplot as plt
@@ -569,6 +598,11 @@ def reproduction_page(results: Path | None, runs: list[Path], figures: Path | No
                          f"{default} | {best} | {t.final:.3f} | {t.slope_text} | {t.verdict} |")
         lines += ["", "The decision each curve leads to (dense crowds: 15 and 20 humans):", ""]
         lines += [f"- **{method}**: {budget_decision(group)}." for method, group in trends.items()]
+        measured = budget_table(data)
+        if measured:
+            lines += ["", "The paper's budget on the 500 test cases, paired case by case: AEMCARL against SARL at "
+                      "the same (paper's) budget, and each against its default budget's seeds (A - B of the seed "
+                      "means, paired bootstrap p; the paper's budget is one seed each).", "", *measured[:-1]]
         if figures is not None:
             plot_curves(runs, figures / "learning_curves.png")
             lines += ["", "![learning curves](figures/learning_curves.png)"]

@@ -34,6 +34,8 @@ def test_a_claim_is_reproduced_only_with_three_seeds_and_a_significant_paired_wi
     assert any(f.row == "aemcarl - sarl" and f.humans == 20 and f.cell.startswith("-0.300 (p ") for f in findings)
     assert verdict(claim, {"aemcarl": {20: _seeds(0.8, 1)}})[0] == "not testable here yet"
     assert verdict(claim, {"aemcarl": {20: _seeds(0.8, 3)}, "sarl": {20: _seeds(0.5, 1)}})[0] == "not testable here yet"
+    lucky = {"aemcarl": {20: _seeds(0.8, 3)}, "sarl": {20: _seeds(0.95, 1)}}  # a significant loss to one seed
+    assert verdict(Claim("beats SARL", "aemcarl", ("sarl",), crowds=(20,)), lucky)[0] == "not testable here yet"
     diff, p = seed_mean_difference(_successes(0.6, 3), _successes(0.6, 3, shift=1))  # {case: success} alone
     assert abs(diff) < 0.02 and p > 0.05
     assert seed_mean_difference(_seeds(0.6, 3), _seeds(0.6, 3, shift=1)) == (diff, p)
@@ -149,6 +151,9 @@ def test_the_reward_study_reads_one_parameter_per_run_and_pairs_the_extreme_valu
     (tmp_path / "one").mkdir()
     _study_run(tmp_path / "one/seed0", {"beta": 8.0}, 0.9)
     assert study_verdict(*study_points([*runs, tmp_path / "one"]))[0] == "not testable here yet"
+    (tmp_path / "worse").mkdir()  # a significant loss of one seed settles nothing either
+    _study_run(tmp_path / "worse/seed0", {"beta": 8.0}, 0.05)
+    assert study_verdict(*study_points([*runs, tmp_path / "worse"]))[0] == "not testable here yet"
     _study_run(tmp_path / "two", {"beta": 3.0, "dt_agent": 0.3}, 0.5)
     assert main(["report", "reproduction", "--study", str(tmp_path / "two"), "--out", str(tmp_path / "r.md")]) == 2
     assert "at most one of dt_agent" in capsys.readouterr().err

@@ -253,7 +253,8 @@ def verdict(claim: Claim, data: dict[str, dict[int, list[SeedResult]]]) -> tuple
             if not theirs:
                 untested.append(Gap("unmeasured", other, humans))
                 continue
-            if len(theirs) < SEEDS_WANTED:
+            settles = len(theirs) >= SEEDS_WANTED  # one seed's luck is no verdict, either way
+            if not settles:
                 untested.append(Gap(f"{len(theirs)} of {SEEDS_WANTED} seeds", other, humans))
             paired = seed_mean_difference(seeds, theirs, claim.metric)
             row = f"{claim.method} - {other}"
@@ -269,7 +270,7 @@ def verdict(claim: Claim, data: dict[str, dict[int, list[SeedResult]]]) -> tuple
             better = diff > 0 if higher_is_better else diff < 0
             worse = diff < 0 if higher_is_better else diff > 0
             holds &= better and p < ALPHA
-            fails |= worse and p < ALPHA
+            fails |= settles and worse and p < ALPHA
     gaps = _gap_lines(untested, claim.method)
     if fails:  # a target missed or a significant loss settles it, whatever is still unmeasured
         return "not reproduced", findings, gaps
@@ -457,7 +458,8 @@ def study_verdict(points: dict[tuple[str, float], list[SeedResult]], missing: li
             gaps.append(f"{parameter} has {len(values)} value{'s' if len(values) != 1 else ''} trained (2 or more)")
             continue
         low, high = points[(parameter, values[0])], points[(parameter, values[-1])]
-        if min(len(low), len(high)) < SEEDS_WANTED:
+        settles = min(len(low), len(high)) >= SEEDS_WANTED
+        if not settles:
             gaps.append(f"{parameter} {values[0]:g} and {values[-1]:g} have {len(low)} and {len(high)} of "
                         f"{SEEDS_WANTED} seeds")
         paired = seed_mean_difference(high, low)
@@ -467,7 +469,7 @@ def study_verdict(points: dict[tuple[str, float], list[SeedResult]], missing: li
         diff, p = paired
         evidence.append(f"{parameter} {values[-1]:g} - {values[0]:g}: {diff:+.3f} (paired, p = {p:.3g})")
         holds &= diff > 0 and p < ALPHA
-        fails |= diff < 0 and p < ALPHA
+        fails |= settles and diff < 0 and p < ALPHA
     if fails:
         return "not reproduced", evidence + [f"also: {g}" for g in gaps]
     if gaps:
@@ -556,7 +558,8 @@ def reproduction_page(results: Path | None, runs: list[Path], figures: Path | No
               "A - B, the difference of the two methods' seed means, with the paired bootstrap p over the cases "
               f"they share (unpaired where only recorded rates exist). A claim of superiority holds where every "
               f"difference is in its favour (higher success, lower danger) at p < {ALPHA}; it is not reproduced "
-              "where a target is missed or a difference goes against it at that level.", ""]
+              "where a target is missed or a difference goes against it at that level, against a method measured with "
+              f"its {SEEDS_WANTED} seeds (one seed's luck settles nothing, either way).", ""]
     for claim in CLAIMS:
         result, findings, gaps = verdict(claim, data)
         lines += [f"**\"{claim.quote}.\"** Verdict: **{result}**.", ""] + _findings_table(claim, findings)

@@ -265,8 +265,7 @@ def verdict(claim: Claim, data: dict[str, dict[int, list[SeedResult]]]) -> tuple
                 untested.append(Gap("unpaired", other, humans))
                 continue
             diff, p = paired
-            shown = f"p = {p:.3g}" if p > 0 else f"p < {1 / RESAMPLES:g}"  # no resample reversed the sign
-            findings.append(Finding(row, humans, f"{diff:+.3f} ({shown})"))
+            findings.append(Finding(row, humans, _paired_cell(diff, p)))
             better = diff > 0 if higher_is_better else diff < 0
             worse = diff < 0 if higher_is_better else diff > 0
             holds &= better and p < ALPHA
@@ -277,6 +276,11 @@ def verdict(claim: Claim, data: dict[str, dict[int, list[SeedResult]]]) -> tuple
     if gaps:
         return "not testable here yet", findings, gaps
     return ("reproduced" if holds else "not shown (within the noise)"), findings, []
+
+
+def _paired_cell(diff: float, p: float) -> str:
+    """A - B with its paired bootstrap p: `+0.120 (p = 0.0312)`, or `p < 0.0001` where no resample reversed it."""
+    return f"{diff:+.3f} ({f'p = {p:.3g}' if p > 0 else f'p < {1 / RESAMPLES:g}'})"
 
 
 def _findings_table(claim: Claim, findings: list[Finding]) -> list[str]:
@@ -344,8 +348,7 @@ def budget_table(data: dict[str, dict[int, list[SeedResult]]]) -> list[str]:
                 if paired is None:
                     cells.append("-")
                     continue
-                diff, p = paired
-                cells.append(f"{diff:+.3f} ({f'p = {p:.3g}' if p > 0 else f'p < {1 / RESAMPLES:g}'})")
+                cells.append(_paired_cell(*paired))
             if any(cell != "-" for cell in cells):
                 rows.append(f"| {a} - {b} | " + " | ".join(cells) + " |")
         if rows:

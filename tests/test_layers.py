@@ -1,7 +1,8 @@
 """The package's layers point one way: sim -> models -> plan -> policies -> evaluate -> train -> benchmark -> cli.
 
 `sim` (numpy physics) and `models` (torch networks) are independent of each other; `envs` (Gymnasium)
-and `policies` sit on `sim`, policies also on `models`. `errors`, `io` and `registry` are the floor.
+and `policies` sit on `sim`, policies also on `models`. `errors`, `io`, `registry` and `cluster` (Ray on
+loopback) are the floor.
 """
 
 import ast
@@ -14,7 +15,7 @@ import aemcarl
 ROOT = Path(aemcarl.__file__).parent
 LAYERS = {
     "__init__": 0, "errors": 0,
-    "io": 1, "registry": 1,
+    "io": 1, "registry": 1, "cluster": 1,
     "sim": 2, "models": 2,
     "plan": 3,
     "envs": 4, "policies": 4,

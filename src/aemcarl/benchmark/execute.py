@@ -29,7 +29,8 @@ from pathlib import Path
 from tqdm import tqdm
 
 from aemcarl.benchmark.suite import Cell, PolicyEntry, Suite
-from aemcarl.errors import ConfigError, DependencyNotInstalled
+from aemcarl.cluster import import_ray, start_ray
+from aemcarl.errors import ConfigError
 from aemcarl.evaluate.metrics import EpisodeRecord
 from aemcarl.evaluate.parallel import exit_with_parent, worker_pool
 from aemcarl.policies.base import WALL_RULES
@@ -282,16 +283,8 @@ def _drain(sink: queue_module.Queue, on_row: Callable[[dict], None]) -> None:
 
 
 def _run_ray(tasks: list[Task], workers: int, address: str | None, on_row: Callable[[dict], None]) -> None:
-    try:
-        import ray
-    except ImportError as exc:
-        raise DependencyNotInstalled("--ray needs Ray: pip install 'aemcarl[ray]'") from exc
-    started_here = not ray.is_initialized()
-    if started_here:
-        if address:
-            ray.init(address=address, log_to_driver=False)
-        else:
-            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+    ray = import_ray()
+    started_here = start_ray(workers, address)
     try:
         remote = ray.remote(num_cpus=1)(run_task)
         pending = [remote.remote(task) for task in tasks]

@@ -17,7 +17,8 @@ from typing import Protocol
 
 import numpy as np
 
-from aemcarl.errors import ConfigError, DependencyNotInstalled
+from aemcarl.cluster import import_ray, start_ray
+from aemcarl.errors import ConfigError
 from aemcarl.evaluate.parallel import exit_with_parent
 from aemcarl.train.config import TrainConfig
 from aemcarl.train.explore import Explorer, Round
@@ -170,18 +171,8 @@ class RayPool:
     kind = "ray"
 
     def __init__(self, config: TrainConfig, workers: int, address: str | None = None) -> None:
-        try:
-            import ray
-        except ImportError as exc:
-            raise DependencyNotInstalled("--ray needs Ray: pip install 'aemcarl[ray]'") from exc
-        self.ray = ray
-        self.started_here = not ray.is_initialized()
-        if self.started_here:
-            if address:
-                ray.init(address=address, log_to_driver=False)
-            else:
-                ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False,
-                         _node_ip_address="127.0.0.1")
+        self.ray = ray = import_ray()
+        self.started_here = start_ray(workers, address)
         remote = ray.remote(num_cpus=1)(Explorer)
         self.workers = workers
         self.actors = [remote.remote(config) for _ in range(workers)]

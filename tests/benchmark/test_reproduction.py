@@ -29,13 +29,17 @@ def test_a_claim_is_reproduced_only_with_three_seeds_and_a_significant_paired_wi
     claim = Claim("beats SARL", "aemcarl", ("sarl",), target=0.74, crowds=(20,))
     assert verdict(claim, strong)[0] == "reproduced"
     weak = {"aemcarl": {20: _seeds(0.5, 3)}, "sarl": {20: _seeds(0.8, 3)}}
-    result, findings, gaps = verdict(claim, weak)
+    result, findings, gaps, split = verdict(claim, weak)
     assert result == "not reproduced" and not gaps
+    assert split == "against it: the paper's 0.74 at 20 humans, sarl at 20 humans"
     assert any(f.row == "aemcarl - sarl" and f.humans == 20 and f.cell.startswith("-0.300 (p ") for f in findings)
     assert verdict(claim, {"aemcarl": {20: _seeds(0.8, 1)}})[0] == "not testable here yet"
     assert verdict(claim, {"aemcarl": {20: _seeds(0.8, 3)}, "sarl": {20: _seeds(0.5, 1)}})[0] == "not testable here yet"
     lucky = {"aemcarl": {20: _seeds(0.8, 3)}, "sarl": {20: _seeds(0.95, 1)}}  # a significant loss to one seed
     assert verdict(Claim("beats SARL", "aemcarl", ("sarl",), crowds=(20,)), lucky)[0] == "not testable here yet"
+    mixed = {"aemcarl": {5: _seeds(0.5, 3), 20: _seeds(0.8, 3)}, "sarl": {5: _seeds(0.8, 3), 20: _seeds(0.5, 3)}}
+    result, _, _, split = verdict(Claim("beats SARL", "aemcarl", ("sarl",), crowds=(5, 20)), mixed)
+    assert result == "not reproduced" and split == "against it: sarl at 5 humans; for it: sarl at 20 humans"
     diff, p = seed_mean_difference(_successes(0.6, 3), _successes(0.6, 3, shift=1))  # {case: success} alone
     assert abs(diff) < 0.02 and p > 0.05
     assert seed_mean_difference(_seeds(0.6, 3), _seeds(0.6, 3, shift=1)) == (diff, p)
@@ -69,7 +73,7 @@ def test_unsettled_comparisons_are_merged_over_crowd_sizes_and_subjects():
     claim = Claim("beats the fixed depths", "aemcarl", ("gru1", "gru2"), crowds=(5, 20))
     data = {"aemcarl": {h: _seeds(0.9, 3) for h in (5, 20)}, "gru1": {h: _seeds(0.7, 1) for h in (5, 20)},
             "gru2": {5: _seeds(0.7, 1)}}
-    result, findings, gaps = verdict(claim, data)
+    result, findings, gaps, _ = verdict(claim, data)
     assert result == "not testable here yet"
     assert gaps == ["gru1 has 1 of 3 seeds at 5, 20 humans", "gru2 has 1 of 3 seeds at 5 humans",
                     "gru2 not measured at 20 humans"]
@@ -90,7 +94,7 @@ def _danger(rate: float, count: int, cases: int = 200, shift: int = 0) -> list:
 def test_a_danger_claim_holds_where_the_method_is_lower_and_is_pooled_over_steps():
     claim = Claim("lowest danger", "aemcarl", ("sarl",), crowds=(20,), metric="danger_frequency")
     assert verdict(claim, {"aemcarl": {20: _danger(0.1, 3)}, "sarl": {20: _danger(0.2, 3)}})[0] == "reproduced"
-    result, findings, _ = verdict(claim, {"aemcarl": {20: _danger(0.3, 3)}, "sarl": {20: _danger(0.2, 3)}})
+    result, findings, _, _ = verdict(claim, {"aemcarl": {20: _danger(0.3, 3)}, "sarl": {20: _danger(0.2, 3)}})
     assert result == "not reproduced" and findings[0].cell.startswith("+0.100")
     # pooled, as the paper defines it: a long episode weighs more than a short one
     seed = SeedResult.from_cases({0: (True, 10, 100), 1: (False, 9, 10)})

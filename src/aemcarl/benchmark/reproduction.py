@@ -231,11 +231,17 @@ class Finding:
     cell: str
 
 
-def verdict(claim: Claim, data: dict[str, dict[int, list[SeedResult]]]) -> tuple[str, list[Finding], list[str]]:
-    """(verdict, the measured cells, why the rest is unsettled) of a claim on the measured methods."""
+def verdict(claim: Claim, data: dict[str, dict[int, list[SeedResult]]]
+            ) -> tuple[str, list[Finding], list[str], str]:
+    """(verdict, the measured cells, why the rest is unsettled, where it went against the claim and where for it).
+
+    The last is one line, empty where nothing is settled either way: a mixed result is named, not just "not
+    reproduced".
+    """
     higher_is_better = METRICS[claim.metric][1]
     mine = data.get(claim.method, {})
     findings, holds, fails, untested = [], True, False, []
+    settled: dict[str, list[Gap]] = {"against it": [], "for it": []}
     for humans in claim.crowds:
         seeds = mine.get(humans, [])
         if len(seeds) < SEEDS_WANTED:
@@ -248,6 +254,7 @@ def verdict(claim: Claim, data: dict[str, dict[int, list[SeedResult]]]) -> tuple
             reached = mean >= claim.target if higher_is_better else mean <= claim.target
             holds &= reached
             fails |= not reached
+            settled["for it" if reached else "against it"].append(Gap("", f"the paper's {claim.target:.2f}", humans))
         for other in claim.against:
             theirs = data.get(other, {}).get(humans, [])
             if not theirs:
@@ -270,12 +277,23 @@ def verdict(claim: Claim, data: dict[str, dict[int, list[SeedResult]]]) -> tuple
             worse = diff < 0 if higher_is_better else diff > 0
             holds &= better and p < ALPHA
             fails |= settles and worse and p < ALPHA
+            if settles and p < ALPHA and (better or worse):
+                settled["for it" if better else "against it"].append(Gap("", other, humans))
     gaps = _gap_lines(untested, claim.method)
+    split = "; ".join(f"{side}: {_merged(cells)}" for side, cells in settled.items() if cells)
     if fails:  # a target missed or a significant loss settles it, whatever is still unmeasured
-        return "not reproduced", findings, gaps
+        return "not reproduced", findings, gaps, split
     if gaps:
-        return "not testable here yet", findings, gaps
-    return ("reproduced" if holds else "not shown (within the noise)"), findings, []
+        return "not testable here yet", findings, gaps, split
+    return ("reproduced" if holds else "not shown (within the noise)"), findings, [], split
+
+
+def _merged(cells: list[Gap]) -> str:
+    """`sarl at 5, 10 humans, rgl at 20 humans`: each subject once, with its crowd sizes."""
+    sizes: dict[str, list[int]] = defaultdict(list)
+    for cell in cells:
+        sizes[cell.subject].append(cell.humans)
+    return ", ".join(f"{subject} at {', '.join(map(str, humans))} humans" for subject, humans in sizes.items())
 
 
 def _paired_cell(diff: float, p: float) -> str:
@@ -564,9 +582,11 @@ def reproduction_page(results: Path | None, runs: list[Path], figures: Path | No
               "where a target is missed or a difference goes against it at that level, against a method measured with "
               f"its {SEEDS_WANTED} seeds (one seed's luck settles nothing, either way).", ""]
     for claim in CLAIMS:
-        result, findings, gaps = verdict(claim, data)
+        result, findings, gaps, split = verdict(claim, data)
         lines += [f"**\"{claim.quote}.\"** Verdict: **{result}**.", ""] + _findings_table(claim, findings)
-        lines += [f"- {'also' if result == 'not reproduced' else 'why'}: {why}" for why in gaps] + [""] * bool(gaps)
+        notes = [f"where: {split}"] * bool(split and result == "not reproduced")
+        notes += [f"{'also' if result == 'not reproduced' else 'why'}: {why}" for why in gaps]
+        lines += [f"- {note}" for note in notes] + [""] * bool(notes)
     lines += _study_section(list(study)) + ["",
               "## The ablations: adaptive depth and the adaptive reward", "",
               "AEMCARL (adaptive halting of its hierarchical GRU, the collision-probability reward) against the "

@@ -192,3 +192,18 @@ def test_the_paper_budget_is_paired_against_the_same_budget_and_the_default_one(
     assert "| aemcarl_full - aemcarl | - | - | - | +0.000 (p = " in rows["| aemcarl_full - aemcarl"]
     assert "| sarl_full" not in rows  # sarl_paper unmeasured: no row
     assert budget_table({"aemcarl": {20: _seeds(0.8, 3)}}) == []
+
+
+def test_the_budget_is_chosen_on_dense_crowds_for_both_methods_or_not_at_all():
+    from aemcarl.benchmark.reproduction import chosen_budget
+
+    def data(full: float, default: float) -> dict:
+        seeds = {"aemcarl_full": (full, 1), "sarl_full": (full, 1), "aemcarl": (default, 3), "sarl_paper": (default, 3)}
+        return {name: {h: _seeds(rate, count) for h in (15, 20)} for name, (rate, count) in seeds.items()}
+
+    assert chosen_budget(data(0.4, 0.7)).startswith("**The budget chosen: the default (30,000 gradient steps).**")
+    assert "aemcarl_full - aemcarl -0.300 at 15" in chosen_budget(data(0.4, 0.7))
+    assert chosen_budget(data(0.9, 0.6)).startswith("**The budget chosen: the paper's.**")
+    mixed = data(0.4, 0.7) | {"sarl_full": {h: _seeds(0.9, 1) for h in (15, 20)}}
+    assert chosen_budget(mixed).startswith("**No budget is chosen by these runs**")
+    assert chosen_budget({"aemcarl_full": {20: _seeds(0.4, 1)}}) is None  # not all measured yet

@@ -375,6 +375,40 @@ def budget_table(data: dict[str, dict[int, list[SeedResult]]]) -> list[str]:
     return lines
 
 
+DENSE = (15, 20)
+"""The crowd sizes the budget is chosen on: where the methods differ and the paper's claims are made."""
+
+
+def chosen_budget(data: dict[str, dict[int, list[SeedResult]]]) -> str | None:
+    """The budget the test cases justify, as a sentence; None until each full-budget run and its default are measured.
+
+    The paper's budget is chosen where it beats the default budget's seeds at every dense crowd size for every
+    method (paired, p < ALPHA), the default where it loses everywhere alike, and neither is chosen otherwise.
+    """
+    verdicts, cells = [], []
+    for full, default in ((a, b) for a, b in BUDGET_PAIRS if a in FULL_BUDGET and b not in FULL_BUDGET):
+        for humans in DENSE:
+            mine, theirs = data.get(full, {}).get(humans, []), data.get(default, {}).get(humans, [])
+            paired = seed_mean_difference(mine, theirs) if mine and theirs else None
+            if paired is None:
+                return None
+            diff, p = paired
+            verdicts.append("longer" if diff > 0 and p < ALPHA else "shorter" if diff < 0 and p < ALPHA else "tie")
+            cells.append(f"{full} - {default} {diff:+.3f} at {humans}")
+    measured, dense = "; ".join(cells), " and ".join(map(str, DENSE))
+    if set(verdicts) == {"shorter"}:
+        return (f"**The budget chosen: the default (30,000 gradient steps).** At {dense} humans "
+                f"the paper's budget is below the default budget's seeds for both methods ({measured} humans; each p < "
+                f"{ALPHA}, paired), so the three-seed comparison of AEMCARL and SARL is `aemcarl@0-2` against "
+                "`sarl_paper@0-2` (the claims above) and the ablations' seeds are trained at the default budget too")
+    if set(verdicts) == {"longer"}:
+        return (f"**The budget chosen: the paper's.** At {dense} humans it beats the default "
+                f"budget's seeds for both methods ({measured} humans; each p < {ALPHA}, paired): three seeds of each "
+                "at `--schedule aemcarl_paper` are what the claims need")
+    return (f"**No budget is chosen by these runs**: the paper's budget against the default one is mixed or within "
+            f"the noise at {dense} humans ({measured} humans)")
+
+
 def plot_crowds(data: dict[str, dict[int, list[SeedResult]]], methods: tuple[str, ...], path: Path) -> Path:
     """Success and frequency in danger against crowd size, a line per method (seed mean, +- std as bars)."""
     import matplotlib.pyplot as plt
@@ -629,6 +663,8 @@ def reproduction_page(results: Path | None, runs: list[Path], figures: Path | No
             lines += ["", "The paper's budget on the 500 test cases, paired case by case: AEMCARL against SARL at "
                       "the same (paper's) budget, and each against its default budget's seeds (A - B of the seed "
                       "means, paired bootstrap p; the paper's budget is one seed each).", "", *measured[:-1]]
+            chosen = chosen_budget(data)
+            lines += ["", f"{chosen}."] if chosen else []
         if figures is not None:
             plot_curves(runs, figures / "learning_curves.png")
             lines += ["", "![learning curves](figures/learning_curves.png)"]

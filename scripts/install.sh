@@ -12,7 +12,7 @@ python -m pip install --quiet --upgrade pip
 python -m pip install --quiet "torch==2.13.0"
 # pyrvo's wheel declares ir-sim (~340 MB of packages pyrvo never imports); install the bindings alone.
 python -m pip install --quiet --no-deps "pyrvo==0.4.3"
-# dev: pytest (+ pytest-xdist, psutil), ruff, hypothesis; docs: mkdocs-material + mkdocstrings; deploy: onnx, onnxruntime, cyclonedds
+# dev: pytest, ruff, hypothesis, psutil; docs: mkdocs-material + mkdocstrings; deploy: onnx, onnxruntime, cyclonedds
 # (Navigator's onnx backend, `aemcarl export`, `aemcarl ros2`); ray (opt-in, AEMCARL_EXTRAS=dev,docs,deploy,ray):
 # the Ray backend of `aemcarl benchmark --ray`, whose test CI runs and which skips without it.
 python -m pip install --quiet -e ".[${AEMCARL_EXTRAS:-dev,docs,deploy}]"

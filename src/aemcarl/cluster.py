@@ -12,7 +12,6 @@ loopback one, and then its servers listen there alone; the address of the starte
 from __future__ import annotations
 
 import os
-import sys
 from types import ModuleType
 
 from aemcarl.errors import DependencyNotInstalled
@@ -23,8 +22,6 @@ NOT_A_CLUSTER = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
 
 def import_ray() -> ModuleType:
     """Ray, or a one-line error naming the extra that installs it."""
-    if "ray" not in sys.modules:
-        os.environ[NOT_A_CLUSTER] = "0"  # read once, when Ray is imported; inherited by the processes it starts
     try:
         import ray
     except ImportError as exc:
@@ -45,8 +42,8 @@ def start_ray(workers: int, address: str | None = None) -> bool:
         return True
     from ray._private import ray_constants
 
-    os.environ[NOT_A_CLUSTER] = "0"
-    ray_constants.ENABLE_RAY_CLUSTER = False  # Ray imported before this module: the flag it read then
+    os.environ[NOT_A_CLUSTER] = "0"  # for the processes Ray starts: they read it when they import Ray
+    ray_constants.ENABLE_RAY_CLUSTER = False  # this process read it when it imported Ray
     ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
     addresses = sorted({node["NodeManagerAddress"] for node in ray.nodes()})
     if addresses != [LOOPBACK]:

@@ -209,3 +209,20 @@ def test_the_budget_is_chosen_on_dense_crowds_for_both_methods_or_not_at_all():
     mixed = data(0.4, 0.7) | {"sarl_full": {h: _seeds(0.9, 1) for h in (15, 20)}}
     assert chosen_budget(mixed).startswith("**No budget is chosen by these runs**")
     assert chosen_budget({"aemcarl_full": {20: _seeds(0.4, 1)}}) is None  # not all measured yet
+
+
+def test_orca_is_played_on_the_suites_cases_when_no_results_folder_is_given():
+    from aemcarl.benchmark.reproduction import planner_rates, seed_rates
+    from aemcarl.evaluate.runner import run_episodes
+    from aemcarl.policies.loading import load_policy
+
+    suite = load_suite("reproduction")
+    played = planner_rates(cases=30)["orca"]
+    assert tuple(sorted(played)) == tuple(suite.humans) and all(len(seeds) == 1 for seeds in played.values())
+    cell = next(c for c in suite.cells() if c.policy == "orca" and c.humans == 10)
+    cfg = cell.sim_config(suite.preset)
+    records, _ = run_episodes(load_policy("orca", cfg)[0], cfg, "test", range(30), batch_size=1)
+    assert played[10][0].cases == {r.case: (r.outcome == "success", r.danger_steps, r.steps) for r in records}
+    page = reproduction_page(None, [], None, "aemcarl report reproduction", planner_cases=30)
+    assert f"| ORCA | 0.43 / 0.57 / 10.93 | {seed_rates(played[5])[0]:.3f} |" in page
+    assert f"| ORCA | 1 | {seed_rates(played[5])[0]:.3f} |" in page  # in the crowd-size table too

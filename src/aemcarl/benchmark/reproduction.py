@@ -16,6 +16,7 @@ pooled over its cases (steps closer than 0.2 m to a human over all steps), as th
 
 from __future__ import annotations
 
+import functools
 import json
 from collections import defaultdict
 from dataclasses import dataclass, field
@@ -151,6 +152,36 @@ def recorded_rates(checkpoints: Path | None = None) -> dict[str, dict[int, list[
             recorded = json.loads(manifest.read_text()).get("test_metrics_by_humans") or {}
             for humans, metrics in sorted(recorded.items(), key=lambda item: int(item[0])):
                 out[name][int(humans)].append(SeedResult.from_recorded(metrics))
+    return out
+
+
+PLANNERS = ("orca",)
+"""The model-free methods of the paper's tables: nothing is shipped for them, so the page plays them itself."""
+
+
+@functools.cache
+def planner_rates(cases: int | None = None) -> dict[str, dict[int, list[SeedResult]]]:
+    """`PLANNERS` played on the reproduction suite's cells (its preset, crowd sizes and seeded test cases).
+
+    Seconds for 500 cases at 5-20 humans (ORCA is deterministic: one "seed"), with per-case records, so the
+    page shows and draws them beside the learned methods without a results folder. `cases` overrides the
+    suite's count (tests). Cached for the process: the cases are seeded, so a second call plays the same.
+    """
+    from aemcarl.benchmark.suite import load_suite
+    from aemcarl.evaluate.runner import run_episodes
+    from aemcarl.policies.loading import load_policy
+
+    suite = load_suite("reproduction")
+    numbers = suite.case_numbers()[:cases] if cases is not None else suite.case_numbers()
+    out: dict[str, dict[int, list[SeedResult]]] = defaultdict(lambda: defaultdict(list))
+    for cell in suite.cells():
+        if cell.policy not in PLANNERS or cell.humans is None:
+            continue
+        cfg = cell.sim_config(suite.preset)
+        policy, _ = load_policy(cell.policy, cfg)
+        records, _ = run_episodes(policy, cfg, suite.phase, numbers)
+        out[cell.policy][cell.humans].append(SeedResult.from_cases(
+            {r.case: (r.outcome == "success", r.danger_steps, r.steps) for r in records}))
     return out
 
 
@@ -566,23 +597,25 @@ def shipped_curves(checkpoints: Path | None = None) -> list[Path]:
 
 
 def reproduction_page(results: Path | None, runs: list[Path], figures: Path | None, command: str,
-                      study: list[Path] = ()) -> str:
+                      study: list[Path] = (), planner_cases: int | None = None) -> str:
     """The Markdown page, from a results folder, or (None) from the shipped checkpoints' recorded rates.
 
     With `figures` (a folder), the page's pictures are drawn there: success and danger against crowd size,
     the GRU usage, and the learning curves of the shipped seeds and of `runs` (training runs, or manifests).
-    `study`: the training runs of the reward-parameter study.
+    `study`: the training runs of the reward-parameter study. Without a results folder the model-free
+    `PLANNERS` are played on the spot (`planner_rates`; `planner_cases` of the suite's cases, all by default).
     """
     from aemcarl.benchmark.report import label, plot_gru_usage
 
     runs = list(dict.fromkeys(Path(r).resolve() for r in (*shipped_curves(), *runs)))
     recorded = recorded_rates()
     if results is None:
-        data = recorded
+        data = {**recorded, **planner_rates(planner_cases)}
         source = ("the shipped checkpoints' recorded test metrics (`test_metrics_by_humans`: `aemcarl evaluate "
                   "--cases 500 --record` per crowd size; paired where a recording kept its per-case outcomes, "
-                  "unpaired where it predates them; `aemcarl benchmark --suite reproduction` then `--results "
-                  "results/reproduction` pairs every cell)")
+                  "unpaired where it predates them; ORCA played when the page is written, 500 cases per crowd size; "
+                  "`aemcarl benchmark --suite reproduction` then `--results results/reproduction` pairs every "
+                  "cell)")
     else:
         data = method_cases(results)
         suite = played_suite(results)

@@ -49,12 +49,14 @@ def test_the_page_from_a_results_folder(tmp_path):
     folder = tmp_path / "results"
     folder.mkdir()
     rows = [{"cell": f"{policy}|circle_crossing|{humans}|invisible", "policy": policy, "humans": humans, "case": c,
-             "outcome": "success" if ok else "collision", "steps": 50, "danger_steps": 0 if ok else 10}
+             "outcome": "success" if ok else "collision", "steps": 50, "danger_steps": 0 if ok else 10,
+             "time": 10.0 + c % 2 if ok else 4.0}
             for policy, rate in (("aemcarl@0", 0.9), ("aemcarl@1", 0.8), ("aemcarl@2", 0.85), ("orca", 0.4))
             for humans in (5, 20) for c, ok in _successes(rate, 1, 100)[0].items()]
     (folder / "episodes.jsonl").write_text("\n".join(json.dumps(r) for r in rows) + "\n")
     page = reproduction_page(folder, [], tmp_path / "figures", "aemcarl report reproduction")
-    assert "| ORCA | 0.43 / 0.57 / 10.93 | 0.400 |" in page
+    orca_times = [10.0 + c % 2 for c, ok in _successes(0.4, 1, 100)[0].items() if ok]  # successes' times only
+    assert f"| ORCA | 0.43 / 0.57 / 10.93 | 0.400 / 0.600 / {sum(orca_times) / len(orca_times):.2f} | 0.400 |" in page
     assert "0.850 +- 0.050 (0.900 / 0.800 / 0.850)" in page and page.count("Verdict:") == len(CLAIMS) + 1
     assert "| ORCA | 1 | 0.120 | - | - | 0.120 |" in page  # its danger: 10 of 50 steps in each of its 60 failures
     assert {p.name for p in (tmp_path / "figures").iterdir()} >= {"reproduction_crowds.png",
@@ -224,5 +226,10 @@ def test_orca_is_played_on_the_suites_cases_when_no_results_folder_is_given():
     records, _ = run_episodes(load_policy("orca", cfg)[0], cfg, "test", range(30), batch_size=1)
     assert played[10][0].cases == {r.case: (r.outcome == "success", r.danger_steps, r.steps) for r in records}
     page = reproduction_page(None, [], None, "aemcarl report reproduction", planner_cases=30)
-    assert f"| ORCA | 0.43 / 0.57 / 10.93 | {seed_rates(played[5])[0]:.3f} |" in page
+    cfg5 = next(c for c in suite.cells() if c.policy == "orca" and c.humans == 5).sim_config(suite.preset)
+    records, _ = run_episodes(load_policy("orca", cfg5)[0], cfg5, "test", range(30))
+    collision = sum(r.outcome == "collision" for r in records) / 30
+    seconds = [r.time for r in records if r.outcome == "success"]
+    assert (f"| ORCA | 0.43 / 0.57 / 10.93 | {seed_rates(played[5])[0]:.3f} / {collision:.3f} / "
+            f"{sum(seconds) / len(seconds):.2f} | {seed_rates(played[5])[0]:.3f} |") in page
     assert f"| ORCA | 1 | {seed_rates(played[5])[0]:.3f} |" in page  # in the crowd-size table too

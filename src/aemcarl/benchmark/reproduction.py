@@ -85,24 +85,39 @@ class SeedResult:
     cases: dict[int, CaseRecord] | None = None
     gru_usage: dict[str, float] = field(default_factory=dict)
     """Share of tokens halted after 1 / 2 / 3 GRU steps ("1", "2", "3"), for AEMCARL's variants."""
+    outcome_rates: dict[str, float] = field(default_factory=dict)
+    """What Table II prints beside success: `collision_rate`, and `nav_time` (s, the mean over successes)."""
 
     @classmethod
-    def from_cases(cls, cases: dict[int, CaseRecord], gru_usage: dict[str, float] | None = None) -> SeedResult:
+    def from_cases(cls, cases: dict[int, CaseRecord], gru_usage: dict[str, float] | None = None,
+                   outcome_rates: dict[str, float] | None = None) -> SeedResult:
         """A seed from its per-case records (its rates computed from them)."""
         records = np.array(list(cases.values()), dtype=float).reshape(-1, 3)
         return cls({metric: _metric(records[:, None, :], metric) for metric in METRICS}, dict(cases),
-                   dict(gru_usage or {}))
+                   dict(gru_usage or {}), dict(outcome_rates or {}))
 
     @classmethod
     def from_recorded(cls, metrics: dict) -> SeedResult:
         """A seed from a manifest's recorded evaluation: paired where it kept its per-case `outcomes`."""
         usage = metrics.get("gru_usage") or {}
+        table = {key: float(metrics[key]) for key in OUTCOME_RATES if metrics.get(key) is not None}
         outcomes = metrics.get("outcomes")
         if outcomes:
             from aemcarl.evaluate.metrics import read_case_outcomes
 
-            return cls.from_cases(read_case_outcomes(outcomes), usage)
-        return cls({m: float(metrics[m]) for m in METRICS if m in metrics}, gru_usage=dict(usage))
+            return cls.from_cases(read_case_outcomes(outcomes), usage, table)
+        return cls({m: float(metrics[m]) for m in METRICS if m in metrics}, gru_usage=dict(usage),
+                   outcome_rates=table)
+
+
+OUTCOME_RATES = ("collision_rate", "nav_time")
+
+
+def outcome_rates(outcomes: list[str], times: list[float | None]) -> dict[str, float]:
+    """`collision_rate` of episodes' outcomes and `nav_time`, the mean time of the successes (where recorded)."""
+    rates = {"collision_rate": sum(o == "collision" for o in outcomes) / len(outcomes)} if outcomes else {}
+    succeeded = [t for o, t in zip(outcomes, times, strict=True) if o == "success" and t is not None]
+    return rates | ({"nav_time": float(np.mean(succeeded))} if succeeded else {})
 
 
 def _metric(records: np.ndarray, metric: str) -> float:
@@ -120,12 +135,16 @@ def _metric(records: np.ndarray, metric: str) -> float:
 def method_cases(folder: Path) -> dict[str, dict[int, list[SeedResult]]]:
     """Every seed's per-case records, per crowd size, per method (NAME@SEED grouped under NAME)."""
     cells: dict[tuple[str, int], dict[int, CaseRecord]] = defaultdict(dict)
+    ends: dict[tuple[str, int], dict[int, tuple[str, float | None]]] = defaultdict(dict)
     for row in episode_rows(Path(folder)):
         cells[(row["policy"], row["humans"])][row["case"]] = (row["outcome"] == "success",
                                                              int(row["danger_steps"]), int(row["steps"]))
+        ends[(row["policy"], row["humans"])][row["case"]] = (row["outcome"], row.get("time"))
     out: dict[str, dict[int, list[SeedResult]]] = defaultdict(lambda: defaultdict(list))
     for (policy, humans), cases in sorted(cells.items()):
-        out[method_of(policy)][humans].append(SeedResult.from_cases(cases))
+        outcomes, times = zip(*ends[(policy, humans)].values(), strict=True)
+        out[method_of(policy)][humans].append(SeedResult.from_cases(cases,
+                                                                    outcome_rates=outcome_rates(outcomes, times)))
     return out
 
 
@@ -181,7 +200,8 @@ def planner_rates(cases: int | None = None) -> dict[str, dict[int, list[SeedResu
         policy, _ = load_policy(cell.policy, cfg)
         records, _ = run_episodes(policy, cfg, suite.phase, numbers)
         out[cell.policy][cell.humans].append(SeedResult.from_cases(
-            {r.case: (r.outcome == "success", r.danger_steps, r.steps) for r in records}))
+            {r.case: (r.outcome == "success", r.danger_steps, r.steps) for r in records},
+            outcome_rates=outcome_rates([r.outcome for r in records], [r.time for r in records])))
     return out
 
 
@@ -220,6 +240,16 @@ def _rate_cell(seeds: list[SeedResult], metric: str = "success_rate") -> str:
     spread = f" +- {np.std(rates, ddof=1):.3f}" if len(rates) > 1 else ""
     each = f" ({' / '.join(f'{r:.3f}' for r in rates)})" if len(rates) > 1 else ""
     return f"{np.mean(rates):.3f}{spread}{each}"
+
+
+def _table_two_cell(seeds: list[SeedResult]) -> str:
+    """Success / collision / time (s) of the seed means, as Table II prints them ("-" where not recorded)."""
+    def mean(values: list[float], digits: int) -> str:
+        return f"{np.mean(values):.{digits}f}" if values and len(values) == len(seeds) else "-"
+
+    collisions = [s.outcome_rates["collision_rate"] for s in seeds if "collision_rate" in s.outcome_rates]
+    times = [s.outcome_rates["nav_time"] for s in seeds if "nav_time" in s.outcome_rates]
+    return "-" if not seeds else f"{mean(seed_rates(seeds), 3)} / {mean(collisions, 3)} / {mean(times, 2)}"
 
 
 @dataclass(frozen=True)
@@ -627,11 +657,14 @@ def reproduction_page(results: Path | None, runs: list[Path], figures: Path | No
              "Every checkpoint here was trained at the default budget (30,000 gradient steps; the paper's is "
              "about 1,000,000) unless its learning curve below says otherwise.",
              "", "## Table II: five humans", "",
-             "| method | paper: success / collision / time (s) | measured success (mean +- std over seeds, each) |",
-             "|---|---|---|"]
+             "Measured: the seed means of success, collision and the navigation time of the successes; then "
+             "success over the seeds (mean +- std, each seed).", "",
+             "| method | paper: success / collision / time (s) | measured: success / collision / time (s) | "
+             "measured success over seeds |", "|---|---|---|---|"]
     for name, (success, collision, seconds) in PAPER_TABLE_II.items():
-        lines.append(f"| {label(name)} | {success:.2f} / {collision:.2f} / {seconds:.2f} | "
-                     f"{_rate_cell(data.get(name, {}).get(5, []))} |")
+        seeds = data.get(name, {}).get(5, [])
+        lines.append(f"| {label(name)} | {success:.2f} / {collision:.2f} / {seconds:.2f} | {_table_two_cell(seeds)} | "
+                     f"{_rate_cell(seeds)} |")
     lines += ["", "## Success and frequency in danger against crowd size", "",
               "The paper draws both for its baselines and AEMCARL (its evaluation figure, panels b and c) without "
               "printing their values; its text gives AEMCARL at least 0.74 at 20 humans and the lowest frequency "

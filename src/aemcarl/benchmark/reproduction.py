@@ -302,7 +302,7 @@ def verdict(claim: Claim, data: dict[str, dict[int, list[SeedResult]]]
     higher_is_better = METRICS[claim.metric][1]
     mine = data.get(claim.method, {})
     findings, holds, fails, untested = [], True, False, []
-    settled: dict[str, list[Gap]] = {"against it": [], "for it": []}
+    settled: dict[str, list[tuple[str, int]]] = {"against it": [], "for it": []}  # (subject, humans) settled
     for humans in claim.crowds:
         seeds = mine.get(humans, [])
         if len(seeds) < SEEDS_WANTED:
@@ -315,7 +315,7 @@ def verdict(claim: Claim, data: dict[str, dict[int, list[SeedResult]]]
             reached = mean >= claim.target if higher_is_better else mean <= claim.target
             holds &= reached
             fails |= not reached
-            settled["for it" if reached else "against it"].append(Gap("", f"the paper's {claim.target:.2f}", humans))
+            settled["for it" if reached else "against it"].append((f"the paper's {claim.target:.2f}", humans))
         for other in claim.against:
             theirs = data.get(other, {}).get(humans, [])
             if not theirs:
@@ -339,7 +339,7 @@ def verdict(claim: Claim, data: dict[str, dict[int, list[SeedResult]]]
             holds &= better and p < ALPHA
             fails |= settles and worse and p < ALPHA
             if settles and p < ALPHA and (better or worse):
-                settled["for it" if better else "against it"].append(Gap("", other, humans))
+                settled["for it" if better else "against it"].append((other, humans))
     gaps = _gap_lines(untested, claim.method)
     split = "; ".join(f"{side}: {_merged(cells)}" for side, cells in settled.items() if cells)
     if fails:  # a target missed or a significant loss settles it, whatever is still unmeasured
@@ -349,11 +349,11 @@ def verdict(claim: Claim, data: dict[str, dict[int, list[SeedResult]]]
     return ("reproduced" if holds else "not shown (within the noise)"), findings, [], split
 
 
-def _merged(cells: list[Gap]) -> str:
+def _merged(cells: list[tuple[str, int]]) -> str:
     """`sarl at 5, 10 humans, rgl at 20 humans`: each subject once, with its crowd sizes."""
     sizes: dict[str, list[int]] = defaultdict(list)
-    for cell in cells:
-        sizes[cell.subject].append(cell.humans)
+    for subject, humans in cells:
+        sizes[subject].append(humans)
     return ", ".join(f"{subject} at {', '.join(map(str, humans))} humans" for subject, humans in sizes.items())
 
 

@@ -6,7 +6,7 @@ from torch import nn
 
 from aemcarl.cli import main
 from aemcarl.io import CheckpointMismatch, load_weights, save_weights
-from aemcarl.models.aemcarl import HEM, AdaptiveHalting, AEMCARLValue, FixedSteps, GatedMLPCell
+from aemcarl.models.aemcarl import HEM, AdaptiveHalting, AEMCARLValue, FixedSteps, GatedMLPCell, robot_token
 from aemcarl.models.common import dropout
 from aemcarl.policies.registry import build_value_policy
 from aemcarl.sim import make_config
@@ -182,3 +182,18 @@ def test_a_checkpoint_of_another_model_is_refused(tmp_path, capsys):
                  "--cases", "1"])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "'sarl'" in err[0] and "'aemcarl'" in err[0]
+
+
+def test_the_compiled_value_is_one_graph_and_an_all_false_mask_changes_nothing():
+    """A full crowd (mask all False) is what training at a fixed crowd size sees: traced whole, no graph break."""
+    torch.manual_seed(0)
+    model = AEMCARLValue().train()  # training: the dense halting, the form the trainer compiles
+    rows = torch.randn(4, 5, 13)
+    rows[:, :, :6] = rows[:, :1, :6]
+    full = torch.zeros(4, 5, dtype=torch.bool)
+    explained = torch._dynamo.explain(model)(rows, full)
+    assert explained.graph_break_count == 0 and explained.graph_count == 1
+    model.eval()  # what the traced graph does with the padding eager skips: exactly nothing
+    y = model.hem(torch.cat([robot_token(rows), rows], dim=1))
+    no_padding = torch.zeros(4, 6, dtype=torch.bool)
+    assert torch.equal(model._robot_feature(y, no_padding), model._robot_feature(y, None))

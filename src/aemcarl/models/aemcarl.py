@@ -287,7 +287,9 @@ class AEMCARLValue(AttentionNetwork):
         tokens = torch.cat([robot_token(rows), rows], dim=1)
         y = self.hem(tokens)
         padding = None
-        if mask is not None and (torch.compiler.is_exporting() or bool(mask.any())):
+        # eager skips an all-False mask (a masked_fill less per layer); a traced graph keeps it: `mask.any()`
+        # would read a tensor's value and split the compiled graph in two, forward and backward
+        if mask is not None and (torch.compiler.is_exporting() or torch.compiler.is_compiling() or bool(mask.any())):
             padding = torch.cat([torch.zeros_like(mask[:, :1]), mask], dim=1)
         self._last_tokens = (y.detach(), padding)
         return self.value(torch.cat([self._robot_feature(y, padding), rows[:, 0, :ROBOT_DIM]], dim=-1)).squeeze(-1)

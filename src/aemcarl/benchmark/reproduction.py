@@ -159,19 +159,65 @@ def recorded_rates(checkpoints: Path | None = None) -> dict[str, dict[int, list[
     What the page shows before the reproduction suite has been played: paired tests where the recorded
     evaluations kept their per-case outcomes (`evaluate --record` does), rates alone where they did not.
     """
+    out: dict[str, dict[int, list[SeedResult]]] = defaultdict(lambda: defaultdict(list))
+    for name, humans, metrics in _recordings(checkpoints):
+        if not off_protocol(metrics.get("protocol"), humans):
+            out[name][humans].append(SeedResult.from_recorded(metrics))
+    return out
+
+
+def _recordings(checkpoints: Path | None = None) -> list[tuple[str, int, dict]]:
+    """(method, crowd size, recorded metrics) of every shipped seed of the page's methods, crowd sizes in order."""
     from aemcarl.policies.loading import shipped_root
 
     root = Path(checkpoints) if checkpoints else shipped_root()
-    out: dict[str, dict[int, list[SeedResult]]] = defaultdict(lambda: defaultdict(list))
+    out = []
     for name in sorted({"aemcarl", *BASELINES, *ABLATIONS, *PAPER_TABLE_II, *FULL_BUDGET}):
         seeds = sorted((root / name / "seeds").glob(f"{name}@*.json")) or [root / name / f"{name}.json"]
-        for manifest in seeds:
-            if not manifest.is_file():
-                continue
+        for manifest in (m for m in seeds if m.is_file()):
             recorded = json.loads(manifest.read_text()).get("test_metrics_by_humans") or {}
-            for humans, metrics in sorted(recorded.items(), key=lambda item: int(item[0])):
-                out[name][int(humans)].append(SeedResult.from_recorded(metrics))
-    return out
+            out += [(name, int(humans), metrics) for humans, metrics in recorded.items() if humans.isdigit()]
+    return sorted(out, key=lambda row: (row[0], row[1]))
+
+
+PROTOCOL = ("time_step", "time_limit", "outcome_order", "scenario", "human_num", "human_policy", "robot_visible",
+            "kinematics")
+"""What a recording's `protocol` must share with the reproduction suite's cell to stand beside the others."""
+
+
+@functools.cache
+def suite_protocol(humans: int) -> dict:
+    """The reproduction suite's simulator settings at `humans` (the paper preset), under `PROTOCOL`'s names."""
+    from aemcarl.benchmark.suite import load_suite
+
+    suite = load_suite("reproduction")
+    cfg = next(cell for cell in suite.cells() if cell.humans == humans).sim_config(suite.preset)
+    return {"time_step": cfg.time_step, "time_limit": cfg.episode_time_limit, "outcome_order": cfg.outcome_order,
+            "scenario": cfg.scenario, "human_num": cfg.human_num, "human_policy": cfg.human_policy,
+            "robot_visible": cfg.robot_visible, "kinematics": cfg.kinematics}
+
+
+def off_protocol(protocol: dict | None, humans: int) -> list[str]:
+    """How a recording's protocol differs from the suite's (`time_step 0.25 instead of 0.2`); [] where it does not.
+
+    A recording without one (older than the field) is taken as made under the page's protocol; a crowd size
+    the suite does not play is off it.
+    """
+    if humans not in CROWDS:
+        return [f"{humans} humans, not one of {', '.join(map(str, CROWDS))}"]
+    expected = suite_protocol(humans)
+    return [f"{key} {protocol[key]} instead of {expected[key]}"
+            for key in PROTOCOL if protocol and key in protocol and protocol[key] != expected[key]]
+
+
+def off_protocol_notes(checkpoints: Path | None = None) -> list[str]:
+    """One line per method with recordings the page leaves out for another protocol: where, and what differs."""
+    sizes: dict[tuple[str, tuple[str, ...]], list[int]] = defaultdict(list)
+    for name, humans, metrics in _recordings(checkpoints):
+        if humans in CROWDS and (differs := off_protocol(metrics.get("protocol"), humans)):
+            sizes[(name, tuple(differs))].append(humans)
+    return [f"{name} at {', '.join(map(str, dict.fromkeys(humans)))} humans ({', '.join(differs)})"
+            for (name, differs), humans in sizes.items()]
 
 
 PLANNERS = ("orca",)
@@ -671,6 +717,9 @@ def reproduction_page(results: Path | None, runs: list[Path], figures: Path | No
               "in danger. Frequency in danger: the steps closer than 0.2 m to a human over all steps. Each cell: "
               "the seed mean +- std over seeds (each seed).", ""]
     lines += _crowd_tables(data)
+    if results is None and (left_out := off_protocol_notes()):
+        lines += ["Left out, recorded under another protocol than the paper's (the reproduction suite plays them "
+                  "on it): " + "; ".join(left_out) + ".", ""]
     if figures is not None:
         plot_crowds(data, ("aemcarl", *BASELINES, "orca"), figures / "reproduction_crowds.png")
         lines += ["![success and frequency in danger against crowd size](figures/reproduction_crowds.png)", ""]

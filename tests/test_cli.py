@@ -131,3 +131,11 @@ def test_evaluate_seeds_bad_input_is_one_line(argv, message, capsys):
     assert main(["evaluate", *argv, "--cases", "1", "--no-progress"]) == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
+
+
+def test_a_checkpoint_alone_plays_the_policy_its_manifest_names(capsys):
+    from aemcarl.policies.loading import shipped_checkpoint
+
+    weights = shipped_checkpoint("sarl")
+    assert main(["evaluate", "--checkpoint", str(weights), "--cases", "2", "--no-progress", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["policy"] == "sarl"  # not ORCA with the weights ignored

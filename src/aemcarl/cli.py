@@ -226,11 +226,32 @@ def _make_policy(args: argparse.Namespace, cfg: SimConfig, name: str | None = No
     return load_policy(args.policy, cfg, args.checkpoint, args.safety_space, lookahead=args.lookahead)
 
 
+def _resolve_policy(args: argparse.Namespace) -> None:
+    """`--policy` left out: the policy `--checkpoint`'s manifest names, or ORCA without a checkpoint.
+
+    A scripted policy has no weights, so a checkpoint beside one is refused rather than ignored.
+    """
+    from aemcarl.policies.registry import SCRIPTED
+
+    if args.policy is None and args.checkpoint is not None:
+        manifest = Path(args.checkpoint).with_suffix(".json")
+        named = json.loads(manifest.read_text()).get("policy") if manifest.is_file() else None
+        if not named:
+            raise ConfigError(f"--checkpoint {args.checkpoint!r}: no manifest beside it ({manifest.name}) naming its "
+                              "policy; give --policy")
+        args.policy = named
+    args.policy = args.policy or "orca"
+    if args.checkpoint is not None and args.policy in SCRIPTED:
+        raise ConfigError(f"--checkpoint {args.checkpoint!r}: {args.policy!r} is a scripted policy without weights; "
+                          "give the learned --policy the checkpoint belongs to")
+
+
 def cmd_simulate(args: argparse.Namespace) -> int:
     """Run and optionally render one episode."""
     from aemcarl.envs.render import check_render_path, save_render
     from aemcarl.evaluate.runner import run_episodes
 
+    _resolve_policy(args)
     cfg = config_from_args(args)
     for path in args.render or []:  # before the episode: a bad name must not cost a whole run
         check_render_path(path)
@@ -324,6 +345,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     from aemcarl.policies.registry import SCRIPTED
     from aemcarl.sim.simulator import sample_episode
 
+    _resolve_policy(args)
     cfg = config_from_args(args)
     case_seed(args.phase, args.cases - 1)
     out_path = _checked_out_path(args.out)
@@ -1115,9 +1137,9 @@ def build_parser() -> argparse.ArgumentParser:
     ):
         p = sub.add_parser(name, help=text)
         _sim_arguments(p)
-        p.add_argument("--policy", default="orca",
+        p.add_argument("--policy", default=None,
                        help="robot policy: orca, rvo, linear, a learned one (aemcarl, sarl, ...) or your own "
-                            "module:Class (default orca)")
+                            "module:Class (default orca; with --checkpoint, the policy its manifest names)")
         p.add_argument("--checkpoint", default=None, help="weights of a learned policy (default: the shipped ones)")
         p.add_argument("--safety-space", type=non_negative_float, default=0.0, help="ORCA robot's extra radius (m)")
         p.add_argument("--lookahead", default=None,

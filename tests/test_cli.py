@@ -139,3 +139,24 @@ def test_a_checkpoint_alone_plays_the_policy_its_manifest_names(capsys):
     weights = shipped_checkpoint("sarl")
     assert main(["evaluate", "--checkpoint", str(weights), "--cases", "2", "--no-progress", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["policy"] == "sarl"  # not ORCA with the weights ignored
+
+
+def test_a_seed_ensemble_records_into_its_own_weightless_manifest(tmp_path, monkeypatch, capsys):
+    import shutil
+
+    from aemcarl.policies import loading
+
+    seeds = loading.shipped_checkpoint("sarl_paper@0").parent
+    shutil.copytree(seeds, tmp_path / "sarl_paper" / "seeds")
+    monkeypatch.setattr(loading, "shipped_root", lambda: tmp_path)
+    argv = ["evaluate", "--policy", "sarl_paper@ensemble", "--preset", "paper", "--humans", "5", "--cases", "3",
+            "--record", "--workers", "1", "--no-progress", "--json"]
+    assert main(argv) == 0
+    played = json.loads(capsys.readouterr().out)
+    record = json.loads((tmp_path / "sarl_paper" / "ensemble" / "sarl_paper@ensemble.json").read_text())
+    assert record["policy"] == "sarl_paper@ensemble"
+    assert record["ensemble_of"] == ["sarl_paper@0", "sarl_paper@1", "sarl_paper@2"]
+    assert record["test_metrics_by_humans"]["5"]["success_rate"] == played["success_rate"]
+    assert record["test_metrics_by_humans"]["5"]["outcomes"]["case"] == "0,1,2"  # paired with each seed's record
+    assert sorted(p.name for p in (tmp_path / "sarl_paper" / "seeds").glob("*.json")) == [
+        f"sarl_paper@{seed}.json" for seed in range(3)]  # no seed's manifest touched, none added

@@ -314,25 +314,28 @@ def _record_in_manifest(args: argparse.Namespace, cfg: SimConfig, policy: object
     With its per-case outcomes (`outcomes`), so two recorded evaluations on the same cases can be paired.
     """
     from aemcarl.evaluate.metrics import case_outcomes
-    from aemcarl.policies.loading import ensemble_base, shipped_checkpoint
+    from aemcarl.policies.loading import ensemble_base, ensemble_record, shipped_checkpoint, shipped_seeds
     from aemcarl.policies.registry import SCRIPTED
 
     if args.policy in SCRIPTED:
         raise ConfigError(f"--record needs a learned policy with a checkpoint, not {args.policy!r}")
-    if ensemble_base(args.policy):
-        raise ConfigError(f"--record writes into one checkpoint's manifest, and {args.policy!r} plays one per seed: "
-                          "write its result with --out")
-    path = Path(args.checkpoint) if args.checkpoint else shipped_checkpoint(args.policy)
     import fcntl
 
-    manifest_path = path.with_suffix(".json")
+    if ensemble_base(args.policy):  # its own weightless manifest, naming the seeds it plans with
+        manifest_path = ensemble_record(args.policy)
+        manifest_path.parent.mkdir(exist_ok=True)
+        first = {"policy": args.policy, "ensemble_of": [f"{ensemble_base(args.policy)}@{seed}"
+                                                        for seed in shipped_seeds(ensemble_base(args.policy))]}
+    else:
+        path = Path(args.checkpoint) if args.checkpoint else shipped_checkpoint(args.policy)
+        manifest_path, first = path.with_suffix(".json"), {"policy": args.policy}
     entry = {k: v for k, v in summary.items() if not k.endswith("_ci")}
     entry.update({"cases": args.cases, "phase": args.phase,
                   "protocol": _describe(cfg, policy),
                   "command": "aemcarl " + " ".join(sys.argv[1:]), "outcomes": case_outcomes(records)})
     with open(manifest_path.with_suffix(".lock"), "w") as lock:  # several evaluations may record at once
         fcntl.flock(lock, fcntl.LOCK_EX)
-        manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else {"policy": args.policy}
+        manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else first
         crowd = str(cfg.human_num) if cfg.human_num_min is None else f"{cfg.human_num_min}-{cfg.human_num}"
         manifest.setdefault("test_metrics_by_humans", {})[crowd] = entry
         if crowd == "5" and args.phase == "test":
@@ -1159,7 +1162,7 @@ def build_parser() -> argparse.ArgumentParser:
             p.add_argument("--json", action="store_true", help="print one JSON object")
             p.add_argument("--record", action="store_true",
                            help="write the result into the checkpoint's manifest, with its per-case outcomes (for "
-                                "paired tests)")
+                                "paired tests); NAME@ensemble's into NAME/ensemble/NAME@ensemble.json")
             p.add_argument("--ceiling", action="store_true",
                            help="also the clairvoyant ceiling of these cases (non-reactive settings; cached in "
                                 "results/ceiling): achievable success, success / ceiling, solvable failures")

@@ -34,3 +34,29 @@ def test_seeds_run_one_at_a_time_are_one_command_with_n():
     manifests = [{"command": f"aemcarl train --policy sarl --seeds {s} --out runs/x", "train": {"seed": s}}
                  for s in (0, 1)]
     assert seed_command(manifests) == "`aemcarl train --policy sarl --seeds N --out runs/x` (N = 0, 1, a run each)"
+
+
+def test_an_ensembles_recording_is_a_row_paired_against_its_seeds_mean(tmp_path):
+    import json
+
+    from aemcarl.benchmark.checkpoints_page import seeds_table
+
+    def recorded(successes: str) -> dict:
+        cases = ",".join(map(str, range(len(successes))))
+        return {"success_rate": successes.count("1") / len(successes), "collision_rate": successes.count("0") / 100,
+                "command": "aemcarl evaluate --policy m@ensemble --preset paper --humans 20 --cases 100 --record",
+                "outcomes": {"case": cases, "success": successes, "danger_steps": cases, "steps": cases}}
+
+    (tmp_path / "m" / "seeds").mkdir(parents=True)
+    for seed, successes in enumerate(("1" * 50 + "0" * 50, "1" * 60 + "0" * 40)):
+        (tmp_path / "m" / "seeds" / f"m@{seed}.json").write_text(json.dumps(
+            {"policy": "m", "command": f"aemcarl train --seeds {seed}", "train": {"seed": seed},
+             "test_metrics_by_humans": {"20": recorded(successes)}}))
+    (tmp_path / "m" / "ensemble").mkdir()
+    (tmp_path / "m" / "ensemble" / "m@ensemble.json").write_text(json.dumps(
+        {"policy": "m@ensemble", "ensemble_of": ["m@0", "m@1"], "test_metrics_by_humans": {"20": recorded("1" * 100)}}))
+    rows = [line for line in seeds_table(tmp_path).splitlines() if line.startswith("| m@ensemble |")]
+    assert rows[0].startswith("| m@ensemble | 0, 1 | success | - | - | - | 1.000; vs the seeds' mean +0.450 "
+                              "(p < 0.0001) | plans with the mean value of the seeds: `aemcarl evaluate --policy "
+                              "m@ensemble --preset paper --humans N --cases 100 --record` |")
+    assert rows[1].startswith("| m@ensemble | 0, 1 | collision | - | - | - | 0.000 |")

@@ -112,7 +112,39 @@ def seeds_table(root: Path) -> str:
                 cells.append(f"{mean:.3f} +- {std:.3f} ({' / '.join(f'{v:.3f}' for v in values)})")
             lines.append(f"| {folder.parent.name} | {seeds} | {metric.split('_')[0]} | " + " | ".join(cells)
                          + f" | {seed_command(manifests)} @ {commits(manifests)} |")
+        lines += _ensemble_rows(folder.parent, manifests)
     return "\n".join(lines)
+
+
+def _ensemble_rows(folder: Path, seeds: list[dict]) -> list[str]:
+    """`NAME@ensemble`'s recorded rates, its success paired against the mean of the seeds it plans with."""
+    from aemcarl.benchmark.reproduction import SeedResult, paired_cell, seed_mean_difference
+
+    record = folder / "ensemble" / f"{folder.name}@ensemble.json"
+    if not record.is_file():
+        return []
+    ensemble = json.loads(record.read_text())
+    by_crowd = ensemble.get("test_metrics_by_humans", {})
+    members = ", ".join(name.partition("@")[2] for name in ensemble.get("ensemble_of", []))
+    lines = []
+    for metric in ("success_rate", "collision_rate"):
+        cells = []
+        for h in CROWDS:
+            if h not in by_crowd:
+                cells.append("-")
+                continue
+            cell = f"{by_crowd[h][metric]:.3f}"
+            mine = [SeedResult.from_recorded(by_crowd[h])]
+            theirs = [SeedResult.from_recorded(m["test_metrics_by_humans"][h]) for m in seeds
+                      if h in m.get("test_metrics_by_humans", {})]
+            paired = seed_mean_difference(mine, theirs) if metric == "success_rate" and len(theirs) == len(seeds) \
+                else None
+            cells.append(f"{cell}; vs the seeds' mean {paired_cell(*paired)}" if paired else cell)
+        command = next(iter(by_crowd.values()), {}).get("command", "").replace(f"--humans {next(iter(by_crowd), '')}",
+                                                                              "--humans N")
+        lines.append(f"| {folder.name}@ensemble | {members} | {metric.split('_')[0]} | " + " | ".join(cells)
+                     + f" | plans with the mean value of the seeds: `{command}` |")
+    return lines
 
 
 def write_checkpoint_tables(page: Path, readme: Path | None, root: Path | None = None) -> list[Path]:

@@ -379,7 +379,7 @@ def verdict(claim: Claim, data: dict[str, dict[int, list[SeedResult]]]
                 untested.append(Gap("unpaired", other, humans))
                 continue
             diff, p = paired
-            findings.append(Finding(row, humans, _paired_cell(diff, p)))
+            findings.append(Finding(row, humans, paired_cell(diff, p)))
             better = diff > 0 if higher_is_better else diff < 0
             worse = diff < 0 if higher_is_better else diff > 0
             holds &= better and p < ALPHA
@@ -403,7 +403,7 @@ def _merged(cells: list[tuple[str, int]]) -> str:
     return ", ".join(f"{subject} at {', '.join(map(str, humans))} humans" for subject, humans in sizes.items())
 
 
-def _paired_cell(diff: float, p: float) -> str:
+def paired_cell(diff: float, p: float) -> str:
     """A - B with its paired bootstrap p: `+0.120 (p = 0.0312)`, or `p < 0.0001` where no resample reversed it."""
     return f"{diff:+.3f} ({f'p = {p:.3g}' if p > 0 else f'p < {1 / RESAMPLES:g}'})"
 
@@ -473,7 +473,7 @@ def budget_table(data: dict[str, dict[int, list[SeedResult]]]) -> list[str]:
                 if paired is None:
                     cells.append("-")
                     continue
-                cells.append(_paired_cell(*paired))
+                cells.append(paired_cell(*paired))
             if any(cell != "-" for cell in cells):
                 rows.append(f"| {a} - {b} | " + " | ".join(cells) + " |")
         if rows:

@@ -57,6 +57,7 @@ def test_an_ensembles_recording_is_a_row_paired_against_its_seeds_mean(tmp_path)
         {"policy": "m@ensemble", "ensemble_of": ["m@0", "m@1"], "test_metrics_by_humans": {"20": recorded("1" * 100)}}))
     rows = [line for line in seeds_table(tmp_path).splitlines() if line.startswith("| m@ensemble |")]
     assert rows[0].startswith("| m@ensemble | 0, 1 | success | - | - | - | 1.000; vs the seeds' mean +0.450 "
-                              "(p < 0.0001) | plans with the mean value of the seeds: `aemcarl evaluate --policy "
-                              "m@ensemble --preset paper --humans N --cases 100 --record` |")
+                              "(p < 0.0001), vs each seed +0.500 / +0.400 | plans with the mean value of the "
+                              "seeds: `aemcarl evaluate --policy m@ensemble --preset paper --humans N --cases 100 "
+                              "--record` |")
     assert rows[1].startswith("| m@ensemble | 0, 1 | collision | - | - | - | 0.000 |")

@@ -139,7 +139,10 @@ def _ensemble_rows(folder: Path, seeds: list[dict]) -> list[str]:
                       if h in m.get("test_metrics_by_humans", {})]
             paired = seed_mean_difference(mine, theirs) if metric == "success_rate" and len(theirs) == len(seeds) \
                 else None
-            cells.append(f"{cell}; vs the seeds' mean {paired_cell(*paired)}" if paired else cell)
+            if paired:  # and against each seed, paired on the same cases
+                each = " / ".join(f"{seed_mean_difference(mine, [seed])[0]:+.3f}" for seed in theirs)
+                cell += f"; vs the seeds' mean {paired_cell(*paired)}, vs each seed {each}"
+            cells.append(cell)
         command = next(iter(by_crowd.values()), {}).get("command", "").replace(f"--humans {next(iter(by_crowd), '')}",
                                                                               "--humans N")
         lines.append(f"| {folder.name}@ensemble | {members} | {metric.split('_')[0]} | " + " | ".join(cells)

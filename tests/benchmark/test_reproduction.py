@@ -40,6 +40,11 @@ def test_a_claim_is_reproduced_only_with_three_seeds_and_a_significant_paired_wi
     mixed = {"aemcarl": {5: _seeds(0.5, 3), 20: _seeds(0.8, 3)}, "sarl": {5: _seeds(0.8, 3), 20: _seeds(0.5, 3)}}
     result, _, _, split = verdict(Claim("beats SARL", "aemcarl", ("sarl",), crowds=(5, 20)), mixed)
     assert result == "not reproduced" and split == "against it: sarl at 5 humans; for it: sarl at 20 humans"
+    tied = {"aemcarl": {5: _seeds(0.6, 3), 20: _seeds(0.8, 3)},
+            "sarl": {5: _seeds(0.6, 3, shift=1), 20: _seeds(0.5, 3)}}
+    result, _, _, split = verdict(Claim("beats SARL", "aemcarl", ("sarl",), crowds=(5, 20)), tied)
+    assert result == "not shown (within the noise)"
+    assert split == "for it: sarl at 20 humans; within the noise: sarl at 5 humans"
     diff, p = seed_mean_difference(_successes(0.6, 3), _successes(0.6, 3, shift=1))  # {case: success} alone
     assert abs(diff) < 0.02 and p > 0.05
     assert seed_mean_difference(_seeds(0.6, 3), _seeds(0.6, 3, shift=1)) == (diff, p)

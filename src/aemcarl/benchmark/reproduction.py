@@ -342,13 +342,13 @@ def verdict(claim: Claim, data: dict[str, dict[int, list[SeedResult]]]
             ) -> tuple[str, list[Finding], list[str], str]:
     """(verdict, the measured cells, why the rest is unsettled, where it went against the claim and where for it).
 
-    The last is one line, empty where nothing is settled either way: a mixed result is named, not just "not
-    reproduced".
+    The last is one line, empty where nothing is measured with its seeds: against it, for it, within the noise
+    (a mixed result is named, not just "not reproduced" or "not shown").
     """
     higher_is_better = METRICS[claim.metric][1]
     mine = data.get(claim.method, {})
     findings, holds, fails, untested = [], True, False, []
-    settled: dict[str, list[tuple[str, int]]] = {"against it": [], "for it": []}  # (subject, humans) settled
+    settled: dict[str, list[tuple[str, int]]] = {"against it": [], "for it": [], "within the noise": []}
     for humans in claim.crowds:
         seeds = mine.get(humans, [])
         if len(seeds) < SEEDS_WANTED:
@@ -384,8 +384,10 @@ def verdict(claim: Claim, data: dict[str, dict[int, list[SeedResult]]]
             worse = diff < 0 if higher_is_better else diff > 0
             holds &= better and p < ALPHA
             fails |= settles and worse and p < ALPHA
-            if settles and p < ALPHA and (better or worse):
-                settled["for it" if better else "against it"].append((other, humans))
+            if settles:  # (subject, crowd size) settled either way, or measured with its seeds and undecided
+                decided = p < ALPHA and (better or worse)
+                side = ("for it" if better else "against it") if decided else "within the noise"
+                settled[side].append((other, humans))
     gaps = _gap_lines(untested, claim.method)
     split = "; ".join(f"{side}: {_merged(cells)}" for side, cells in settled.items() if cells)
     if fails:  # a target missed or a significant loss settles it, whatever is still unmeasured
@@ -733,7 +735,7 @@ def reproduction_page(results: Path | None, runs: list[Path], figures: Path | No
     for claim in CLAIMS:
         result, findings, gaps, split = verdict(claim, data)
         lines += [f"**\"{claim.quote}.\"** Verdict: **{result}**.", ""] + _findings_table(claim, findings)
-        notes = [f"where: {split}"] * bool(split and result == "not reproduced")
+        notes = [f"where: {split}"] * bool(split and result in ("not reproduced", "not shown (within the noise)"))
         notes += [f"{'also' if result == 'not reproduced' else 'why'}: {why}" for why in gaps]
         lines += [f"- {note}" for note in notes] + [""] * bool(notes)
     lines += _study_section(list(study)) + ["",

@@ -2,12 +2,16 @@
 
 import json
 
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
 from aemcarl.benchmark.reproduction import (
     CLAIMS,
     RESAMPLES,
     Claim,
     SeedResult,
     reproduction_page,
+    seed_difference,
     seed_mean_difference,
     verdict,
 )
@@ -48,6 +52,16 @@ def test_a_claim_is_reproduced_only_with_three_seeds_and_a_significant_paired_wi
     diff, p = seed_mean_difference(_successes(0.6, 3), _successes(0.6, 3, shift=1))  # {case: success} alone
     assert abs(diff) < 0.02 and p > 0.05
     assert seed_mean_difference(_seeds(0.6, 3), _seeds(0.6, 3, shift=1)) == (diff, p)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(st.lists(st.booleans(), min_size=4, max_size=4), min_size=1, max_size=3),
+       st.lists(st.lists(st.booleans(), min_size=4, max_size=4), min_size=1, max_size=3))
+def test_the_difference_alone_is_the_paired_tests_difference(a, b):
+    """`seed_difference` skips the bootstrap, not the pairing: the same number `seed_mean_difference` reports."""
+    mine, theirs = ([dict(enumerate(seed)) for seed in side] for side in (a, b))
+    assert seed_difference(mine, theirs) == seed_mean_difference(mine, theirs)[0]
+    assert seed_difference(mine, [{0: True}]) is None  # fewer than two shared cases: nothing to pair
 
 
 def test_the_page_from_a_results_folder(tmp_path):

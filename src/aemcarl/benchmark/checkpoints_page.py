@@ -118,36 +118,36 @@ def seeds_table(root: Path) -> str:
 
 def _ensemble_rows(folder: Path, seeds: list[dict]) -> list[str]:
     """`NAME@ensemble`'s recorded rates, its success paired against the mean of the seeds it plans with."""
-    from aemcarl.benchmark.reproduction import SeedResult, paired_cell, seed_mean_difference
+    from aemcarl.benchmark.reproduction import SeedResult, paired_cell, seed_difference, seed_mean_difference
+    from aemcarl.policies.loading import ensemble_record
 
-    record = folder / "ensemble" / f"{folder.name}@ensemble.json"
+    record = ensemble_record(f"{folder.name}@ensemble", root=folder.parent)
     if not record.is_file():
         return []
     ensemble = json.loads(record.read_text())
     by_crowd = ensemble.get("test_metrics_by_humans", {})
     members = ", ".join(name.partition("@")[2] for name in ensemble.get("ensemble_of", []))
-    lines = []
-    for metric in ("success_rate", "collision_rate"):
-        cells = []
-        for h in CROWDS:
-            if h not in by_crowd:
-                cells.append("-")
-                continue
-            cell = f"{by_crowd[h][metric]:.3f}"
-            mine = [SeedResult.from_recorded(by_crowd[h])]
-            theirs = [SeedResult.from_recorded(m["test_metrics_by_humans"][h]) for m in seeds
-                      if h in m.get("test_metrics_by_humans", {})]
-            paired = seed_mean_difference(mine, theirs) if metric == "success_rate" and len(theirs) == len(seeds) \
-                else None
-            if paired:  # and against each seed, paired on the same cases
-                each = " / ".join(f"{seed_mean_difference(mine, [seed])[0]:+.3f}" for seed in theirs)
-                cell += f"; vs the seeds' mean {paired_cell(*paired)}, vs each seed {each}"
-            cells.append(cell)
-        command = next(iter(by_crowd.values()), {}).get("command", "").replace(f"--humans {next(iter(by_crowd), '')}",
-                                                                              "--humans N")
-        lines.append(f"| {folder.name}@ensemble | {members} | {metric.split('_')[0]} | " + " | ".join(cells)
-                     + f" | plans with the mean value of the seeds: `{command}` |")
-    return lines
+    success, collision = [], []
+    for h in CROWDS:
+        if h not in by_crowd:
+            success.append("-")
+            collision.append("-")
+            continue
+        collision.append(f"{by_crowd[h]['collision_rate']:.3f}")
+        cell = f"{by_crowd[h]['success_rate']:.3f}"
+        theirs = [SeedResult.from_recorded(m["test_metrics_by_humans"][h]) for m in seeds
+                  if h in m.get("test_metrics_by_humans", {})]
+        mine = [SeedResult.from_recorded(by_crowd[h])]
+        paired = seed_mean_difference(mine, theirs) if len(theirs) == len(seeds) else None
+        if paired:  # and against each seed, paired on the same cases
+            each = " / ".join(f"{seed_difference(mine, [seed]):+.3f}" for seed in theirs)
+            cell += f"; vs the seeds' mean {paired_cell(*paired)}, vs each seed {each}"
+        success.append(cell)
+    first = next(iter(by_crowd), "")
+    command = by_crowd.get(first, {}).get("command", "").replace(f"--humans {first}", "--humans N")
+    return [f"| {folder.name}@ensemble | {members} | {metric} | " + " | ".join(cells)
+            + f" | plans with the mean value of the seeds: `{command}` |"
+            for metric, cells in (("success", success), ("collision", collision))]
 
 
 def write_checkpoint_tables(page: Path, readme: Path | None, root: Path | None = None) -> list[Path]:

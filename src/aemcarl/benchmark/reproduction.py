@@ -257,20 +257,37 @@ def seed_mean_difference(a: list, b: list, metric: str = "success_rate") -> tupl
     A seed is a `SeedResult` or its {case: success} alone (success only). None without per-case records
     (recorded rates only) or without shared cases.
     """
-    cases = [_case_records(s) for s in a + b]
-    if not a or not b or any(c is None for c in cases):
+    paired = _paired_records(a, b)
+    if paired is None:
         return None
-    common = sorted(set.intersection(*(set(c) for c in cases)))
-    if len(common) < 2:
-        return None
-    records = np.array([[c[case] for c in cases] for case in common], dtype=float)  # (cases, seeds, 3)
-    mine, theirs = records[:, : len(a)], records[:, len(a):]
+    mine, theirs = paired
 
     def statistic(rows: np.ndarray) -> float:
         return _metric(rows, metric)
 
     p = paired_bootstrap(theirs, mine, statistic, resamples=RESAMPLES)
     return statistic(mine) - statistic(theirs), p
+
+
+def seed_difference(a: list, b: list, metric: str = "success_rate") -> float | None:
+    """`seed_mean_difference` without its p (no bootstrap): A's mean over seeds minus B's on their shared cases."""
+    paired = _paired_records(a, b)
+    return None if paired is None else _metric(paired[0], metric) - _metric(paired[1], metric)
+
+
+def _paired_records(a: list, b: list) -> tuple[np.ndarray, np.ndarray] | None:
+    """A's and B's per-case records on the cases every seed shares, or None where a seed has none.
+
+    Shape: each (cases, seeds of A or B, 3), a case's (success, steps in danger, steps).
+    """
+    cases = [_case_records(s) for s in a + b]
+    if not a or not b or any(c is None for c in cases):
+        return None
+    common = sorted(set.intersection(*(set(c) for c in cases)))
+    if len(common) < 2:
+        return None
+    records = np.array([[c[case] for c in cases] for case in common], dtype=float)
+    return records[:, : len(a)], records[:, len(a):]
 
 
 def _case_records(seed) -> dict[int, CaseRecord] | None:

@@ -55,16 +55,16 @@ def shipped_checkpoint(name: str) -> Path:
     return folder / f"{base}.pt" if seed is None else folder / "seeds" / f"{base}@{seed}.pt"
 
 
-def ensemble_record(name: str) -> Path:
+def ensemble_record(name: str, root: Path | None = None) -> Path:
     """Where `NAME@ensemble`'s recorded evaluations live (`evaluate --record`): NAME/ensemble/NAME@ensemble.json.
 
     A manifest without weights (the members are the shipped seeds), apart from the seeds' folder so that it
-    is never taken for a seed or a checkpoint.
+    is never taken for a seed or a checkpoint. `root` is the checkpoints folder (the package's by default).
     """
     base = ensemble_base(name)
     if base is None:
         raise ConfigError(f"policy {name!r} is not a seed ensemble (NAME@ensemble)")
-    return shipped_root() / base / ENSEMBLE / f"{base}@{ENSEMBLE}.json"
+    return (root or shipped_root()) / base / ENSEMBLE / f"{base}@{ENSEMBLE}.json"
 
 
 def checkpoint_files(name: str) -> list[Path]:

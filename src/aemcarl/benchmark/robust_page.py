@@ -4,8 +4,8 @@
 replay of each recording; a cell both suites play (circle crossing, 20 ORCA humans) is the same seeded
 episodes and shown once; the failure figures (`[render] failures`) are copied beside the page.
 `robust-targets`: `aemcarl_robust`'s seeds against their targets, on the circle from the seeds' manifests
-(`aemcarl evaluate --policy aemcarl_robust@SEED --preset paper --humans N --cases 500 --record`; N = 30 for
-the default checkpoint, seed 0, whose entry is read for seed 0), and on each recording from a folder of
+(`aemcarl evaluate --policy aemcarl_robust@SEED --preset paper --humans N --cases 500 --record`, N = 5 to
+30), and on each recording from a folder of
 `aemcarl evaluate --policy aemcarl_robust --seeds all --preset paper --scenario replay --recording REC
 --cases 200 --out DIR/aemcarl_robust-REC.json` results (the same with `sarl_robust`, and `orca` without
 `--seeds`).
@@ -124,15 +124,15 @@ REPLAY_TARGET = 0.95
 TARGETS_INTRO = """## Robust crowds: aemcarl_robust against its targets
 
 `aemcarl_robust` is AEMCARL fine-tuned on crowds of 5-20 humans per episode (three training seeds,
-`NAME@SEED`; the default is seed 0). Circle crossing, paper preset, invisible robot, 500 test cases
-(`aemcarl evaluate --policy aemcarl_robust@SEED --preset paper --humans N --cases 500 --record`; at 30
-humans the circle widens to 7.5 m and the time limit to 37.5 s by the documented rule). Replay: 200 test
-crossings of each shipped recording (`aemcarl evaluate --policy aemcarl_robust --seeds all --preset paper
---scenario replay --recording REC --cases 200`, `sarl_robust` the same way, ORCA without `--seeds`).
-`sarl_robust` is SARL fine-tuned by the same command (its seeds from `sarl_paper@SEED`, seed 0 from the
-default `sarl`); its circle rows come from its seeds' manifests. Regenerate with `aemcarl report
-robust-targets --results runs/replay`. Each gap is the three-seed mean's distance to the target; "-" is a
-cell not measured yet.
+`NAME@SEED`; the default is seed 1, the best `crowds` validation). Circle crossing, paper preset, invisible
+robot, 500 test cases (`aemcarl evaluate --policy aemcarl_robust@SEED --preset paper --humans N --cases 500
+--record`; at 30 humans the circle widens to 7.5 m and the time limit to 37.5 s by the documented rule).
+Replay: 200 test crossings of each shipped recording (`aemcarl evaluate --policy aemcarl_robust --seeds all
+--preset paper --scenario replay --recording REC --cases 200`, `sarl_robust` the same way, ORCA without
+`--seeds`). `sarl_robust` is SARL fine-tuned by the same command (its seeds from `sarl_paper@SEED`, seed 0
+from the default `sarl`); its circle rows come from its seeds' manifests. Regenerate with `aemcarl report
+robust-targets --results runs/replay`. Each gap is the three-seed mean's distance to the target; "-" is a cell
+not measured yet.
 
 """
 
@@ -142,20 +142,13 @@ def _manifest(name: str) -> dict:
 
 
 def _seed_metrics(name: str = "aemcarl_robust") -> dict[int, dict[str, dict]]:
-    """Per seed, per crowd size: the recorded 500-case test metrics (seed 0 also from the default's manifest).
-
-    A seed not shipped yet has no entry.
-    """
+    """Per seed, per crowd size: the recorded 500-case test metrics; a seed not shipped yet has no entry."""
     out = {}
     for seed in SEEDS:
         try:
             out[seed] = dict(_manifest(f"{name}@{seed}").get("test_metrics_by_humans", {}))
         except FileNotFoundError:
             out[seed] = {}
-    default = _manifest(name)
-    if default["train"]["seed"] == 0:
-        for crowd, entry in default.get("test_metrics_by_humans", {}).items():
-            out[0].setdefault(crowd, entry)
     return out
 
 

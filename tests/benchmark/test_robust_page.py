@@ -32,6 +32,22 @@ def test_robust_targets_reads_every_seed_and_states_each_gap(tmp_path):
     assert "0.930 +- 0.030" in eth and "| 0.020 |" in eth and "+0.195" in eth  # mean, short by, mean - ORCA
     assert "| 0.300 +- 0.141 |" in eth  # sarl_robust over its seeds
     assert next(line for line in replay if line.startswith("| ucy_zara01 |")).count("-") >= 9  # not played yet
+    assert targets.ensemble_replay_table(tmp_path) == ""  # no ensemble played
+
+
+def test_the_ensemble_on_a_recording_is_paired_with_each_seed(tmp_path):
+    wins = {"0": 6, "1": 9, "2": 8}  # of 10 crossings, the first N won
+    episodes = {s: [{"case": c, "outcome": "success" if c < n else "collision"} for c in range(10)]
+                for s, n in wins.items()}
+    seeds = {s: {"success_rate": n / 10} for s, n in wins.items()}
+    (tmp_path / "aemcarl_robust-eth_univ.json").write_text(json.dumps({"seeds": seeds, "episodes": episodes}))
+    ensemble = [{"case": c, "outcome": "success" if c < 10 else "collision"} for c in range(10)]
+    (tmp_path / "aemcarl_robust@ensemble-eth_univ.json").write_text(json.dumps(
+        {"success_rate": 1.0, "collision_rate": 0.0, "episodes": ensemble}))
+    table = robust_page.ensemble_replay_table(tmp_path)
+    row = next(line for line in table.splitlines() if line.startswith("| aemcarl_robust@ensemble | eth_univ |"))
+    assert "| 1.000 | 0.000 | +0.233 |" in row  # against the seeds' mean 0.767
+    assert "+0.400 (0.12) / +0.100 (1) / +0.200 (0.5)" in row  # exact McNemar, 4 / 1 / 2 discordant: p = 2 / 2^4, ...
 
 
 def test_robust_section_merges_the_two_suites_and_shows_a_shared_cell_once():

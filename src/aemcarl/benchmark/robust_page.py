@@ -240,6 +240,38 @@ def replay_table(folder: Path) -> str:
     return "\n".join(lines)
 
 
+ENSEMBLES = ("aemcarl_robust", "sarl_robust")
+
+
+def ensemble_replay_table(folder: Path) -> str:
+    """`NAME@ensemble` on each recording against the seeds it plans with, paired on the same crossings.
+
+    Read from `NAME@ensemble-REC.json` (`aemcarl evaluate --policy NAME@ensemble ... --out`) beside the seeds'
+    `NAME-REC.json`; "" where no ensemble was played.
+    """
+    rows = []
+    for name in ENSEMBLES:
+        for rec in RECORDINGS:
+            ensemble, seeds = _load(folder, f"{name}@ensemble-{rec}"), _load(folder, f"{name}-{rec}")
+            if ensemble is None:
+                continue
+            cells = [f"{ensemble['success_rate']:.3f}", f"{ensemble['collision_rate']:.3f}", "-", "-"]
+            if seeds is not None and "episodes" in seeds and "episodes" in ensemble:
+                mine = _successes(ensemble["episodes"])
+                rates = [seeds["seeds"][str(s)]["success_rate"] for s in SEEDS if str(s) in seeds["seeds"]]
+                cells[2] = f"{ensemble['success_rate'] - float(np.mean(rates)):+.3f}"
+                each = [paired_success_difference(mine, _successes(seeds["episodes"].get(str(s), []))) for s in SEEDS]
+                cells[3] = " / ".join("-" if p is None else f"{p[0]:+.3f} ({p[1]:.2g})" for p in each)
+            rows.append(f"| {name}@ensemble | {rec} | " + " | ".join(cells) + " |")
+    if not rows:
+        return ""
+    return "\n".join(["The seeds' ensemble (`NAME@ensemble`: one plan from the mean value of the three seeds) on the "
+                      "same crossings (`aemcarl evaluate --policy NAME@ensemble --preset paper --scenario replay "
+                      "--recording REC --cases 200`):", "",
+                      "| ensemble | recording | success | collision | - the seeds' mean | - each seed, paired "
+                      "(McNemar p) |", "|---|---|---|---|---|---|", *rows])
+
+
 def _seed_spread(result: dict) -> str:
     """A result's success: over its seeds (mean +- std) when it played several (`--seeds all`)."""
     if "seeds" in result:
@@ -286,5 +318,6 @@ def write_targets_section(page: Path, replays: Path) -> Path:
         raise ConfigError(f"report robust-targets: no folder {str(replays)!r} of the replays' `aemcarl evaluate "
                           "--out DIR/POLICY-RECORDING.json` results")
     rewrite_section(page, TARGETS_BEGIN, TARGETS_END,
-                    TARGETS_INTRO + circle_table() + "\n\n" + replay_table(replays) + "\n")
+                    TARGETS_INTRO + circle_table() + "\n\n" + replay_table(replays) + "\n"
+                    + (f"\n{table}\n" if (table := ensemble_replay_table(replays)) else ""))
     return page

@@ -269,3 +269,25 @@ def test_a_recording_under_another_protocol_is_left_out_and_named(tmp_path):
     assert sorted(recorded_rates(tmp_path)) == ["lm_sarl_linear", "rgl_linear"]
     assert off_protocol_notes(tmp_path) == ["lstm_rl at 20 humans (time_step 0.25 instead of 0.2, time_limit 25.0 "
                                             "instead of 20.0, outcome_order timeout_first instead of collision_first)"]
+
+
+def test_the_seed_ensembles_are_paired_with_each_other_and_with_their_own_seeds(tmp_path):
+    from aemcarl.benchmark.reproduction import _ensemble_section
+
+    def recorded(wins: int, cases: int = 100) -> dict:
+        ids = ",".join(map(str, range(cases)))
+        return {"success_rate": wins / cases, "outcomes": {"case": ids, "success": "1" * wins + "0" * (cases - wins),
+                                                          "danger_steps": ",".join("0" * cases), "steps": ids}}
+
+    for name, wins in (("aemcarl", 90), ("sarl_paper", 80)):
+        (tmp_path / name / "ensemble").mkdir(parents=True)
+        (tmp_path / name / "ensemble" / f"{name}@ensemble.json").write_text(json.dumps(
+            {"policy": f"{name}@ensemble", "test_metrics_by_humans": {"20": recorded(wins)}}))
+    seeds = {"aemcarl": {20: [SeedResult.from_recorded(recorded(w)) for w in (60, 70, 80)]},
+             "sarl_paper": {20: [SeedResult.from_recorded(recorded(w)) for w in (75, 80, 85)]}}
+    lines = _ensemble_section(seeds, checkpoints=tmp_path)
+    row = next(line for line in lines if line.startswith("| 20 |"))
+    assert row.startswith("| 20 | 0.900 | 0.800 | +0.100 (p < 0.0001) | +0.200 (p < 0.0001) | +0.000 (p = ")
+    assert not any(line.startswith("| 5 |") for line in lines)  # a crowd without both ensembles is left out
+    (tmp_path / "sarl_paper" / "ensemble" / "sarl_paper@ensemble.json").unlink()
+    assert _ensemble_section(seeds, checkpoints=tmp_path) == []  # one ensemble alone: no section

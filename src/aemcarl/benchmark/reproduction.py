@@ -422,6 +422,50 @@ def _merged(cells: list[tuple[str, int]]) -> str:
     return ", ".join(f"{subject} at {', '.join(map(str, humans))} humans" for subject, humans in sizes.items())
 
 
+ENSEMBLED = ("aemcarl", "sarl_paper")
+"""The methods whose seed ensembles (`NAME@ensemble`) the page sets side by side."""
+
+
+def ensemble_results(checkpoints: Path | None = None) -> dict[str, dict[int, SeedResult]]:
+    """Each `NAME@ensemble` recording of `ENSEMBLED` per crowd size (`evaluate --policy NAME@ensemble --record`)."""
+    from aemcarl.policies.loading import ensemble_record
+
+    out: dict[str, dict[int, SeedResult]] = {}
+    for name in ENSEMBLED:
+        record = ensemble_record(f"{name}@ensemble", root=checkpoints)
+        if record.is_file():
+            recorded = json.loads(record.read_text()).get("test_metrics_by_humans") or {}
+            out[name] = {int(h): SeedResult.from_recorded(m) for h, m in recorded.items() if h.isdigit()}
+    return out
+
+
+def _ensemble_section(data: dict[str, dict[int, list[SeedResult]]], checkpoints: Path | None = None) -> list[str]:
+    """AEMCARL's seed ensemble against SARL's, and each against the mean of its own seeds, paired by case."""
+    from aemcarl.benchmark.report import label
+
+    ensembles = ensemble_results(checkpoints)
+    if len(ensembles) < len(ENSEMBLED):
+        return []
+    first, second = ENSEMBLED
+    lines = ["## Beyond the paper: seed ensembles", "",
+             "`NAME@ensemble` plans with the mean value of a method's three shipped seeds (one decision, every "
+             "seed's network on the same candidates; `aemcarl evaluate --policy NAME@ensemble --preset paper "
+             "--humans N --cases 500 --record`). Success on the same 500 test cases, paired (A - B, bootstrap p); "
+             "the seeds' mean is the claims' three-seed figure.", "",
+             f"| humans | {label(first)} ensemble | {label(second)} ensemble | {first} - {second} ensembles | "
+             f"{first} ensemble - its seeds' mean | {second} ensemble - its seeds' mean |", "|---|---|---|---|---|---|"]
+    for humans in CROWDS:
+        cells = [ensembles[name].get(humans) for name in ENSEMBLED]
+        if any(cell is None for cell in cells):
+            continue
+        versus = seed_mean_difference([cells[0]], [cells[1]])
+        own = [seed_mean_difference([cell], data.get(name, {}).get(humans, []))
+               for name, cell in zip(ENSEMBLED, cells, strict=True)]
+        lines.append(f"| {humans} | " + " | ".join(f"{cell.rates['success_rate']:.3f}" for cell in cells) + " | "
+                     + " | ".join("-" if d is None else paired_cell(*d) for d in (versus, *own)) + " |")
+    return lines + [""] if len(lines) > 5 else []
+
+
 def paired_cell(diff: float, p: float) -> str:
     """A - B with its paired bootstrap p: `+0.120 (p = 0.0312)`, or `p < 0.0001` where no resample reversed it."""
     return f"{diff:+.3f} ({f'p = {p:.3g}' if p > 0 else f'p < {1 / RESAMPLES:g}'})"
@@ -755,6 +799,7 @@ def reproduction_page(results: Path | None, runs: list[Path], figures: Path | No
         notes = [f"where: {split}"] * bool(split and result in ("not reproduced", "not shown (within the noise)"))
         notes += [f"{'also' if result == 'not reproduced' else 'why'}: {why}" for why in gaps]
         lines += [f"- {note}" for note in notes] + [""] * bool(notes)
+    lines += _ensemble_section(data)
     lines += _study_section(list(study)) + ["",
               "## The ablations: adaptive depth and the adaptive reward", "",
               "AEMCARL (adaptive halting of its hierarchical GRU, the collision-probability reward) against the "

@@ -291,3 +291,16 @@ def test_the_seed_ensembles_are_paired_with_each_other_and_with_their_own_seeds(
     assert not any(line.startswith("| 5 |") for line in lines)  # a crowd without both ensembles is left out
     (tmp_path / "sarl_paper" / "ensemble" / "sarl_paper@ensemble.json").unlink()
     assert _ensemble_section(seeds, checkpoints=tmp_path) == []  # one ensemble alone: no section
+
+
+def test_the_one_step_note_stands_only_where_no_adaptive_token_halted_after_one_step():
+    from aemcarl.benchmark.reproduction import _one_step_note
+
+    def seed(one: float) -> SeedResult:
+        return SeedResult({"success_rate": 1.0}, gru_usage={"1": one, "2": 0.5 - one, "3": 0.5})
+
+    never = {"aemcarl": {5: [seed(0.0)] * 3}, "aemcarl_vanilla": {20: [seed(0.0)]}}
+    note = _one_step_note(never)
+    assert "in any of their 4 recordings" in note[0] and "1 - eps = 0.95" in note[0]
+    assert _one_step_note({**never, "aemcarl_vanilla": {20: [seed(0.01)]}}) == []  # one token did
+    assert _one_step_note({}) == []  # nothing recorded, nothing claimed

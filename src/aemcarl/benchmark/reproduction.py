@@ -516,7 +516,22 @@ def _ablation_table(data: dict[str, dict[int, list[SeedResult]]],
             steps = " / ".join(f"{np.mean([u.get(k, 0.0) for u in shares]):.2f}" for k in "123") if shares else "-"
             lines.append(f"| {label(method)} | {humans} | {len(seeds)} | {_rate_cell(seeds)} | "
                          f"{_rate_cell(seeds, 'danger_frequency')} | {steps} |")
-    return lines + [""]
+    return lines + [""] + _one_step_note(usage)
+
+
+def _one_step_note(usage: dict[str, dict[int, list[SeedResult]]]) -> list[str]:
+    """Why the adaptive models' tokens never stop after one step, where every recording says so."""
+    from aemcarl.models.aemcarl import AdaptiveHalting
+
+    shares = [s.gru_usage.get("1", 0.0) for method in ADAPTIVE for seeds in usage.get(method, {}).values()
+              for s in seeds if s.gru_usage]
+    if not shares or max(shares) > 0:
+        return []
+    threshold = 1 - AdaptiveHalting().epsilon
+    return [f"No token of an adaptive model ({', '.join(ADAPTIVE)}) halts after one GRU step in any of their "
+            f"{len(shares)} recordings: halting there needs the first halting probability alone to reach 1 - eps "
+            f"= {threshold:.2f}, and the paper's rule has no ponder cost that would pay for stopping early, so "
+            "the halting unit only chooses between two and three steps.", ""]
 
 
 def budget_table(data: dict[str, dict[int, list[SeedResult]]]) -> list[str]:
@@ -609,10 +624,14 @@ def plot_crowds(data: dict[str, dict[int, list[SeedResult]]], methods: tuple[str
     return path
 
 
+ADAPTIVE = ("aemcarl", "aemcarl_vanilla")
+"""The variants that halt adaptively (the fixed-depth ablations take the same steps for every token)."""
+
+
 def _gru_usage_rows(usage: dict[str, dict[int, list[SeedResult]]]) -> list[dict]:
     """AEMCARL's and the vanilla reward's seed-mean GRU usage per crowd size, as `plot_gru_usage` reads them."""
     rows = []
-    for method in ("aemcarl", "aemcarl_vanilla"):
+    for method in ADAPTIVE:
         for humans, seeds in sorted(usage.get(method, {}).items()):
             shares = [s.gru_usage for s in seeds if s.gru_usage]
             if shares:

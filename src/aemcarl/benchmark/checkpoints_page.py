@@ -19,9 +19,10 @@ HEADLINE_BEGIN, HEADLINE_END = "<!-- headline table: aemcarl report checkpoints 
 SEEDS_BEGIN, SEEDS_END = "<!-- seeds table: aemcarl report checkpoints -->", "<!-- end seeds table -->"
 
 CROWDS = ("5", "10", "15", "20")
-HEADLINE = ("aemcarl", "aemcarl_robust", "aemcarl_linear", "aemcarl_mp", "sarl", "sarl_paper", "sarl_robust",
-            "lm_sarl", "rgl_linear", "mp_rgl_multistep", "g_gcnrl", "aemcarl_vanilla")
-"""The policies of the README's table (the rest are on docs/checkpoints.md)."""
+HEADLINE = ("aemcarl", "aemcarl@ensemble", "aemcarl_robust", "aemcarl_linear", "aemcarl_mp", "sarl", "sarl_paper",
+            "sarl_paper@ensemble", "sarl_robust", "lm_sarl", "rgl_linear", "mp_rgl_multistep", "g_gcnrl",
+            "aemcarl_vanilla")
+"""The policies of the README's table (the rest are on docs/checkpoints.md); NAME@ensemble is its seeds' plan."""
 
 
 def checkpoint_table(root: Path) -> str:
@@ -54,9 +55,18 @@ def validation_rule(manifest: dict) -> str:
 def headline_table(root: Path) -> str:
     """Success rate at 5 / 10 / 15 / 20 humans (500 test cases each) of the `HEADLINE` policies."""
     lines = ["| policy | trained under preset | lookahead | 5 | 10 | 15 | 20 humans |", "|---|---|---|---|---|---|---|"]
+    from aemcarl.policies.loading import ensemble_base, ensemble_record
+
     for name in HEADLINE:
-        m = json.loads((root / name / f"{name}.json").read_text())
-        by = m.get("test_metrics_by_humans", {})
+        if (base := ensemble_base(name)) is None:
+            m = by_manifest = json.loads((root / name / f"{name}.json").read_text())
+        else:  # the recorded plan of the seeds; its preset and lookahead are its members'
+            record = ensemble_record(name, root=root)
+            if not record.is_file():
+                continue
+            by_manifest = json.loads(record.read_text())
+            m = json.loads((root / base / "seeds" / f"{by_manifest['ensemble_of'][0]}.json").read_text())
+        by = by_manifest.get("test_metrics_by_humans", {})
         cells = [f"{by[h]['success_rate']:.3f}" if h in by else "-" for h in ("5", "10", "15", "20")]
         preset = m.get("train", {}).get("sim_preset", "?")
         lines.append(f"| {name} | {preset} | {m.get('lookahead', '?')} | " + " | ".join(cells) + " |")

@@ -54,9 +54,9 @@ def validation_rule(manifest: dict) -> str:
 
 def headline_table(root: Path) -> str:
     """Success rate at 5 / 10 / 15 / 20 humans (500 test cases each) of the `HEADLINE` policies."""
-    lines = ["| policy | trained under preset | lookahead | 5 | 10 | 15 | 20 humans |", "|---|---|---|---|---|---|---|"]
     from aemcarl.policies.loading import ensemble_base, ensemble_record
 
+    lines = ["| policy | trained under preset | lookahead | 5 | 10 | 15 | 20 humans |", "|---|---|---|---|---|---|---|"]
     for name in HEADLINE:
         if (base := ensemble_base(name)) is None:
             m = by_manifest = json.loads((root / name / f"{name}.json").read_text())

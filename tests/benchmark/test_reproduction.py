@@ -289,6 +289,8 @@ def test_the_seed_ensembles_are_paired_with_each_other_and_with_their_own_seeds(
     row = next(line for line in lines if line.startswith("| 20 |"))
     assert row.startswith("| 20 | 0.900 | 0.800 | +0.100 (p < 0.0001) | +0.200 (p < 0.0001) | +0.000 (p = ")
     assert not any(line.startswith("| 5 |") for line in lines)  # a crowd without both ensembles is left out
+    assert any(line.startswith("Claim 1 asked of the ensembles: at 20 humans the AEMCARL ensemble's 0.900 is above "
+                               "the paper's 0.74, and aemcarl - sarl_paper ensembles is +0.100") for line in lines)
     (tmp_path / "sarl_paper" / "ensemble" / "sarl_paper@ensemble.json").unlink()
     assert _ensemble_section(seeds, checkpoints=tmp_path) == []  # one ensemble alone: no section
 

@@ -463,7 +463,19 @@ def _ensemble_section(data: dict[str, dict[int, list[SeedResult]]], checkpoints:
                for name, cell in zip(ENSEMBLED, cells, strict=True)]
         lines.append(f"| {humans} | " + " | ".join(f"{cell.rates['success_rate']:.3f}" for cell in cells) + " | "
                      + " | ".join("-" if d is None else paired_cell(*d) for d in (versus, *own)) + " |")
-    return lines + [""] if len(lines) > 5 else []
+    if len(lines) == 6:
+        return []
+    claim = CLAIMS[0]  # the dense-crowd figure, asked of the ensemble
+    humans = claim.crowds[-1]
+    dense, rival = ensembles[first].get(humans), ensembles[second].get(humans)
+    if dense is not None and rival is not None and claim.target is not None:
+        rate = dense.rates["success_rate"]
+        versus = seed_mean_difference([dense], [rival])
+        lines += ["", f"Claim 1 asked of the ensembles: at {humans} humans the {label(first)} ensemble's {rate:.3f} "
+                  f"is {'above' if rate >= claim.target else 'below'} the paper's {claim.target:.2f}, and "
+                  f"{first} - {second} ensembles is " + ("unpaired" if versus is None else paired_cell(*versus))
+                  + " (one ensemble of each, so no verdict by the claims' rule of three seeds)."]
+    return lines + [""]
 
 
 def paired_cell(diff: float, p: float) -> str:
@@ -818,7 +830,6 @@ def reproduction_page(results: Path | None, runs: list[Path], figures: Path | No
         notes = [f"where: {split}"] * bool(split and result in ("not reproduced", "not shown (within the noise)"))
         notes += [f"{'also' if result == 'not reproduced' else 'why'}: {why}" for why in gaps]
         lines += [f"- {note}" for note in notes] + [""] * bool(notes)
-    lines += _ensemble_section(data)
     lines += _study_section(list(study)) + ["",
               "## The ablations: adaptive depth and the adaptive reward", "",
               "AEMCARL (adaptive halting of its hierarchical GRU, the collision-probability reward) against the "
@@ -833,6 +844,7 @@ def reproduction_page(results: Path | None, runs: list[Path], figures: Path | No
                   "(figures/reproduction_ablations.png)", ""]
         if plot_gru_usage(_gru_usage_rows(recorded), figures / "reproduction_gru_usage.png"):
             lines += ["![GRU steps per token against crowd size](figures/reproduction_gru_usage.png)", ""]
+    lines += _ensemble_section(data)
     lines.pop()  # the blank line after the section's last block
     if runs:
         from aemcarl.benchmark.curves import budget_decision, curve_trend, plot_curves, summarize_curves

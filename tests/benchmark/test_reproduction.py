@@ -260,15 +260,16 @@ def test_a_recording_under_another_protocol_is_left_out_and_named(tmp_path):
     paper = suite_protocol(20)
     assert paper["time_step"] == 0.2 and paper["outcome_order"] == "collision_first" and not paper["robot_visible"]
     crowdnav = {**paper, "time_step": 0.25, "time_limit": 25.0, "outcome_order": "timeout_first"}
-    for name, protocol in (("lstm_rl", crowdnav), ("rgl_linear", paper), ("lm_sarl_linear", None)):
+    for name, protocol in (("lstm_rl_paper", crowdnav), ("rgl_linear", paper), ("lm_sarl_linear", None)):
         (tmp_path / name).mkdir()
         recorded = {"success_rate": 0.5, "danger_frequency": 0.1}
         if protocol is not None:  # an older recording without a protocol counts as the page's
             recorded["protocol"] = protocol
         (tmp_path / name / f"{name}.json").write_text(json.dumps({"test_metrics_by_humans": {"20": recorded}}))
     assert sorted(recorded_rates(tmp_path)) == ["lm_sarl_linear", "rgl_linear"]
-    assert off_protocol_notes(tmp_path) == ["lstm_rl at 20 humans (time_step 0.25 instead of 0.2, time_limit 25.0 "
-                                            "instead of 20.0, outcome_order timeout_first instead of collision_first)"]
+    assert off_protocol_notes(tmp_path) == ["lstm_rl_paper at 20 humans (time_step 0.25 instead of 0.2, time_limit "
+                                            "25.0 instead of 20.0, outcome_order timeout_first instead of "
+                                            "collision_first)"]
 
 
 def test_the_seed_ensembles_are_paired_with_each_other_and_with_their_own_seeds(tmp_path):

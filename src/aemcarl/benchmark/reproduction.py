@@ -42,8 +42,8 @@ PAPER_TABLE_II = {  # the paper's Table II: 5 humans, invisible robot, 500 rando
 
 METRICS = {"success_rate": ("success", True), "danger_frequency": ("frequency in danger", False)}
 """The metrics a claim may be about: (what the page calls it, whether higher is better)."""
-BASELINES = ("sarl_paper", "lstm_rl", "rgl_linear", "lm_sarl_linear", "mp_rgl_onestep", "mp_rgl_multistep")
-"""The baselines of the paper's success and danger figures, SARL trained by AEMCARL's own command."""
+BASELINES = ("sarl_paper", "lstm_rl_paper", "rgl_linear", "lm_sarl_linear", "mp_rgl_onestep", "mp_rgl_multistep")
+"""The baselines of the paper's success and danger figures, SARL and LSTM-RL trained by AEMCARL's own command."""
 ABLATIONS = ("aemcarl_gru1", "aemcarl_gru2", "aemcarl_gru3", "aemcarl_vanilla")
 FULL_BUDGET = ("aemcarl_full", "sarl_full")
 """AEMCARL and SARL trained at the paper's budget (`--schedule aemcarl_paper`), shipped as they finish."""

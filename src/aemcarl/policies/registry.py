@@ -45,6 +45,8 @@ class LearnedPolicySpec:
 LEARNED: dict[str, LearnedPolicySpec] = {
     "cadrl": LearnedPolicySpec("cadrl", CADRL, multiagent_training=False),
     "lstm_rl": LearnedPolicySpec("lstm_rl", LSTMRL, FeatureSpec(sort_by_distance=True)),
+    # LSTM-RL trained by AEMCARL's own command on the paper preset (as sarl_paper for SARL): the reproduction's pair.
+    "lstm_rl_paper": LearnedPolicySpec("lstm_rl_paper", LSTMRL, FeatureSpec(sort_by_distance=True)),
     "sarl": LearnedPolicySpec("sarl", SARL),
     # SARL trained by AEMCARL's own command (paper preset, same schedule, validation and seeds): the fair pair.
     "sarl_paper": LearnedPolicySpec("sarl_paper", SARL),

@@ -149,7 +149,11 @@ def _study_run(folder, reward: dict, success: float, seed: int = 0, policy: str 
     """A training run folder of the reward study, its best.json holding a recorded evaluation at 20 humans."""
     folder.mkdir(parents=True)
     overrides = {"reward": {"kind": "adaptive", **reward}} if reward else {}
-    (folder / "config.json").write_text(json.dumps({"train": {"policy": policy, "sim_overrides": overrides}}))
+    flags = "".join(f" --{key.replace('_', '-')} {value}" for key, value in reward.items())
+    command = (f"aemcarl train --policy {policy} --preset paper --seeds {seed} --out {folder.parent}{flags} "
+               "--episodes 2000")
+    (folder / "config.json").write_text(json.dumps({"train": {"policy": policy, "sim_overrides": overrides},
+                                                    "command": command}))
     wins = _successes(success, 1, cases, shift=seed)[0]
     outcomes = {"case": ",".join(map(str, range(cases))),
                 "success": "".join("1" if wins[c] else "0" for c in range(cases)),
@@ -159,7 +163,7 @@ def _study_run(folder, reward: dict, success: float, seed: int = 0, policy: str 
 
 
 def test_the_reward_study_reads_one_parameter_per_run_and_pairs_the_extreme_values(tmp_path, capsys):
-    from aemcarl.benchmark.reproduction import study_points, study_verdict
+    from aemcarl.benchmark.reproduction import study_commands, study_points, study_verdict
 
     for seed in range(3):
         _study_run(tmp_path / f"default/seed{seed}", {}, 0.5, seed)
@@ -168,6 +172,7 @@ def test_the_reward_study_reads_one_parameter_per_run_and_pairs_the_extreme_valu
             _study_run(tmp_path / f"{parameter}_high/seed{seed}", {parameter: high}, 0.8, seed)
     runs = sorted(p for p in tmp_path.iterdir())
     points, missing = study_points(runs)
+    assert study_commands(runs) == ["aemcarl train --policy aemcarl --preset paper --episodes 2000"]  # one command
     assert not missing and len(points[("beta", 2.0)]) == 3  # the default run is every parameter's default point
     assert len(points[("sigma_xy", 2.0)]) == 3 and ("sigma_xy", 1.0) not in points
     result, evidence = study_verdict(points, missing)

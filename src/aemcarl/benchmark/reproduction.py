@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import functools
 import json
+import re
 from collections import defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -739,9 +740,11 @@ def _study_section(paths: list[Path]) -> list[str]:
     if not paths:
         return [claim + "**not testable here yet**.", "",
                 "- why: no models trained over the reward's parameters (`--study RUN...`). The study is one AEMCARL "
-                "training of 2,000 episodes per value (`aemcarl train --policy aemcarl --preset paper --episodes "
-                "2000 --dt-agent T --test-cases 0`, likewise `--dt-obstacle`, `--beta`, `--sigma-xy`, "
-                "`--sigma-theta`; a run at the defaults is every parameter's default point), each evaluated on 100 "
+                "training of 2,000 episodes per value and seed (AEMCARL's seeds' command at 2,000 episodes: `aemcarl "
+                "train --policy aemcarl --preset paper --seeds S --out runs/reward_study/NAME --il-epochs 10 "
+                "--episodes 2000 --train-batches 10 --val-interval 1000 --validation crowds --val-cases 50 "
+                "--test-cases 0 --dt-agent T`, likewise `--dt-obstacle`, `--beta`, `--sigma-xy`, `--sigma-theta`; "
+                "a run at the defaults is every parameter's default point), each evaluated on 100 "
                 f"test cases at {STUDY_HUMANS} humans (`aemcarl evaluate --checkpoint RUN/best.pt --preset paper "
                 f"--humans {STUDY_HUMANS} --cases 100 --record`)."]
     points, missing = study_points(paths)
@@ -751,7 +754,22 @@ def _study_section(paths: list[Path]) -> list[str]:
     order = sorted(points, key=lambda point: (REWARD_PARAMETERS.index(point[0]), point[1]))
     lines += [f"| {parameter} | {value:g} | {len(points[(parameter, value)])} | "
               f"{_rate_cell(points[(parameter, value)])} |" for parameter, value in order]
-    return lines + [""] + [f"- {e}" for e in evidence]
+    trained = [f"`{command}`" for command in study_commands(paths)]
+    return (lines + ["", f"Trained by {' and '.join(trained)}, each run with its seed, its folder and at most one "
+                         "parameter's flag (`--dt-agent`, `--dt-obstacle`, `--beta`, `--sigma-xy`, `--sigma-theta`); "
+                         "evaluated by `aemcarl evaluate --checkpoint RUN/best.pt --preset paper --humans "
+                         f"{STUDY_HUMANS} --cases 100 --record`.", ""] + [f"- {e}" for e in evidence])
+
+
+STUDY_FLAGS = re.compile(r" --(?:seeds|seed|out|dt-agent|dt-obstacle|beta|sigma-xy|sigma-theta) \S+| --resume")
+"""What a study run's command may vary: its seed, its folder, the one parameter studied, and resuming."""
+
+
+def study_commands(paths: list[Path]) -> list[str]:
+    """The commands that trained a study's runs (config.json), without what each run varies (`STUDY_FLAGS`)."""
+    commands = (json.loads((run / "config.json").read_text()).get("command", "")
+                for path in paths for run in _study_runs(Path(path)))
+    return list(dict.fromkeys(STUDY_FLAGS.sub("", command) for command in commands))
 
 
 CURVE_METHODS = ("aemcarl", "sarl_paper", *FULL_BUDGET)

@@ -149,7 +149,11 @@ def _study_run(folder, reward: dict, success: float, seed: int = 0, policy: str 
     """A training run folder of the reward study, its best.json holding a recorded evaluation at 20 humans."""
     folder.mkdir(parents=True)
     overrides = {"reward": {"kind": "adaptive", **reward}} if reward else {}
-    (folder / "config.json").write_text(json.dumps({"train": {"policy": policy, "sim_overrides": overrides}}))
+    flags = "".join(f" --{key.replace('_', '-')} {value}" for key, value in reward.items())
+    command = (f"aemcarl train --policy {policy} --preset paper --seeds {seed} --out {folder.parent}{flags} "
+               "--episodes 2000")
+    (folder / "config.json").write_text(json.dumps({"train": {"policy": policy, "sim_overrides": overrides},
+                                                    "command": command}))
     wins = _successes(success, 1, cases, shift=seed)[0]
     outcomes = {"case": ",".join(map(str, range(cases))),
                 "success": "".join("1" if wins[c] else "0" for c in range(cases)),
@@ -159,7 +163,7 @@ def _study_run(folder, reward: dict, success: float, seed: int = 0, policy: str 
 
 
 def test_the_reward_study_reads_one_parameter_per_run_and_pairs_the_extreme_values(tmp_path, capsys):
-    from aemcarl.benchmark.reproduction import study_points, study_verdict
+    from aemcarl.benchmark.reproduction import study_commands, study_points, study_verdict
 
     for seed in range(3):
         _study_run(tmp_path / f"default/seed{seed}", {}, 0.5, seed)
@@ -168,6 +172,7 @@ def test_the_reward_study_reads_one_parameter_per_run_and_pairs_the_extreme_valu
             _study_run(tmp_path / f"{parameter}_high/seed{seed}", {parameter: high}, 0.8, seed)
     runs = sorted(p for p in tmp_path.iterdir())
     points, missing = study_points(runs)
+    assert study_commands(runs) == ["aemcarl train --policy aemcarl --preset paper --episodes 2000"]  # one command
     assert not missing and len(points[("beta", 2.0)]) == 3  # the default run is every parameter's default point
     assert len(points[("sigma_xy", 2.0)]) == 3 and ("sigma_xy", 1.0) not in points
     result, evidence = study_verdict(points, missing)
@@ -260,12 +265,50 @@ def test_a_recording_under_another_protocol_is_left_out_and_named(tmp_path):
     paper = suite_protocol(20)
     assert paper["time_step"] == 0.2 and paper["outcome_order"] == "collision_first" and not paper["robot_visible"]
     crowdnav = {**paper, "time_step": 0.25, "time_limit": 25.0, "outcome_order": "timeout_first"}
-    for name, protocol in (("lstm_rl", crowdnav), ("rgl_linear", paper), ("lm_sarl_linear", None)):
+    for name, protocol in (("lstm_rl_paper", crowdnav), ("rgl_linear", paper), ("lm_sarl_linear", None)):
         (tmp_path / name).mkdir()
         recorded = {"success_rate": 0.5, "danger_frequency": 0.1}
         if protocol is not None:  # an older recording without a protocol counts as the page's
             recorded["protocol"] = protocol
         (tmp_path / name / f"{name}.json").write_text(json.dumps({"test_metrics_by_humans": {"20": recorded}}))
     assert sorted(recorded_rates(tmp_path)) == ["lm_sarl_linear", "rgl_linear"]
-    assert off_protocol_notes(tmp_path) == ["lstm_rl at 20 humans (time_step 0.25 instead of 0.2, time_limit 25.0 "
-                                            "instead of 20.0, outcome_order timeout_first instead of collision_first)"]
+    assert off_protocol_notes(tmp_path) == ["lstm_rl_paper at 20 humans (time_step 0.25 instead of 0.2, time_limit "
+                                            "25.0 instead of 20.0, outcome_order timeout_first instead of "
+                                            "collision_first)"]
+
+
+def test_the_seed_ensembles_are_paired_with_each_other_and_with_their_own_seeds(tmp_path):
+    from aemcarl.benchmark.reproduction import _ensemble_section
+
+    def recorded(wins: int, cases: int = 100) -> dict:
+        ids = ",".join(map(str, range(cases)))
+        return {"success_rate": wins / cases, "outcomes": {"case": ids, "success": "1" * wins + "0" * (cases - wins),
+                                                          "danger_steps": ",".join("0" * cases), "steps": ids}}
+
+    for name, wins in (("aemcarl", 90), ("sarl_paper", 80)):
+        (tmp_path / name / "ensemble").mkdir(parents=True)
+        (tmp_path / name / "ensemble" / f"{name}@ensemble.json").write_text(json.dumps(
+            {"policy": f"{name}@ensemble", "test_metrics_by_humans": {"20": recorded(wins)}}))
+    seeds = {"aemcarl": {20: [SeedResult.from_recorded(recorded(w)) for w in (60, 70, 80)]},
+             "sarl_paper": {20: [SeedResult.from_recorded(recorded(w)) for w in (75, 80, 85)]}}
+    lines = _ensemble_section(seeds, checkpoints=tmp_path)
+    row = next(line for line in lines if line.startswith("| 20 |"))
+    assert row.startswith("| 20 | 0.900 | 0.800 | +0.100 (p < 0.0001) | +0.200 (p < 0.0001) | +0.000 (p = ")
+    assert not any(line.startswith("| 5 |") for line in lines)  # a crowd without both ensembles is left out
+    assert any(line.startswith("Claim 1 asked of the ensembles: at 20 humans the AEMCARL ensemble's 0.900 is above "
+                               "the paper's 0.74, and aemcarl - sarl_paper ensembles is +0.100") for line in lines)
+    (tmp_path / "sarl_paper" / "ensemble" / "sarl_paper@ensemble.json").unlink()
+    assert _ensemble_section(seeds, checkpoints=tmp_path) == []  # one ensemble alone: no section
+
+
+def test_the_one_step_note_stands_only_where_no_adaptive_token_halted_after_one_step():
+    from aemcarl.benchmark.reproduction import _one_step_note
+
+    def seed(one: float) -> SeedResult:
+        return SeedResult({"success_rate": 1.0}, gru_usage={"1": one, "2": 0.5 - one, "3": 0.5})
+
+    never = {"aemcarl": {5: [seed(0.0)] * 3}, "aemcarl_vanilla": {20: [seed(0.0)]}}
+    note = _one_step_note(never)
+    assert "in any of their 4 recordings" in note[0] and "1 - eps = 0.95" in note[0]
+    assert _one_step_note({**never, "aemcarl_vanilla": {20: [seed(0.01)]}}) == []  # one token did
+    assert _one_step_note({}) == []  # nothing recorded, nothing claimed

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import functools
 import json
+import re
 from collections import defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -42,8 +43,8 @@ PAPER_TABLE_II = {  # the paper's Table II: 5 humans, invisible robot, 500 rando
 
 METRICS = {"success_rate": ("success", True), "danger_frequency": ("frequency in danger", False)}
 """The metrics a claim may be about: (what the page calls it, whether higher is better)."""
-BASELINES = ("sarl_paper", "lstm_rl", "rgl_linear", "lm_sarl_linear", "mp_rgl_onestep", "mp_rgl_multistep")
-"""The baselines of the paper's success and danger figures, SARL trained by AEMCARL's own command."""
+BASELINES = ("sarl_paper", "lstm_rl_paper", "rgl_linear", "lm_sarl_linear", "mp_rgl_onestep", "mp_rgl_multistep")
+"""The baselines of the paper's success and danger figures, SARL and LSTM-RL trained by AEMCARL's own command."""
 ABLATIONS = ("aemcarl_gru1", "aemcarl_gru2", "aemcarl_gru3", "aemcarl_vanilla")
 FULL_BUDGET = ("aemcarl_full", "sarl_full")
 """AEMCARL and SARL trained at the paper's budget (`--schedule aemcarl_paper`), shipped as they finish."""
@@ -422,6 +423,62 @@ def _merged(cells: list[tuple[str, int]]) -> str:
     return ", ".join(f"{subject} at {', '.join(map(str, humans))} humans" for subject, humans in sizes.items())
 
 
+ENSEMBLED = ("aemcarl", "sarl_paper")
+"""The methods whose seed ensembles (`NAME@ensemble`) the page sets side by side."""
+
+
+def ensemble_results(checkpoints: Path | None = None) -> dict[str, dict[int, SeedResult]]:
+    """Each `NAME@ensemble` recording of `ENSEMBLED` per crowd size (`evaluate --policy NAME@ensemble --record`)."""
+    from aemcarl.policies.loading import ensemble_record
+
+    out: dict[str, dict[int, SeedResult]] = {}
+    for name in ENSEMBLED:
+        record = ensemble_record(f"{name}@ensemble", root=checkpoints)
+        if record.is_file():
+            recorded = json.loads(record.read_text()).get("test_metrics_by_humans") or {}
+            out[name] = {int(h): SeedResult.from_recorded(m) for h, m in recorded.items() if h.isdigit()}
+    return out
+
+
+def _ensemble_section(data: dict[str, dict[int, list[SeedResult]]], checkpoints: Path | None = None) -> list[str]:
+    """AEMCARL's seed ensemble against SARL's, and each against the mean of its own seeds, paired by case."""
+    from aemcarl.benchmark.report import label
+
+    ensembles = ensemble_results(checkpoints)
+    if len(ensembles) < len(ENSEMBLED):
+        return []
+    first, second = ENSEMBLED
+    lines = ["## Beyond the paper: seed ensembles", "",
+             "`NAME@ensemble` plans with the mean value of a method's three shipped seeds (one decision, every "
+             "seed's network on the same candidates; `aemcarl evaluate --policy NAME@ensemble --preset paper "
+             "--humans N --cases 500 --record`). Success on the same 500 test cases, paired (A - B, bootstrap p); "
+             "the seeds' mean is the claims' three-seed figure.", "",
+             f"| humans | {label(first)} ensemble | {label(second)} ensemble | {first} - {second} ensembles | "
+             f"{first} ensemble - its seeds' mean | {second} ensemble - its seeds' mean |", "|---|---|---|---|---|---|"]
+    for humans in CROWDS:
+        cells = [ensembles[name].get(humans) for name in ENSEMBLED]
+        if any(cell is None for cell in cells):
+            continue
+        versus = seed_mean_difference([cells[0]], [cells[1]])
+        own = [seed_mean_difference([cell], data.get(name, {}).get(humans, []))
+               for name, cell in zip(ENSEMBLED, cells, strict=True)]
+        lines.append(f"| {humans} | " + " | ".join(f"{cell.rates['success_rate']:.3f}" for cell in cells) + " | "
+                     + " | ".join("-" if d is None else paired_cell(*d) for d in (versus, *own)) + " |")
+    if len(lines) == 6:
+        return []
+    claim = CLAIMS[0]  # the dense-crowd figure, asked of the ensemble
+    humans = claim.crowds[-1]
+    dense, rival = ensembles[first].get(humans), ensembles[second].get(humans)
+    if dense is not None and rival is not None and claim.target is not None:
+        rate = dense.rates["success_rate"]
+        versus = seed_mean_difference([dense], [rival])
+        lines += ["", f"Claim 1 asked of the ensembles: at {humans} humans the {label(first)} ensemble's {rate:.3f} "
+                  f"is {'above' if rate >= claim.target else 'below'} the paper's {claim.target:.2f}, and "
+                  f"{first} - {second} ensembles is " + ("unpaired" if versus is None else paired_cell(*versus))
+                  + " (one ensemble of each, so no verdict by the claims' rule of three seeds)."]
+    return lines + [""]
+
+
 def paired_cell(diff: float, p: float) -> str:
     """A - B with its paired bootstrap p: `+0.120 (p = 0.0312)`, or `p < 0.0001` where no resample reversed it."""
     return f"{diff:+.3f} ({f'p = {p:.3g}' if p > 0 else f'p < {1 / RESAMPLES:g}'})"
@@ -472,7 +529,22 @@ def _ablation_table(data: dict[str, dict[int, list[SeedResult]]],
             steps = " / ".join(f"{np.mean([u.get(k, 0.0) for u in shares]):.2f}" for k in "123") if shares else "-"
             lines.append(f"| {label(method)} | {humans} | {len(seeds)} | {_rate_cell(seeds)} | "
                          f"{_rate_cell(seeds, 'danger_frequency')} | {steps} |")
-    return lines + [""]
+    return lines + [""] + _one_step_note(usage)
+
+
+def _one_step_note(usage: dict[str, dict[int, list[SeedResult]]]) -> list[str]:
+    """Why the adaptive models' tokens never stop after one step, where every recording says so."""
+    from aemcarl.models.aemcarl import AdaptiveHalting
+
+    shares = [s.gru_usage.get("1", 0.0) for method in ADAPTIVE for seeds in usage.get(method, {}).values()
+              for s in seeds if s.gru_usage]
+    if not shares or max(shares) > 0:
+        return []
+    threshold = 1 - AdaptiveHalting().epsilon
+    return [f"No token of an adaptive model ({', '.join(ADAPTIVE)}) halts after one GRU step in any of their "
+            f"{len(shares)} recordings: halting there needs the first halting probability alone to reach 1 - eps "
+            f"= {threshold:.2f}, and the paper's rule has no ponder cost that would pay for stopping early, so "
+            "the halting unit only chooses between two and three steps.", ""]
 
 
 def budget_table(data: dict[str, dict[int, list[SeedResult]]]) -> list[str]:
@@ -565,10 +637,14 @@ def plot_crowds(data: dict[str, dict[int, list[SeedResult]]], methods: tuple[str
     return path
 
 
+ADAPTIVE = ("aemcarl", "aemcarl_vanilla")
+"""The variants that halt adaptively (the fixed-depth ablations take the same steps for every token)."""
+
+
 def _gru_usage_rows(usage: dict[str, dict[int, list[SeedResult]]]) -> list[dict]:
     """AEMCARL's and the vanilla reward's seed-mean GRU usage per crowd size, as `plot_gru_usage` reads them."""
     rows = []
-    for method in ("aemcarl", "aemcarl_vanilla"):
+    for method in ADAPTIVE:
         for humans, seeds in sorted(usage.get(method, {}).items()):
             shares = [s.gru_usage for s in seeds if s.gru_usage]
             if shares:
@@ -664,9 +740,11 @@ def _study_section(paths: list[Path]) -> list[str]:
     if not paths:
         return [claim + "**not testable here yet**.", "",
                 "- why: no models trained over the reward's parameters (`--study RUN...`). The study is one AEMCARL "
-                "training of 2,000 episodes per value (`aemcarl train --policy aemcarl --preset paper --episodes "
-                "2000 --dt-agent T --test-cases 0`, likewise `--dt-obstacle`, `--beta`, `--sigma-xy`, "
-                "`--sigma-theta`; a run at the defaults is every parameter's default point), each evaluated on 100 "
+                "training of 2,000 episodes per value and seed (AEMCARL's seeds' command at 2,000 episodes: `aemcarl "
+                "train --policy aemcarl --preset paper --seeds S --out runs/reward_study/NAME --il-epochs 10 "
+                "--episodes 2000 --train-batches 10 --val-interval 1000 --validation crowds --val-cases 50 "
+                "--test-cases 0 --dt-agent T`, likewise `--dt-obstacle`, `--beta`, `--sigma-xy`, `--sigma-theta`; "
+                "a run at the defaults is every parameter's default point), each evaluated on 100 "
                 f"test cases at {STUDY_HUMANS} humans (`aemcarl evaluate --checkpoint RUN/best.pt --preset paper "
                 f"--humans {STUDY_HUMANS} --cases 100 --record`)."]
     points, missing = study_points(paths)
@@ -676,7 +754,22 @@ def _study_section(paths: list[Path]) -> list[str]:
     order = sorted(points, key=lambda point: (REWARD_PARAMETERS.index(point[0]), point[1]))
     lines += [f"| {parameter} | {value:g} | {len(points[(parameter, value)])} | "
               f"{_rate_cell(points[(parameter, value)])} |" for parameter, value in order]
-    return lines + [""] + [f"- {e}" for e in evidence]
+    trained = [f"`{command}`" for command in study_commands(paths)]
+    return (lines + ["", f"Trained by {' and '.join(trained)}, each run with its seed, its folder and at most one "
+                         "parameter's flag (`--dt-agent`, `--dt-obstacle`, `--beta`, `--sigma-xy`, `--sigma-theta`); "
+                         "evaluated by `aemcarl evaluate --checkpoint RUN/best.pt --preset paper --humans "
+                         f"{STUDY_HUMANS} --cases 100 --record`.", ""] + [f"- {e}" for e in evidence])
+
+
+STUDY_FLAGS = re.compile(r" --(?:seeds|seed|out|dt-agent|dt-obstacle|beta|sigma-xy|sigma-theta) \S+| --resume")
+"""What a study run's command may vary: its seed, its folder, the one parameter studied, and resuming."""
+
+
+def study_commands(paths: list[Path]) -> list[str]:
+    """The commands that trained a study's runs (config.json), without what each run varies (`STUDY_FLAGS`)."""
+    commands = (json.loads((run / "config.json").read_text()).get("command", "")
+                for path in paths for run in _study_runs(Path(path)))
+    return list(dict.fromkeys(STUDY_FLAGS.sub("", command) for command in commands))
 
 
 CURVE_METHODS = ("aemcarl", "sarl_paper", *FULL_BUDGET)
@@ -769,6 +862,7 @@ def reproduction_page(results: Path | None, runs: list[Path], figures: Path | No
                   "(figures/reproduction_ablations.png)", ""]
         if plot_gru_usage(_gru_usage_rows(recorded), figures / "reproduction_gru_usage.png"):
             lines += ["![GRU steps per token against crowd size](figures/reproduction_gru_usage.png)", ""]
+    lines += _ensemble_section(data)
     lines.pop()  # the blank line after the section's last block
     if runs:
         from aemcarl.benchmark.curves import budget_decision, curve_trend, plot_curves, summarize_curves

@@ -308,9 +308,11 @@ def test_a_corrupt_record_is_skipped_with_a_warning_naming_its_line_then_replaye
     lines[2] = "{\"cell\": 17, \"case\": \"x\"}\n"  # valid JSON, not a record
     lines[4] = "\x00\x13garbage\n"
     (out / EPISODES_FILE).write_text("".join(lines))
-    with pytest.warns(CorruptRecordWarning, match=rf"{EPISODES_FILE}:3: not an episode record") as caught:
+    with pytest.warns(CorruptRecordWarning) as caught:  # no `match`: pytest re-emits the warnings it leaves
         resumed = run(suite, out)
-    assert any(f"{EPISODES_FILE}:5: not JSON" in str(w.message) for w in caught)
+    messages = [str(w.message) for w in caught]
+    assert any(f"{EPISODES_FILE}:3: not an episode record" in m for m in messages)
+    assert any(f"{EPISODES_FILE}:5: not JSON" in m for m in messages)
     assert resumed.rows == full.rows and summaries(out) == summaries(tmp_path / "full")
 
 

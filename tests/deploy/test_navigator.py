@@ -51,6 +51,18 @@ def test_the_choice_is_the_policys_on_the_same_observation(aemcarl_nav):
         np.testing.assert_array_equal(aemcarl_nav.act(ROBOT, humans), expected)
 
 
+@pytest.mark.parametrize("name", ["sarl_paper@1", "sarl_paper@ensemble"])
+def test_a_shipped_seed_and_the_seeds_ensemble_drive_as_their_policies_do(name):
+    """`NAME@SEED` and `NAME@ensemble` are Navigator names as they are everywhere else: the same choices."""
+    nav = Navigator.from_checkpoint(name)
+    policy, _ = load_policy(name, nav.cfg)
+    for seed in range(3):
+        humans = crowd(6, seed)
+        np.testing.assert_array_equal(nav.act(ROBOT, humans), policy.act({"robot": ROBOT.as_row(), "humans": humans}))
+    with pytest.raises(ConfigError, match="no shipped checkpoint of seed 7"):
+        Navigator.from_checkpoint("sarl_paper@7")
+
+
 def test_the_order_of_the_people_does_not_matter(aemcarl_nav):
     humans = crowd(12, seed=3)
     order = np.random.default_rng(1).permutation(12)

@@ -469,7 +469,7 @@ def load_value_policy(name_or_path: str, kinematics: str | None = None,
     `expect`: the policy name the `.pt` file's manifest must give (a mismatch raises ConfigError).
     """
     from aemcarl.io import read_manifest
-    from aemcarl.policies.loading import load_policy, shipped_checkpoint
+    from aemcarl.policies.loading import base_policy, checkpoint_files, ensemble_base, load_policy
     from aemcarl.policies.registry import LEARNED
 
     path = Path(name_or_path)
@@ -482,11 +482,12 @@ def load_value_policy(name_or_path: str, kinematics: str | None = None,
             raise ConfigError(f"{name_or_path}: its manifest names no learned policy (policy: {name!r})")
         if expect is not None and name != expect:
             raise ConfigError(f"{name_or_path} holds a {name!r} network, not {expect!r}")
-    else:
-        if name_or_path not in LEARNED:
+    else:  # NAME, NAME@SEED (a shipped training seed) or NAME@ensemble (every shipped seed's mean value)
+        if base_policy(name_or_path) not in LEARNED:
             raise unknown_name("learned policy", name_or_path, LEARNED)
-        name, path = name_or_path, shipped_checkpoint(name_or_path)
-        manifest = read_manifest(path) if path.is_file() else {}
+        name, files = name_or_path, checkpoint_files(name_or_path)
+        path = None if ensemble_base(name) else files[0]
+        manifest = read_manifest(files[0]) if files and files[0].is_file() else {}  # an ensemble's: its first seed's
     sim = manifest.get("sim")
     cfg = SimConfig.from_dict(sim) if sim else SimConfig()
     if kinematics is not None:

@@ -260,8 +260,7 @@ def ensemble_replay_table(folder: Path) -> str:
                 mine = _successes(ensemble["episodes"])
                 rates = [seeds["seeds"][str(s)]["success_rate"] for s in SEEDS if str(s) in seeds["seeds"]]
                 cells[2] = f"{ensemble['success_rate'] - float(np.mean(rates)):+.3f}"
-                each = [paired_success_difference(mine, _successes(seeds["episodes"].get(str(s), []))) for s in SEEDS]
-                cells[3] = " / ".join("-" if p is None else f"{p[0]:+.3f} ({p[1]:.2g})" for p in each)
+                cells[3] = _each_seed_paired(seeds, mine, seed_first=False)
             rows.append(f"| {name}@ensemble | {rec} | " + " | ".join(cells) + " |")
     if not rows:
         return ""
@@ -287,10 +286,18 @@ def _paired_with(robust: dict, orca: dict) -> str:
     """Each seed's success minus ORCA's on the same crossings, with the exact McNemar p."""
     if "episodes" not in robust or "episodes" not in orca:
         return "-"
-    reference = _successes(orca["episodes"])
+    return _each_seed_paired(robust, _successes(orca["episodes"]))
+
+
+def _each_seed_paired(seeded: dict, reference: dict[int, bool], seed_first: bool = True) -> str:
+    """Each seed of a `--seeds all` result against one reference on the same cases: "diff (McNemar p)" per seed.
+
+    `seed_first`: the difference is seed - reference, else reference - seed.
+    """
     cells = []
     for seed in SEEDS:
-        paired = paired_success_difference(_successes(robust["episodes"].get(str(seed), [])), reference)
+        mine = _successes(seeded["episodes"].get(str(seed), []))
+        paired = paired_success_difference(*((mine, reference) if seed_first else (reference, mine)))
         cells.append("-" if paired is None else f"{paired[0]:+.3f} ({paired[1]:.2g})")
     return " / ".join(cells)
 

@@ -87,7 +87,10 @@ def test_the_page_from_a_results_folder(tmp_path):
 
 def test_the_reproduction_suite_ships():
     suite = load_suite("reproduction")
-    assert suite.cases == 500 and {"aemcarl@2", "aemcarl_gru3", "aemcarl_vanilla"} <= {p.name for p in suite.policies}
+    names = {p.name for p in suite.policies}
+    assert suite.cases == 500 and {"aemcarl@2", "sarl_paper@2"} <= names
+    ablations = ("aemcarl_gru1", "aemcarl_gru2", "aemcarl_gru3", "aemcarl_vanilla")
+    assert {f"{a}@{s}" for a in ablations for s in range(3)} <= names  # the ablations' verdicts take three seeds
 
 
 def test_unsettled_comparisons_are_merged_over_crowd_sizes_and_subjects():

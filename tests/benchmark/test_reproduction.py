@@ -2,6 +2,7 @@
 
 import json
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -17,6 +18,7 @@ from aemcarl.benchmark.reproduction import (
 )
 from aemcarl.benchmark.suite import load_suite
 from aemcarl.cli import main
+from aemcarl.errors import ConfigError
 
 
 def _successes(rate: float, count: int, cases: int = 200, shift: int = 0) -> list[dict[int, bool]]:
@@ -155,8 +157,8 @@ def _study_run(folder, reward: dict, success: float, seed: int = 0, policy: str 
     flags = "".join(f" --{key.replace('_', '-')} {value}" for key, value in reward.items())
     command = (f"aemcarl train --policy {policy} --preset paper --seeds {seed} --out {folder.parent}{flags} "
                "--episodes 2000")
-    (folder / "config.json").write_text(json.dumps({"train": {"policy": policy, "sim_overrides": overrides},
-                                                    "command": command}))
+    (folder / "config.json").write_text(json.dumps({"train": {"policy": policy, "seed": seed,
+                                                              "sim_overrides": overrides}, "command": command}))
     wins = _successes(success, 1, cases, shift=seed)[0]
     outcomes = {"case": ",".join(map(str, range(cases))),
                 "success": "".join("1" if wins[c] else "0" for c in range(cases)),
@@ -180,6 +182,7 @@ def test_the_reward_study_reads_one_parameter_per_run_and_pairs_the_extreme_valu
     assert len(points[("sigma_xy", 2.0)]) == 3 and ("sigma_xy", 1.0) not in points
     result, evidence = study_verdict(points, missing)
     assert result == "reproduced" and any(e.startswith("beta 4 - 1: +0.500 (paired") for e in evidence)
+    assert any(e.endswith("seed by seed 0: +0.500, 1: +0.500, 2: +0.500") for e in evidence)  # seed s against s
     page = reproduction_page(None, [], None, "aemcarl report reproduction", runs)
     assert "| dt_agent | 0.8 | 3 | 0.800 +- 0.000 (0.800 / 0.800 / 0.800) |" in page
     # one seed at a value: not testable; a run that changes two parameters is refused
@@ -189,6 +192,15 @@ def test_the_reward_study_reads_one_parameter_per_run_and_pairs_the_extreme_valu
     (tmp_path / "worse").mkdir()  # a significant loss of one seed settles nothing either
     _study_run(tmp_path / "worse/seed0", {"beta": 8.0}, 0.05)
     assert study_verdict(*study_points([*runs, tmp_path / "worse"]))[0] == "not testable here yet"
+    (tmp_path / "split").mkdir()  # seeds that disagree: significant over the cases, yet not shown
+    for seed, success in enumerate((0.3, 0.3, 0.75)):
+        _study_run(tmp_path / f"split/seed{seed}", {"beta": 8.0}, success, seed)
+    split = study_verdict(*study_points([*runs, tmp_path / "split"]))
+    assert split[0] == "not shown (within the noise)"
+    assert any(e.startswith("beta 8 - 1: +0.150 (paired, p = 0") and e.endswith("0: +0.000, 1: +0.000, 2: +0.450")
+               for e in split[1])
+    with pytest.raises(ConfigError, match="seed 0 of this point is given twice"):  # a folder and its seed's run
+        study_points([*runs, tmp_path / "default/seed0"])
     _study_run(tmp_path / "two", {"beta": 3.0, "dt_agent": 0.3}, 0.5)
     assert main(["report", "reproduction", "--study", str(tmp_path / "two"), "--out", str(tmp_path / "r.md")]) == 2
     assert "at most one of dt_agent" in capsys.readouterr().err

@@ -673,8 +673,10 @@ def _study_runs(path: Path) -> list[Path]:
     return seeds
 
 
-def study_points(paths: list[Path]) -> tuple[dict[tuple[str, float], list[SeedResult]], list[str]]:
+def study_points(paths: list[Path]) -> tuple[dict[tuple[str, float], dict[int, SeedResult]], list[str]]:
     """Each (parameter, value) of a reward study with its seeds' recorded evaluation at 20 humans, and what is missing.
+
+    A point is its seeds' results by training seed (in seed order), so two values compare seed by seed too.
 
     A run changes one parameter of the adaptive reward from its default, or none: a run at the defaults is a
     point of every parameter (at its default value). Its evaluation is `aemcarl evaluate --checkpoint
@@ -683,7 +685,7 @@ def study_points(paths: list[Path]) -> tuple[dict[tuple[str, float], list[SeedRe
     from aemcarl.sim.config import RewardConfig
 
     defaults = RewardConfig()
-    points: dict[tuple[str, float], list[SeedResult]] = defaultdict(list)
+    points: dict[tuple[str, float], dict[int, SeedResult]] = defaultdict(dict)
     missing = []
     for run in (r for path in paths for r in _study_runs(Path(path))):
         train = json.loads((run / "config.json").read_text())["train"]
@@ -700,21 +702,31 @@ def study_points(paths: list[Path]) -> tuple[dict[tuple[str, float], list[SeedRe
             missing.append(f"{run} has no evaluation at {STUDY_HUMANS} humans (`aemcarl evaluate --checkpoint "
                            f"{run}/best.pt --preset paper --humans {STUDY_HUMANS} --cases 100 --record`)")
             continue
-        seed = SeedResult.from_recorded(recorded)
-        for parameter in changed or REWARD_PARAMETERS:
-            points[(parameter, float(reward.get(parameter, getattr(defaults, parameter))))].append(seed)
-    return dict(points), missing
+        seed, result = int(train["seed"]), SeedResult.from_recorded(recorded)
+        keys = [(k, float(reward.get(k, getattr(defaults, k)))) for k in changed or REWARD_PARAMETERS]
+        if seed in points[keys[0]]:
+            raise ConfigError(f"--study {str(run)!r}: seed {seed} of this point is given twice")
+        for key in keys:
+            points[key][seed] = result
+    return {point: dict(sorted(seeds.items())) for point, seeds in points.items()}, missing
 
 
-def study_verdict(points: dict[tuple[str, float], list[SeedResult]], missing: list[str]) -> tuple[str, list[str]]:
-    """The claim's verdict: success at the largest value of each proportional parameter against its smallest."""
+def study_verdict(points: dict[tuple[str, float], dict[int, SeedResult]],
+                  missing: list[str]) -> tuple[str, list[str]]:
+    """The claim's verdict: success at the largest value of each proportional parameter against its smallest.
+
+    A difference counts (for the claim or against it) where it is significant over the cases (paired bootstrap,
+    p < `ALPHA`) and every seed trained at both values differs the same way: the bootstrap resamples cases, not
+    trainings, and one seed of a 2,000-episode training can swing success at 20 humans by 0.3.
+    """
     evidence, gaps, holds, fails = [], list(missing), True, False
     for parameter in PROPORTIONAL:
         values = sorted(v for p, v in points if p == parameter)
         if len(values) < 2:
             gaps.append(f"{parameter} has {len(values)} value{'s' if len(values) != 1 else ''} trained (2 or more)")
             continue
-        low, high = points[(parameter, values[0])], points[(parameter, values[-1])]
+        low_seeds, high_seeds = points[(parameter, values[0])], points[(parameter, values[-1])]
+        low, high = list(low_seeds.values()), list(high_seeds.values())
         settles = min(len(low), len(high)) >= SEEDS_WANTED
         if not settles:
             gaps.append(f"{parameter} {values[0]:g} and {values[-1]:g} have {len(low)} and {len(high)} of "
@@ -724,9 +736,13 @@ def study_verdict(points: dict[tuple[str, float], list[SeedResult]], missing: li
             gaps.append(f"{parameter}: no shared per-case outcomes at {values[0]:g} and {values[-1]:g}")
             continue
         diff, p = paired
-        evidence.append(f"{parameter} {values[-1]:g} - {values[0]:g}: {diff:+.3f} (paired, p = {p:.3g})")
-        holds &= diff > 0 and p < ALPHA
-        fails |= settles and diff < 0 and p < ALPHA
+        # the bootstrap resamples cases, not trainings: the same seed at both values shows the trainings' spread
+        each = {s: seed_difference([high_seeds[s]], [low_seeds[s]]) for s in sorted(high_seeds.keys() & low_seeds)}
+        evidence.append(f"{parameter} {values[-1]:g} - {values[0]:g}: {diff:+.3f} (paired, p = {p:.3g}); seed by "
+                        "seed " + ", ".join(f"{s}: " + ("-" if d is None else f"{d:+.3f}") for s, d in each.items()))
+        agree = all(d is not None and d * diff > 0 for d in each.values())
+        holds &= diff > 0 and p < ALPHA and agree
+        fails |= settles and diff < 0 and p < ALPHA and agree
     if fails:
         return "not reproduced", evidence + [f"also: {g}" for g in gaps]
     if gaps:
@@ -753,9 +769,12 @@ def _study_section(paths: list[Path]) -> list[str]:
              "|---|---:|---:|---|"]
     order = sorted(points, key=lambda point: (REWARD_PARAMETERS.index(point[0]), point[1]))
     lines += [f"| {parameter} | {value:g} | {len(points[(parameter, value)])} | "
-              f"{_rate_cell(points[(parameter, value)])} |" for parameter, value in order]
+              f"{_rate_cell(list(points[(parameter, value)].values()))} |" for parameter, value in order]
     trained = [f"`{command}`" for command in study_commands(paths)]
-    return (lines + ["", f"Trained by {' and '.join(trained)}, each run with its seed, its folder and at most one "
+    return (lines + ["", "A value's difference counts where it is significant over the 100 paired cases (p < "
+                         f"{ALPHA}) and each seed trained at both values differs the same way (the bootstrap resamples "
+                         "cases, not trainings).", "",
+                         f"Trained by {' and '.join(trained)}, each run with its seed, its folder and at most one "
                          "parameter's flag (`--dt-agent`, `--dt-obstacle`, `--beta`, `--sigma-xy`, `--sigma-theta`); "
                          "evaluated by `aemcarl evaluate --checkpoint RUN/best.pt --preset paper --humans "
                          f"{STUDY_HUMANS} --cases 100 --record`.", ""] + [f"- {e}" for e in evidence])
